@@ -1,0 +1,54 @@
+//! The headless app that tests and command-line tools build on.
+
+use std::time::Duration;
+
+use bevy::app::PluginsState;
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+
+use crate::schedule::{LoopConfig, LoopPlugin};
+
+/// An app without window or renderer, with the loop's stages, ready to be stepped with
+/// [`StepTicks::step_ticks`] as fast as the CPU allows (wall time is never consulted).
+pub fn headless_app(config: LoopConfig) -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, TransformPlugin, LoopPlugin { config }))
+        .insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    app
+}
+
+/// Runs the fixed loop a given number of ticks.
+pub trait StepTicks {
+    /// Runs exactly `n` ticks of the loop (and one pass of the frame schedules).
+    fn step_ticks(&mut self, n: u32);
+}
+
+impl StepTicks for App {
+    fn step_ticks(&mut self, n: u32) {
+        match self.plugins_state() {
+            PluginsState::Ready => {
+                self.finish();
+                self.cleanup();
+            }
+            PluginsState::Finished => self.cleanup(),
+            PluginsState::Adding | PluginsState::Cleaned => {}
+        }
+        // Bevy's time starts with a zero delta: the first update advances no fixed ticks.
+        if self
+            .world()
+            .resource::<Time<Real>>()
+            .first_update()
+            .is_none()
+        {
+            self.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+            self.update();
+        }
+        let timestep = self.world().resource::<Time<Fixed>>().timestep();
+        let span = (timestep * n).max(Duration::from_millis(250));
+        self.world_mut()
+            .resource_mut::<Time<Virtual>>()
+            .set_max_delta(span);
+        self.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        self.update();
+    }
+}

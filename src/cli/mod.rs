@@ -1,0 +1,39 @@
+//! Subcommands. Each lives in its own file and only does argument handling and printing.
+
+mod levels;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "labyrinth",
+    version,
+    about = "Plays the BRIO labyrinth by vision, estimation and learning control"
+)]
+pub struct Cli {
+    /// Folder with the level files (default: $LABYRINTH_LEVELS, ./levels, or the built-in one).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub levels_dir: Option<PathBuf>,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the levels, or check level files.
+    Levels(levels::LevelsArgs),
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let dir = cli
+        .levels_dir
+        .unwrap_or_else(labyrinth::level::default_levels_dir);
+    match cli.command {
+        Some(Command::Levels(args)) => levels::run(args, &dir),
+        // The game window comes with the render issue; until then the bare command lists levels.
+        None => levels::run(levels::LevelsArgs::default(), &dir),
+    }
+}

@@ -1,0 +1,234 @@
+//! The semantic rules a level must keep, each reported with the item it concerns.
+
+use super::format::{Level, Perturbation, Vec2};
+use super::geometry::{distance, point_segment_distance, segment_segment_distance, sub};
+use super::load::Problem;
+
+/// Tolerance for "on the edge" comparisons, metres.
+const EPS: f64 = 1e-9;
+
+/// Every rule the level breaks; empty when it is valid.
+pub fn validate(level: &Level) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let mut report = |item: String, message: String| {
+        out.push(Problem {
+            location: None,
+            item,
+            message,
+        })
+    };
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+
+    let [w, d] = level.surface;
+    if !finite(&level.surface) || w <= 0.0 || d <= 0.0 {
+        report(
+            "surface".into(),
+            format!("size must be finite and positive, got {w} × {d} m"),
+        );
+        return out; // Nothing else can be placed on a surface without a size.
+    }
+    let inside = |p: Vec2, margin: f64| {
+        p[0] >= margin - EPS
+            && p[0] <= w - margin + EPS
+            && p[1] >= margin - EPS
+            && p[1] <= d - margin + EPS
+    };
+    let outside_msg =
+        |p: Vec2| format!("({}, {}) lies outside the {w} × {d} m surface", p[0], p[1]);
+
+    for (i, wall) in level.walls.iter().enumerate() {
+        let item = format!("wall {i}");
+        if !finite(&[
+            wall.from[0],
+            wall.from[1],
+            wall.to[0],
+            wall.to[1],
+            wall.thickness,
+            wall.height,
+        ]) {
+            report(item, "every number must be finite (no NaN or inf)".into());
+            continue;
+        }
+        if wall.thickness <= 0.0 || wall.height <= 0.0 {
+            report(
+                item.clone(),
+                format!(
+                    "thickness and height must be positive, got {} and {} m",
+                    wall.thickness, wall.height
+                ),
+            );
+        }
+        if distance(wall.from, wall.to) <= 0.0 {
+            report(item.clone(), "from and to are the same point".into());
+        }
+        for p in [wall.from, wall.to] {
+            if !inside(p, 0.0) {
+                report(item.clone(), format!("end {}", outside_msg(p)));
+            }
+        }
+    }
+
+    for (i, hole) in level.holes.iter().enumerate() {
+        let item = format!("hole {i}");
+        if !finite(&[hole.centre[0], hole.centre[1], hole.radius]) {
+            report(item, "every number must be finite (no NaN or inf)".into());
+            continue;
+        }
+        if hole.radius <= 0.0 {
+            report(
+                item.clone(),
+                format!("radius must be positive, got {} m", hole.radius),
+            );
+            continue;
+        }
+        if !inside(hole.centre, hole.radius) {
+            report(
+                item.clone(),
+                format!(
+                    "centre {} or too close to its edge for radius {} m",
+                    outside_msg(hole.centre),
+                    hole.radius
+                ),
+            );
+        }
+        for (j, other) in level.holes.iter().enumerate().skip(i + 1) {
+            if other.radius > 0.0
+                && distance(hole.centre, other.centre) < hole.radius + other.radius - EPS
+            {
+                report(item.clone(), format!("overlaps hole {j}"));
+            }
+        }
+    }
+
+    let check_point = |item: String, p: Vec2, report: &mut dyn FnMut(String, String)| {
+        if !finite(&p) {
+            report(item, "every number must be finite (no NaN or inf)".into());
+            return false;
+        }
+        if !inside(p, 0.0) {
+            report(item, outside_msg(p));
+            return false;
+        }
+        true
+    };
+
+    if check_point("start".into(), level.start, &mut report) {
+        for (j, hole) in level.holes.iter().enumerate() {
+            if distance(level.start, hole.centre) < hole.radius {
+                report("start".into(), format!("lies inside hole {j}"));
+            }
+        }
+        for (j, wall) in level.walls.iter().enumerate() {
+            if point_segment_distance(level.start, wall.from, wall.to) < wall.thickness / 2.0 {
+                report("start".into(), format!("lies inside wall {j}"));
+            }
+        }
+    }
+
+    if check_point("goal".into(), level.goal.centre, &mut report)
+        && !(level.goal.radius > 0.0 && level.goal.radius.is_finite())
+    {
+        report(
+            "goal".into(),
+            format!(
+                "radius must be positive and finite, got {} m",
+                level.goal.radius
+            ),
+        );
+    }
+
+    if level.path.len() < 2 {
+        report(
+            "path".into(),
+            format!("needs at least 2 points, has {}", level.path.len()),
+        );
+    }
+    let mut path_ok = true;
+    for (i, p) in level.path.iter().enumerate() {
+        path_ok &= check_point(format!("path point {i}"), *p, &mut report);
+    }
+    if path_ok {
+        for (i, seg) in level.path.windows(2).enumerate() {
+            for (j, wall) in level.walls.iter().enumerate() {
+                if wall.thickness > 0.0
+                    && segment_segment_distance(seg[0], seg[1], wall.from, wall.to)
+                        < wall.thickness / 2.0
+                {
+                    report(
+                        format!("path point {i}"),
+                        format!("the segment to point {} crosses wall {j}", i + 1),
+                    );
+                }
+            }
+        }
+    }
+
+    let mut markers_ok = level.markers.len() == 4;
+    if !markers_ok {
+        report(
+            "markers".into(),
+            format!(
+                "needs exactly 4 markers (red, green, blue, yellow), has {}",
+                level.markers.len()
+            ),
+        );
+    }
+    for (i, m) in level.markers.iter().enumerate() {
+        markers_ok &= check_point(format!("marker {i}"), *m, &mut report);
+    }
+    if markers_ok {
+        let m = &level.markers;
+        for a in 0..4 {
+            for b in a + 1..4 {
+                for c in b + 1..4 {
+                    let (u, v) = (sub(m[b], m[a]), sub(m[c], m[a]));
+                    let area2 = (u[0] * v[1] - u[1] * v[0]).abs();
+                    // Three nearly collinear markers make the homography ill-conditioned.
+                    if area2 < 0.01 * w * d {
+                        report(
+                            format!("marker {c}"),
+                            format!("markers {a}, {b} and {c} are (nearly) collinear or coincide"),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    let uneven = &level.unevenness;
+    if !uneven.warp.is_finite() || uneven.warp.abs() > 0.005 {
+        report(
+            "unevenness".into(),
+            format!(
+                "warp must be finite and at most 5 mm, got {} m",
+                uneven.warp
+            ),
+        );
+    }
+    for (i, b) in uneven.bumps.iter().enumerate() {
+        if !finite(&[b.centre[0], b.centre[1], b.radius, b.height])
+            || b.radius <= 0.0
+            || b.height.abs() > 0.005
+        {
+            report(
+                format!("bump {i}"),
+                format!(
+                    "needs finite numbers, a positive radius and |height| ≤ 5 mm, got radius {} m, height {} m",
+                    b.radius, b.height
+                ),
+            );
+        } else if !inside(b.centre, 0.0) {
+            report(format!("bump {i}"), outside_msg(b.centre));
+        }
+    }
+
+    if let Perturbation::Offset(u) = level.perturbation
+        && !(u.is_finite() && u.abs() < 1.0)
+    {
+        report(
+            "perturbation".into(),
+            format!("offset must be finite and below 1 rad, got {u}"),
+        );
+    }
+    out
+}

@@ -1,0 +1,60 @@
+//! The data that stages hand to each other, one resource per hand-over.
+//!
+//! Axes: index 0 is the outer gimbal ring, which tilts the plate about the board's y axis and so
+//! moves the ball along x; index 1 is the inner ring (about x, moving the ball along y). A
+//! positive signal accelerates the ball toward +x / +y.
+
+use bevy::prelude::*;
+
+/// Where the ball was measured this tick (Sense or Perceive writes it).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct BallMeasurement {
+    /// Ball centre in the board frame, metres; `None` when the ball was not seen.
+    pub position: Option<[f64; 2]>,
+    /// Loop tick the measurement belongs to (after any latency).
+    pub tick: u64,
+    /// Confidence of the detection in [0, 1] (1 for simulated sensing).
+    pub confidence: f64,
+}
+
+/// The estimated state of ball and board (Estimate writes it).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct BallState {
+    pub position: [f64; 2],
+    pub velocity: [f64; 2],
+    /// Servo tilt per axis, radians.
+    pub tilt: [f64; 2],
+    /// Estimated constant tilt offset per axis, radians.
+    pub tilt_offset: [f64; 2],
+    /// True when no measurement has arrived for a while and the state is only predicted.
+    pub stale: bool,
+}
+
+/// What the planner wants (Plan writes it).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct Target {
+    /// Desired point on the path, metres.
+    pub point: [f64; 2],
+    /// Desired ball velocity, m/s.
+    pub velocity: [f64; 2],
+}
+
+/// Who produced a control signal.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Actor {
+    #[default]
+    Nobody,
+    Human,
+    Pid,
+    Lwpr2,
+    Lwpr4,
+    Teacher,
+}
+
+/// The command to the servos (Control writes it, Actuate sends it).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlSignal {
+    /// Commanded tilt per axis, radians (0 = level).
+    pub u: [f64; 2],
+    pub actor: Actor,
+}

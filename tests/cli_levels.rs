@@ -1,0 +1,64 @@
+//! `labyrinth levels` and `labyrinth levels check` as a user runs them.
+
+use std::process::Command;
+
+fn labyrinth() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_labyrinth"));
+    cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
+    cmd
+}
+
+#[test]
+fn lists_every_level_with_a_summary() {
+    let out = labyrinth().arg("levels").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for name in [
+        "brio-easy",
+        "brio-medium",
+        "brio-hard",
+        "flat-sine",
+        "flat-maze-path",
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("{name} missing: {text}"));
+        assert!(line.contains("holes") && line.contains("path"), "{line}");
+    }
+}
+
+#[test]
+fn check_accepts_the_shipped_levels() {
+    let out = labyrinth().args(["levels", "check"]).output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
+
+#[test]
+fn check_rejects_a_broken_copy_and_names_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let source =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/levels/brio-easy.ron"))
+            .unwrap();
+    let broken = source.replacen("start: (0.1405, 0.222)", "start: (0.0315, 0.1865)", 1);
+    assert_ne!(source, broken);
+    let path = dir.path().join("broken.ron");
+    std::fs::write(&path, broken).unwrap();
+    let good = concat!(env!("CARGO_MANIFEST_DIR"), "/levels/flat-sine.ron");
+    let out = labyrinth()
+        .args(["levels", "check", good])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("broken.ron:") && text.contains("start: lies inside hole 0"),
+        "{text}"
+    );
+}

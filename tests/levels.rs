@@ -1,0 +1,213 @@
+//! Level files: the shipped ones are valid, and each rule rejects a bad level with its message.
+
+use std::path::PathBuf;
+
+use labyrinth::level::{
+    Hole, Level, LevelError, Perturbation, Wall, level_files, load_level, parse_level,
+};
+
+fn levels_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("levels")
+}
+
+fn flat_sine_source() -> String {
+    std::fs::read_to_string(levels_dir().join("flat-sine.ron")).unwrap()
+}
+
+fn base() -> Level {
+    load_level(&levels_dir().join("flat-sine.ron")).unwrap()
+}
+
+/// The problems of a level after a round trip through RON (as a user would have written it).
+fn problems_of(level: &Level) -> Vec<String> {
+    let text = ron::ser::to_string_pretty(level, ron::ser::PrettyConfig::default()).unwrap();
+    match parse_level(&text, "test.ron") {
+        Ok(_) => vec![],
+        Err(e) => e.to_string().lines().map(str::to_string).collect(),
+    }
+}
+
+fn assert_rejected(level: &Level, item: &str, words: &str) {
+    let problems = problems_of(level);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.contains(item) && p.contains(words)),
+        "expected a problem with {item:?} and {words:?}, got {problems:#?}"
+    );
+}
+
+#[test]
+fn every_shipped_level_loads_and_validates() {
+    let files = level_files(&levels_dir()).unwrap();
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for expected in [
+        "flat-sine",
+        "flat-maze-path",
+        "brio-easy",
+        "brio-medium",
+        "brio-hard",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "missing level {expected}"
+        );
+    }
+    for file in files {
+        let level = load_level(&file).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(level.name, file.file_stem().unwrap().to_string_lossy());
+    }
+}
+
+#[test]
+fn brio_boards_carry_the_measured_geometry() {
+    let hard = load_level(&levels_dir().join("brio-hard.ron")).unwrap();
+    assert_eq!(hard.holes.len(), 40);
+    assert_eq!(hard.walls.len(), 53);
+    assert_eq!(hard.path.len(), 71);
+    assert!(
+        (hard.path_length() - 1.95).abs() < 0.01,
+        "{}",
+        hard.path_length()
+    );
+    assert_eq!(hard.surface, [0.276, 0.231]);
+    let easy = load_level(&levels_dir().join("brio-easy.ron")).unwrap();
+    assert_eq!((easy.holes.len(), easy.walls.len()), (8, 32));
+}
+
+#[test]
+fn hole_outside_the_board_is_rejected() {
+    let mut level = base();
+    level.holes.push(Hole {
+        centre: [0.3, 0.1],
+        radius: 0.0075,
+    });
+    assert_rejected(&level, "hole 0", "outside");
+}
+
+#[test]
+fn start_inside_a_hole_is_rejected() {
+    let mut level = base();
+    level.holes.push(Hole {
+        centre: [level.start[0] + 0.002, level.start[1]],
+        radius: 0.0075,
+    });
+    assert_rejected(&level, "start", "inside hole 0");
+}
+
+#[test]
+fn path_crossing_a_wall_is_rejected() {
+    let mut level = base();
+    let (a, b) = (level.path[10], level.path[11]);
+    let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+    level.walls.push(Wall {
+        from: [mid[0] - 0.02, mid[1]],
+        to: [mid[0] + 0.02, mid[1]],
+        thickness: 0.005,
+        height: 0.006,
+    });
+    assert_rejected(&level, "path point 10", "crosses wall 0");
+}
+
+#[test]
+fn non_positive_radius_is_rejected() {
+    let mut level = base();
+    level.holes.push(Hole {
+        centre: [0.1, 0.1],
+        radius: 0.0,
+    });
+    assert_rejected(&level, "hole 0", "radius must be positive");
+    let mut level = base();
+    level.goal.radius = -0.01;
+    assert_rejected(&level, "goal", "radius must be positive");
+}
+
+#[test]
+fn nan_and_inf_are_rejected() {
+    let mut level = base();
+    level.path[3][0] = f64::NAN;
+    assert_rejected(&level, "path point 3", "finite");
+    let mut level = base();
+    level.holes.push(Hole {
+        centre: [0.1, f64::INFINITY],
+        radius: 0.0075,
+    });
+    assert_rejected(&level, "hole 0", "finite");
+    let mut level = base();
+    level.perturbation = Perturbation::Offset(f64::NAN);
+    assert_rejected(&level, "perturbation", "finite");
+}
+
+#[test]
+fn empty_path_is_rejected() {
+    let mut level = base();
+    level.path.clear();
+    assert_rejected(&level, "path", "at least 2 points");
+}
+
+#[test]
+fn overlapping_holes_are_rejected() {
+    let mut level = base();
+    level.holes.push(Hole {
+        centre: [0.05, 0.1],
+        radius: 0.0075,
+    });
+    level.holes.push(Hole {
+        centre: [0.06, 0.1],
+        radius: 0.0075,
+    });
+    assert_rejected(&level, "hole 0", "overlaps hole 1");
+}
+
+#[test]
+fn collinear_markers_are_rejected() {
+    let mut level = base();
+    level.markers[2] = [0.1, level.markers[0][1]];
+    assert_rejected(&level, "marker", "collinear");
+}
+
+#[test]
+fn syntax_error_reports_line_and_column() {
+    let source =
+        flat_sine_source().replacen("surface: (0.276, 0.231),", "surface: (0.276 0.231),", 1);
+    let line = source.lines().position(|l| l.contains("surface:")).unwrap() + 1;
+    let err = parse_level(&source, "levels/broken.ron").unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.starts_with(&format!("levels/broken.ron:{line}:")),
+        "{text}"
+    );
+    let column: usize = text.split(':').nth(2).unwrap().parse().unwrap();
+    assert!(column > 10, "column should point into the line: {text}");
+}
+
+#[test]
+fn semantic_error_names_file_line_and_item() {
+    let source = std::fs::read_to_string(levels_dir().join("brio-easy.ron")).unwrap();
+    let source = source.replacen(
+        "Hole(centre: (0.055, 0.128), radius: 0.0075)",
+        "Hole(centre: (0.055, 0.128), radius: -1.0)",
+        1,
+    );
+    let line = source
+        .lines()
+        .position(|l| l.contains("radius: -1.0"))
+        .unwrap()
+        + 1;
+    let err = parse_level(&source, "brio-easy.ron").unwrap_err();
+    let LevelError::Invalid { problems, .. } = &err else {
+        panic!("{err}")
+    };
+    assert_eq!(problems.len(), 1, "{err}");
+    assert_eq!(problems[0].item, "hole 1");
+    assert_eq!(problems[0].location.map(|l| l.line), Some(line), "{err}");
+    assert!(
+        err.to_string().starts_with(&format!(
+            "brio-easy.ron:{line}:9: hole 1: radius must be positive"
+        )),
+        "{err}"
+    );
+}
