@@ -8,9 +8,11 @@
 //! from the player, z up.
 
 pub mod app;
+pub mod learning;
 pub mod level;
 pub mod schedule;
 pub mod signals;
+pub mod table;
 
 pub use app::{StepTicks, headless_app};
 pub use schedule::{LoopConfig, LoopPlugin, LoopSystems, LoopTick};

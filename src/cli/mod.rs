@@ -1,6 +1,7 @@
 //! Subcommands. Each lives in its own file and only does argument handling and printing.
 
 mod levels;
+mod lwpr;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +26,8 @@ pub struct Cli {
 pub enum Command {
     /// List the levels, or check level files.
     Levels(levels::LevelsArgs),
+    /// Locally weighted projection regression on your own data.
+    Lwpr(lwpr::LwprArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -33,6 +36,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         .unwrap_or_else(labyrinth::level::default_levels_dir);
     match cli.command {
         Some(Command::Levels(args)) => levels::run(args, &dir),
+        Some(Command::Lwpr(args)) => lwpr::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

@@ -1,0 +1,152 @@
+//! Saving and loading models: a versioned, human-readable RON document.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::error::LwprError;
+use super::model::{Lwpr, SubModel};
+use super::params::Params;
+
+/// Version of the model file format written by [`Lwpr::save`].
+pub const FORMAT_VERSION: u32 = 1;
+
+const FORMAT_NAME: &str = "labyrinth-lwpr";
+
+#[derive(Serialize, Deserialize)]
+struct ModelFile {
+    format: String,
+    version: u32,
+    params: Params,
+    n_data: u64,
+    mean_x: Vec<f64>,
+    var_x: Vec<f64>,
+    outputs: Vec<SubModel>,
+}
+
+impl Lwpr {
+    /// The model as a RON document (floats written so that they read back bit for bit).
+    pub fn to_ron(&self) -> Result<String, LwprError> {
+        let file = ModelFile {
+            format: FORMAT_NAME.into(),
+            version: FORMAT_VERSION,
+            params: self.params.clone(),
+            n_data: self.n_data,
+            mean_x: self.mean_x.clone(),
+            var_x: self.var_x.clone(),
+            outputs: self.subs.clone(),
+        };
+        let config = ron::ser::PrettyConfig::new().depth_limit(3);
+        ron::ser::to_string_pretty(&file, config).map_err(|e| LwprError::Format(e.to_string()))
+    }
+
+    /// Reads a document written by [`Lwpr::to_ron`], checking its format, version and shapes.
+    pub fn from_ron(text: &str) -> Result<Lwpr, LwprError> {
+        let file: ModelFile = ron::from_str(text).map_err(|e| {
+            LwprError::Format(format!(
+                "line {}, column {}: {}",
+                e.span.start.line, e.span.start.col, e.code
+            ))
+        })?;
+        if file.format != FORMAT_NAME {
+            return Err(LwprError::Format(format!(
+                "not an LWPR model (format {:?})",
+                file.format
+            )));
+        }
+        if file.version != FORMAT_VERSION {
+            return Err(LwprError::Format(format!(
+                "format version {} is not supported (this build reads {FORMAT_VERSION})",
+                file.version
+            )));
+        }
+        check_shapes(&file)?;
+        Lwpr::from_parts(
+            file.params,
+            file.n_data,
+            file.mean_x,
+            file.var_x,
+            file.outputs,
+        )
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), LwprError> {
+        let text = self.to_ron()?;
+        std::fs::write(path, text)
+            .map_err(|e| LwprError::Format(format!("{}: {e}", path.display())))
+    }
+
+    pub fn load(path: &Path) -> Result<Lwpr, LwprError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LwprError::Format(format!("{}: {e}", path.display())))?;
+        Self::from_ron(&text).map_err(|e| match e {
+            LwprError::Format(m) => LwprError::Format(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+}
+
+fn check_shapes(file: &ModelFile) -> Result<(), LwprError> {
+    let p = &file.params;
+    let (n, m) = (p.n_in, p.n_out);
+    let bad = |what: String| Err(LwprError::Format(what));
+    if n == 0 || m == 0 {
+        return bad("n_in and n_out must be positive".into());
+    }
+    for (name, len, want) in [
+        ("init_d", p.init_d.len(), n * n),
+        ("init_m", p.init_m.len(), n * n),
+        ("init_alpha", p.init_alpha.len(), n * n),
+        ("norm_in", p.norm_in.len(), n),
+        ("norm_out", p.norm_out.len(), m),
+        ("mean_x", file.mean_x.len(), n),
+        ("var_x", file.var_x.len(), n),
+        ("outputs", file.outputs.len(), m),
+    ] {
+        if len != want {
+            return bad(format!("{name} has {len} values, expected {want}"));
+        }
+    }
+    for (dim, sub) in file.outputs.iter().enumerate() {
+        for (k, rf) in sub.rfs.iter().enumerate() {
+            let r = rf.n_reg;
+            let ok = r >= 1
+                && r <= n
+                && [rf.c.len(), rf.mean_x.len(), rf.var_x.len()]
+                    .iter()
+                    .all(|&l| l == n)
+                && [
+                    rf.d.len(),
+                    rf.m.len(),
+                    rf.alpha.len(),
+                    rf.b.len(),
+                    rf.h.len(),
+                ]
+                .iter()
+                .all(|&l| l == n * n)
+                && [
+                    &rf.beta,
+                    &rf.ss_s2,
+                    &rf.ss_yres,
+                    &rf.h_proj,
+                    &rf.r,
+                    &rf.sum_w,
+                    &rf.sum_e_cv2,
+                    &rf.n_data,
+                    &rf.lambda,
+                    &rf.s,
+                ]
+                .iter()
+                .all(|v| v.len() == r)
+                && [&rf.sxres_yres, &rf.ssxres, &rf.u, &rf.p]
+                    .iter()
+                    .all(|v| v.len() == n * r);
+            if !ok {
+                return bad(format!(
+                    "output {dim}, receptive field {k}: arrays do not fit n_in = {n}, n_reg = {r}"
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,3 @@
+//! Learning: the LWPR regression library and the learners built on it.
+
+pub mod lwpr;
