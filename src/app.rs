@@ -3,6 +3,7 @@
 use std::time::Duration;
 
 use bevy::app::PluginsState;
+use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 
@@ -14,6 +15,19 @@ pub fn headless_app(config: LoopConfig) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin, LoopPlugin { config }))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    // The loop's systems run one after another anyway; a single-threaded executor saves the
+    // cost of waking worker threads every tick and keeps runs deterministic.
+    for label in [
+        FixedFirst.intern(),
+        FixedPreUpdate.intern(),
+        FixedUpdate.intern(),
+        FixedPostUpdate.intern(),
+        FixedLast.intern(),
+    ] {
+        app.edit_schedule(label, |schedule| {
+            schedule.set_executor(SingleThreadedExecutor::new());
+        });
+    }
     app
 }
 

@@ -10,8 +10,10 @@
 pub mod app;
 pub mod learning;
 pub mod level;
+pub mod rng;
 pub mod schedule;
 pub mod signals;
+pub mod sim;
 pub mod table;
 
 pub use app::{StepTicks, headless_app};

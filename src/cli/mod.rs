@@ -2,6 +2,7 @@
 
 mod levels;
 mod lwpr;
+mod sim;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +29,8 @@ pub enum Command {
     Levels(levels::LevelsArgs),
     /// Locally weighted projection regression on your own data.
     Lwpr(lwpr::LwprArgs),
+    /// The simulated board.
+    Sim(sim::SimArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -37,6 +40,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Some(Command::Levels(args)) => levels::run(args, &dir),
         Some(Command::Lwpr(args)) => lwpr::run(args),
+        Some(Command::Sim(args)) => sim::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

@@ -1,0 +1,453 @@
+//! The simulated labyrinth: a kinematic plate on a two-axis gimbal driven by two servos, walls,
+//! a rim and real holes, and a steel ball rolling on it (rapier, through bevy_rapier3d's
+//! re-export). Plain Rust: the Bevy plugin only moves data in and out.
+
+use bevy_rapier3d::rapier::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::plate::{slope, surface_pieces};
+use super::servo::{Servo, ServoParams};
+use crate::level::{Level, Perturbation};
+
+const GRAVITY: f64 = 9.81;
+
+/// Physical settings of the simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    /// Physics steps per second (independent of the loop rate).
+    pub physics_hz: f64,
+    pub servo: ServoParams,
+    /// Rolling resistance coefficient of steel on wood.
+    pub rolling_resistance: f64,
+    pub ball_radius: f64,
+    /// kg/m³ (steel: 7850).
+    pub ball_density: f64,
+    pub friction: f64,
+    pub wall_restitution: f64,
+    /// Height of the frame's rim around the surface, metres.
+    pub rim_height: f64,
+    /// Rapier's velocity-solver iterations: a rolling ball against a plate needs few.
+    pub solver_iterations: usize,
+    /// Overrides the level's perturbation when set.
+    pub perturbation: Option<Perturbation>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            physics_hz: 1000.0,
+            servo: ServoParams::default(),
+            rolling_resistance: 0.0012,
+            ball_radius: 0.006,
+            ball_density: 7850.0,
+            friction: 0.6,
+            wall_restitution: 0.1,
+            rim_height: 0.015,
+            solver_iterations: 1,
+            perturbation: None,
+        }
+    }
+}
+
+/// How the current run stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunStatus {
+    Rolling,
+    /// The ball fell through a hole (or left the board).
+    Lost,
+    GoalReached,
+}
+
+/// The ball as the simulation knows it, in the board frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallTruth {
+    pub position: [f64; 2],
+    /// Height of the centre above the plate's surface.
+    pub height: f64,
+    pub velocity: [f64; 2],
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("the plate mesh cannot be built: {0}")]
+    Mesh(String),
+    #[error("invalid simulation setting: {0}")]
+    Config(String),
+}
+
+/// The simulated board. Same level, config and commands give the same trajectory, bit for bit.
+pub struct BoardSim {
+    level: Level,
+    config: SimConfig,
+    perturbation: Perturbation,
+    world: PhysicsWorld,
+    plate: RigidBodyHandle,
+    surfaces: Vec<ColliderHandle>,
+    ball: RigidBodyHandle,
+    ball_mass: f64,
+    servos: [Servo; 2],
+    held_tilt: Option<[f64; 2]>,
+    status: RunStatus,
+    steps: u64,
+}
+
+impl BoardSim {
+    pub fn new(level: &Level, config: SimConfig) -> Result<BoardSim, SimError> {
+        if !(config.physics_hz.is_finite() && config.physics_hz >= 100.0) {
+            return Err(SimError::Config(format!(
+                "physics_hz must be at least 100, got {}",
+                config.physics_hz
+            )));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
+        world.integration_parameters.dt = (1.0 / config.physics_hz) as f32;
+        // Rapier's tolerances scale with its length unit; a 6 mm ball needs centimetres.
+        world.integration_parameters.length_unit = 0.01;
+        // Rapier's default 30 Hz contact spring lets a resting ball sink g/ω² ≈ 0.3 mm; a steel
+        // ball on wood sinks microns.
+        let stiff = SpringCoefficients::new(200.0, 10.0);
+        world.integration_parameters.contact_softness = stiff;
+        world.integration_parameters.static_contact_softness = stiff;
+        world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
+
+        let plate = world.insert_body(RigidBodyBuilder::kinematic_position_based());
+        let pieces = surface_pieces(level);
+        let slab = 0.002;
+        let mut surfaces = Vec::new();
+        if !pieces.rectangles.is_empty() {
+            let boxes: Vec<(Pose, SharedShape)> = pieces
+                .rectangles
+                .iter()
+                .map(|r| {
+                    let centre = Vector::new(
+                        ((r[0] + r[2]) / 2.0) as f32,
+                        ((r[1] + r[3]) / 2.0) as f32,
+                        -slab / 2.0,
+                    );
+                    (
+                        Pose::from_translation(centre),
+                        SharedShape::cuboid(
+                            ((r[2] - r[0]) / 2.0) as f32,
+                            ((r[3] - r[1]) / 2.0) as f32,
+                            slab / 2.0,
+                        ),
+                    )
+                })
+                .collect();
+            let builder = ColliderBuilder::compound(boxes)
+                .friction(config.friction as f32)
+                .restitution(0.0);
+            surfaces.push(world.insert_collider(builder, Some(plate)));
+        }
+        if !pieces.triangles.is_empty() {
+            let vertices: Vec<Vector> = pieces
+                .vertices
+                .iter()
+                .map(|v| Vector::new(v[0] as f32, v[1] as f32, 0.0))
+                .collect();
+            let builder = ColliderBuilder::trimesh_with_flags(
+                vertices,
+                pieces.triangles,
+                TriMeshFlags::FIX_INTERNAL_EDGES,
+            )
+            .map_err(|e| SimError::Mesh(format!("{e:?}")))?
+            .friction(config.friction as f32)
+            .restitution(0.0);
+            surfaces.push(world.insert_collider(builder, Some(plate)));
+        }
+        // Walls and rim as one compound collider: one broad-phase entry however many walls.
+        let mut shapes: Vec<(Pose, SharedShape)> = Vec::new();
+        for wall in &level.walls {
+            let (dx, dy) = (wall.to[0] - wall.from[0], wall.to[1] - wall.from[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            let centre = Vector::new(
+                ((wall.from[0] + wall.to[0]) / 2.0) as f32,
+                ((wall.from[1] + wall.to[1]) / 2.0) as f32,
+                (wall.height / 2.0) as f32,
+            );
+            let pose = Pose::from_parts(centre, Rotation::from_rotation_z(dy.atan2(dx) as f32));
+            shapes.push((
+                pose,
+                SharedShape::cuboid(
+                    (len / 2.0) as f32,
+                    (wall.thickness / 2.0) as f32,
+                    (wall.height / 2.0) as f32,
+                ),
+            ));
+        }
+        let [w, d] = level.surface;
+        let (t, h) = (0.01, config.rim_height);
+        for (cx, cy, hx, hy) in [
+            (w / 2.0, -t / 2.0, w / 2.0 + t, t / 2.0),
+            (w / 2.0, d + t / 2.0, w / 2.0 + t, t / 2.0),
+            (-t / 2.0, d / 2.0, t / 2.0, d / 2.0 + t),
+            (w + t / 2.0, d / 2.0, t / 2.0, d / 2.0 + t),
+        ] {
+            let pose = Pose::from_translation(Vector::new(cx as f32, cy as f32, (h / 2.0) as f32));
+            shapes.push((
+                pose,
+                SharedShape::cuboid(hx as f32, hy as f32, (h / 2.0) as f32),
+            ));
+        }
+        let walls = ColliderBuilder::compound(shapes)
+            .friction(config.friction as f32)
+            .restitution(config.wall_restitution as f32)
+            .restitution_combine_rule(CoefficientCombineRule::Min);
+        world.insert_collider(walls, Some(plate));
+
+        let r = config.ball_radius;
+        let ball = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .ccd_enabled(true)
+                .can_sleep(false),
+        );
+        world.insert_collider(
+            ColliderBuilder::ball(r as f32)
+                .density(config.ball_density as f32)
+                .friction(config.friction as f32)
+                .restitution(config.wall_restitution as f32),
+            Some(ball),
+        );
+        let ball_mass = world.bodies[ball].mass() as f64;
+        let perturbation = config.perturbation.unwrap_or(level.perturbation);
+        let mut sim = BoardSim {
+            level: level.clone(),
+            config,
+            perturbation,
+            world,
+            plate,
+            surfaces,
+            ball,
+            ball_mass,
+            servos: [Servo::default(); 2],
+            held_tilt: None,
+            status: RunStatus::Rolling,
+            steps: 0,
+        };
+        sim.reset();
+        Ok(sim)
+    }
+
+    pub fn level(&self) -> &Level {
+        &self.level
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    pub fn perturbation(&self) -> Perturbation {
+        self.perturbation
+    }
+
+    pub fn set_perturbation(&mut self, p: Perturbation) {
+        self.perturbation = p;
+    }
+
+    pub fn physics_dt(&self) -> f64 {
+        1.0 / self.config.physics_hz
+    }
+
+    /// Simulated time since the last reset, seconds.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.physics_dt()
+    }
+
+    pub fn status(&self) -> RunStatus {
+        self.status
+    }
+
+    pub fn ball_mass(&self) -> f64 {
+        self.ball_mass
+    }
+
+    /// Ball at the level's start, at rest; board level; servos at neutral.
+    pub fn reset(&mut self) {
+        self.servos = [Servo::default(); 2];
+        self.steps = 0;
+        let start = self.level.start;
+        self.place_plate();
+        self.place_ball(start, [0.0, 0.0]);
+    }
+
+    /// Puts the ball on the plate at `position` with `velocity` (rolling), board frame.
+    pub fn place_ball(&mut self, position: [f64; 2], velocity: [f64; 2]) {
+        let rot = self.plate_rotation();
+        let r = self.config.ball_radius;
+        let world_pos = self.board_to_world([position[0], position[1], r]);
+        let v = rot * Vector::new(velocity[0] as f32, velocity[1] as f32, 0.0);
+        // Rolling without slipping: ω = n × v / r.
+        let n = rot * Vector::Z;
+        let omega = n.cross(v) / r as f32;
+        let body = &mut self.world.bodies[self.ball];
+        body.set_translation(world_pos, true);
+        body.set_rotation(Rotation::IDENTITY, true);
+        body.set_linvel(v, true);
+        body.set_angvel(omega, true);
+        body.reset_forces(true);
+        self.status = RunStatus::Rolling;
+    }
+
+    /// Holds the tilt at fixed angles (outer, inner), bypassing the servos; `None` releases it.
+    pub fn hold_tilt(&mut self, tilt: Option<[f64; 2]>) {
+        self.held_tilt = tilt;
+        if let Some(t) = tilt {
+            for (s, a) in self.servos.iter_mut().zip(t) {
+                *s = Servo {
+                    angle: a,
+                    rate: 0.0,
+                };
+            }
+            self.place_plate();
+        }
+    }
+
+    /// Tilt (outer, inner) in radians: positive accelerates the ball toward +x / +y.
+    pub fn tilt(&self) -> [f64; 2] {
+        [self.servos[0].angle, self.servos[1].angle]
+    }
+
+    pub fn servos(&self) -> [Servo; 2] {
+        self.servos
+    }
+
+    /// The ball in the board frame.
+    pub fn ball(&self) -> BallTruth {
+        let body = &self.world.bodies[self.ball];
+        let inv = self.plate_rotation().inverse();
+        let p = self.world_to_board(body.translation());
+        let v = inv * body.linvel();
+        BallTruth {
+            position: [p[0], p[1]],
+            height: p[2],
+            velocity: [v.x as f64, v.y as f64],
+        }
+    }
+
+    /// Advances by `seconds` (whole physics steps) with the servo command `u` held.
+    pub fn advance(&mut self, u: [f64; 2], seconds: f64) {
+        let steps = (seconds * self.config.physics_hz).round() as u64;
+        for _ in 0..steps {
+            self.step(u);
+        }
+    }
+
+    /// One physics step with servo command `u` (outer, inner), radians.
+    pub fn step(&mut self, u: [f64; 2]) {
+        if self.status != RunStatus::Rolling {
+            return;
+        }
+        let dt = self.physics_dt();
+        let ball = self.ball();
+        let u = self.perturbed(u, ball.position);
+        if self.held_tilt.is_none() {
+            for (servo, command) in self.servos.iter_mut().zip(u) {
+                servo.step(&self.config.servo, command, dt);
+            }
+        }
+        self.place_plate();
+        self.apply_surface_forces(ball);
+        self.world.step();
+        self.steps += 1;
+        self.update_status();
+    }
+
+    fn perturbed(&self, u: [f64; 2], ball: [f64; 2]) -> [f64; 2] {
+        let bottom_half = ball[1] < self.level.surface[1] / 2.0;
+        match self.perturbation {
+            Perturbation::Offset(offset) if bottom_half => [u[0] + offset, u[1]],
+            Perturbation::Reversal if bottom_half => [-u[0], u[1]],
+            _ => u,
+        }
+    }
+
+    /// Rolling resistance and the pull of the uneven surface, while the ball touches the plate.
+    fn apply_surface_forces(&mut self, ball: BallTruth) {
+        let narrow = &self.world.narrow_phase;
+        let touching = self.surfaces.iter().any(|&s| {
+            narrow
+                .contact_pairs_with(s)
+                .any(|pair| pair.has_any_active_contact())
+        });
+        let rot = self.plate_rotation();
+        let dt = self.physics_dt();
+        let body = &mut self.world.bodies[self.ball];
+        body.reset_forces(false);
+        if !touching {
+            return;
+        }
+        let m = self.ball_mass;
+        let g = slope(&self.level.unevenness, self.level.surface, ball.position);
+        let mut f = [-m * GRAVITY * g[0], -m * GRAVITY * g[1]];
+        let speed = (ball.velocity[0].powi(2) + ball.velocity[1].powi(2)).sqrt();
+        if speed > 0.0 {
+            // Never more than stops the ball within this step (a rolling ball takes 5/7 of a
+            // force at its centre), so it comes to rest instead of jittering.
+            let magnitude =
+                (self.config.rolling_resistance * m * GRAVITY).min(1.4 * m * speed / dt);
+            f[0] -= magnitude * ball.velocity[0] / speed;
+            f[1] -= magnitude * ball.velocity[1] / speed;
+        }
+        body.add_force(rot * Vector::new(f[0] as f32, f[1] as f32, 0.0), true);
+    }
+
+    fn update_status(&mut self) {
+        let ball = self.ball();
+        let [w, d] = self.level.surface;
+        let off_board = ball.position[0] < -0.02
+            || ball.position[0] > w + 0.02
+            || ball.position[1] < -0.02
+            || ball.position[1] > d + 0.02;
+        if ball.height < 0.0 || off_board {
+            self.status = RunStatus::Lost;
+        } else {
+            let goal = &self.level.goal;
+            let (dx, dy) = (
+                ball.position[0] - goal.centre[0],
+                ball.position[1] - goal.centre[1],
+            );
+            if (dx * dx + dy * dy).sqrt() < goal.radius {
+                self.status = RunStatus::GoalReached;
+            }
+        }
+    }
+
+    fn plate_rotation(&self) -> Rotation {
+        // Outer ring about the world y axis, inner ring about its x axis; signs so that positive
+        // tilt lowers the +x / +y side.
+        let [outer, inner] = self.tilt();
+        Rotation::from_rotation_y(outer as f32) * Rotation::from_rotation_x(-inner as f32)
+    }
+
+    fn pivot(&self) -> Vector {
+        Vector::new(
+            (self.level.surface[0] / 2.0) as f32,
+            (self.level.surface[1] / 2.0) as f32,
+            0.0,
+        )
+    }
+
+    fn plate_pose(&self) -> Pose {
+        let rot = self.plate_rotation();
+        Pose::from_parts(-(rot * self.pivot()), rot)
+    }
+
+    fn place_plate(&mut self) {
+        let pose = self.plate_pose();
+        let body = &mut self.world.bodies[self.plate];
+        if self.steps == 0 {
+            body.set_position(pose, true);
+        }
+        body.set_next_kinematic_position(pose);
+    }
+
+    fn board_to_world(&self, p: [f64; 3]) -> Vector {
+        self.plate_pose() * Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)
+    }
+
+    fn world_to_board(&self, p: Vector) -> [f64; 3] {
+        let q = self.plate_pose().inverse() * p;
+        [q.x as f64, q.y as f64, q.z as f64]
+    }
+}

@@ -1,0 +1,136 @@
+//! The simulated board in the loop: Sense reads it (through the simulated sensor), Actuate
+//! drives it with the control signal for one loop period of physics.
+
+use bevy::prelude::*;
+
+use super::board::{BoardSim, RunStatus};
+use super::sensing::SimSensor;
+use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
+use crate::signals::{BallMeasurement, ControlSignal};
+
+/// The simulated board the loop plays on.
+#[derive(Resource)]
+pub struct SimBoard(pub BoardSim);
+
+/// Simulated sensing; without it another Sense backend (vision) writes the measurement.
+#[derive(Resource)]
+pub struct SimSensing(pub SimSensor);
+
+/// The ball fell through a hole: the run is over.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct BallLost {
+    pub tick: u64,
+    pub time_s: f64,
+}
+
+/// The ball reached the goal.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct GoalReached {
+    pub tick: u64,
+    pub time_s: f64,
+}
+
+/// Ask for a new run: ball at the start, board level.
+#[derive(Message, Debug, Clone, Copy, Default, PartialEq)]
+pub struct ResetRun;
+
+/// Adds the simulated board (and simulated sensing when given) to the loop.
+pub struct SimPlugin {
+    board: std::sync::Mutex<Option<BoardSim>>,
+    sensor: Option<SimSensor>,
+}
+
+impl SimPlugin {
+    pub fn new(board: BoardSim, sensor: Option<SimSensor>) -> SimPlugin {
+        SimPlugin {
+            board: std::sync::Mutex::new(Some(board)),
+            sensor,
+        }
+    }
+}
+
+impl Plugin for SimPlugin {
+    fn build(&self, app: &mut App) {
+        let board = self
+            .board
+            .lock()
+            .ok()
+            .and_then(|mut b| b.take())
+            .expect("SimPlugin added once");
+        app.insert_resource(SimBoard(board))
+            .init_resource::<BallMeasurement>()
+            .init_resource::<ControlSignal>()
+            .add_message::<BallLost>()
+            .add_message::<GoalReached>()
+            .add_message::<ResetRun>()
+            .add_systems(
+                FixedUpdate,
+                (reset_runs, sense).chain().in_set(LoopSystems::Sense),
+            )
+            .add_systems(FixedUpdate, actuate.in_set(LoopSystems::Actuate));
+        if let Some(sensor) = &self.sensor {
+            app.insert_resource(SimSensing(sensor.clone()));
+        }
+    }
+}
+
+fn reset_runs(
+    mut resets: MessageReader<ResetRun>,
+    mut board: ResMut<SimBoard>,
+    sensing: Option<ResMut<SimSensing>>,
+) {
+    if resets.read().count() > 0 {
+        board.0.reset();
+        if let Some(mut s) = sensing {
+            s.0.clear();
+        }
+    }
+}
+
+fn sense(
+    board: Res<SimBoard>,
+    sensing: Option<ResMut<SimSensing>>,
+    tick: Res<LoopTick>,
+    mut measurement: ResMut<BallMeasurement>,
+) {
+    let Some(mut sensing) = sensing else { return };
+    let truth = (board.0.status() != RunStatus::Lost).then(|| board.0.ball().position);
+    let position = sensing.0.measure(truth);
+    let latency = sensing.0.config().latency_ticks as u64;
+    *measurement = BallMeasurement {
+        position,
+        tick: tick.0.saturating_sub(latency),
+        confidence: if position.is_some() { 1.0 } else { 0.0 },
+    };
+}
+
+fn actuate(
+    mut board: ResMut<SimBoard>,
+    control: Res<ControlSignal>,
+    config: Res<LoopConfig>,
+    tick: Res<LoopTick>,
+    mut lost: MessageWriter<BallLost>,
+    mut goal: MessageWriter<GoalReached>,
+) {
+    let before = board.0.status();
+    let u = control.u.map(|v| if v.is_finite() { v } else { 0.0 });
+    board.0.advance(u, config.period_s());
+    let (after, time_s) = (board.0.status(), board.0.time());
+    if before == RunStatus::Rolling {
+        match after {
+            RunStatus::Lost => {
+                lost.write(BallLost {
+                    tick: tick.0,
+                    time_s,
+                });
+            }
+            RunStatus::GoalReached => {
+                goal.write(GoalReached {
+                    tick: tick.0,
+                    time_s,
+                });
+            }
+            RunStatus::Rolling => {}
+        }
+    }
+}

@@ -1,0 +1,103 @@
+//! Simulated sensing for runs without vision: the true ball position with Gaussian noise, a
+//! latency of whole ticks and random dropouts, deterministic per seed.
+
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+use crate::rng::SplitMix64;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensingConfig {
+    /// Standard deviation of the position noise per axis, metres.
+    pub noise_sigma: f64,
+    /// Ticks between a position and its measurement.
+    pub latency_ticks: usize,
+    /// Probability that a tick has no measurement.
+    pub dropout: f64,
+    pub seed: u64,
+}
+
+impl Default for SensingConfig {
+    /// What the paper's camera gives: about half a millimetre of noise, one frame late.
+    fn default() -> Self {
+        SensingConfig {
+            noise_sigma: 0.0005,
+            latency_ticks: 1,
+            dropout: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// Turns true positions into measurements.
+#[derive(Debug, Clone)]
+pub struct SimSensor {
+    config: SensingConfig,
+    rng: SplitMix64,
+    pipeline: VecDeque<Option<[f64; 2]>>,
+}
+
+impl SimSensor {
+    pub fn new(config: SensingConfig) -> SimSensor {
+        SimSensor {
+            rng: SplitMix64::new(config.seed),
+            pipeline: VecDeque::new(),
+            config,
+        }
+    }
+
+    pub fn config(&self) -> &SensingConfig {
+        &self.config
+    }
+
+    /// Feeds this tick's truth (`None`: no ball to see) and returns this tick's measurement.
+    pub fn measure(&mut self, truth: Option<[f64; 2]>) -> Option<[f64; 2]> {
+        // Draw every tick's random numbers whatever happens, so runs stay comparable.
+        let (nx, ny, drop) = (self.rng.gauss(), self.rng.gauss(), self.rng.u01());
+        let sigma = self.config.noise_sigma;
+        let seen = truth
+            .filter(|_| drop >= self.config.dropout)
+            .map(|p| [p[0] + sigma * nx, p[1] + sigma * ny]);
+        self.pipeline.push_back(seen);
+        if self.pipeline.len() > self.config.latency_ticks {
+            self.pipeline.pop_front().flatten()
+        } else {
+            None
+        }
+    }
+
+    /// Forgets measurements in flight (after a reset).
+    pub fn clear(&mut self) {
+        self.pipeline.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latency_noise_and_dropouts() {
+        let mut s = SimSensor::new(SensingConfig {
+            noise_sigma: 0.0,
+            latency_ticks: 2,
+            dropout: 0.0,
+            seed: 3,
+        });
+        assert_eq!(s.measure(Some([1.0, 0.0])), None);
+        assert_eq!(s.measure(Some([2.0, 0.0])), None);
+        assert_eq!(s.measure(Some([3.0, 0.0])), Some([1.0, 0.0]));
+        let mut s = SimSensor::new(SensingConfig {
+            noise_sigma: 0.001,
+            latency_ticks: 0,
+            dropout: 0.3,
+            seed: 3,
+        });
+        let got: Vec<_> = (0..10_000).map(|_| s.measure(Some([0.0, 0.0]))).collect();
+        let seen: Vec<[f64; 2]> = got.iter().flatten().copied().collect();
+        let rate = seen.len() as f64 / got.len() as f64;
+        assert!((rate - 0.7).abs() < 0.02, "{rate}");
+        let sd = (seen.iter().map(|p| p[0] * p[0]).sum::<f64>() / seen.len() as f64).sqrt();
+        assert!((sd - 0.001).abs() < 0.00005, "{sd}");
+    }
+}

@@ -1,0 +1,107 @@
+//! The simulated board inside the loop: Sense measures it, Actuate drives it, runs end with a
+//! message, and `labyrinth sim bench` reports its speed.
+
+use bevy::prelude::*;
+use labyrinth::level::{Hole, find_level};
+use labyrinth::signals::{BallMeasurement, ControlSignal};
+use labyrinth::sim::{
+    BallLost, BoardSim, ResetRun, SensingConfig, SimBoard, SimConfig, SimPlugin, SimSensor,
+};
+use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
+
+#[derive(Resource, Default)]
+struct Seen {
+    measurements: Vec<Option<[f64; 2]>>,
+    lost: usize,
+}
+
+fn record(m: Res<BallMeasurement>, mut lost: MessageReader<BallLost>, mut seen: ResMut<Seen>) {
+    seen.measurements.push(m.position);
+    seen.lost += lost.read().count();
+}
+
+fn app_with(level: &labyrinth::level::Level, sensing: SensingConfig) -> App {
+    let board = BoardSim::new(level, SimConfig::default()).unwrap();
+    let mut app = headless_app(LoopConfig::default());
+    app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))))
+        .init_resource::<Seen>()
+        .add_systems(FixedUpdate, record.in_set(LoopSystems::Estimate));
+    app
+}
+
+#[test]
+fn sense_measures_the_ball_and_actuate_tilts_the_board() {
+    let level = find_level("flat-sine").unwrap();
+    let mut app = app_with(
+        &level,
+        SensingConfig {
+            noise_sigma: 0.0,
+            latency_ticks: 0,
+            dropout: 0.0,
+            seed: 1,
+        },
+    );
+    app.world_mut().resource_mut::<ControlSignal>().u = [0.05, 0.0];
+    app.step_ticks(25);
+    let seen = app.world().resource::<Seen>();
+    assert_eq!(seen.measurements.len(), 25);
+    let first = seen.measurements[0].unwrap();
+    assert!((first[0] - level.start[0]).abs() < 1e-4 && (first[1] - level.start[1]).abs() < 1e-4);
+    let last = seen.measurements[24].unwrap();
+    assert!(
+        last[0] > first[0] + 0.01,
+        "the tilt rolled the ball toward +x: {first:?} → {last:?}"
+    );
+    let tilt = app.world().resource::<SimBoard>().0.tilt();
+    assert!((tilt[0] - 0.05).abs() < 0.002, "{tilt:?}");
+}
+
+#[test]
+fn a_fall_ends_the_run_with_a_message_and_a_reset_starts_again() {
+    let mut level = find_level("flat-sine").unwrap();
+    let start = level.start;
+    level.holes.push(Hole {
+        centre: [start[0] + 0.03, start[1]],
+        radius: 0.0075,
+    });
+    let mut app = app_with(&level, SensingConfig::default());
+    app.world_mut().resource_mut::<ControlSignal>().u = [0.06, 0.0];
+    app.step_ticks(100);
+    assert_eq!(app.world().resource::<Seen>().lost, 1);
+    assert!(
+        app.world()
+            .resource::<Seen>()
+            .measurements
+            .last()
+            .unwrap()
+            .is_none(),
+        "a fallen ball is not seen"
+    );
+    app.world_mut().write_message(ResetRun);
+    app.world_mut().resource_mut::<ControlSignal>().u = [0.0, 0.0];
+    app.step_ticks(5);
+    let p = app.world().resource::<SimBoard>().0.ball().position;
+    assert!((p[0] - start[0]).abs() < 1e-3, "{p:?}");
+}
+
+#[test]
+fn sim_bench_prints_its_realtime_factor_last() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(["sim", "bench", "--level", "brio-easy", "--seconds", "2"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let last = text.lines().last().unwrap();
+    let factor: f64 = last
+        .strip_prefix("realtime factor: ")
+        .expect(last)
+        .parse()
+        .unwrap();
+    assert!(factor > 0.0);
+}
