@@ -8,6 +8,7 @@
 //! from the player, z up.
 
 pub mod app;
+pub mod estimation;
 pub mod learning;
 pub mod level;
 pub mod rng;

@@ -3,6 +3,7 @@
 mod levels;
 mod lwpr;
 mod sim;
+mod sysid;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,6 +32,8 @@ pub enum Command {
     Lwpr(lwpr::LwprArgs),
     /// The simulated board.
     Sim(sim::SimArgs),
+    /// Identify the estimator's ball + servo model (from the simulated board or a recording).
+    Sysid(sysid::SysidArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -41,6 +44,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Levels(args)) => levels::run(args, &dir),
         Some(Command::Lwpr(args)) => lwpr::run(args),
         Some(Command::Sim(args)) => sim::run(args),
+        Some(Command::Sysid(args)) => sysid::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

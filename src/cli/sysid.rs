@@ -1,0 +1,225 @@
+//! `labyrinth sysid`: identify the estimator's model from an excitation run of the simulated
+//! board, or from a recording of the real one.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use labyrinth::estimation::excitation::excitation_run;
+use labyrinth::estimation::{
+    AxisLog, AxisModel, EstimatorModel, FilterTuning, SysidLog, identify_axis,
+};
+use labyrinth::level::find_level;
+use labyrinth::sim::{SensingConfig, SimConfig};
+
+#[derive(Args, Debug)]
+pub struct SysidArgs {
+    /// Level to excite the simulated board on (a flat one keeps walls out of the data).
+    #[arg(long, default_value = "flat-sine")]
+    level: String,
+    /// Simulated seconds of excitation.
+    #[arg(long, default_value_t = 120.0)]
+    seconds: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Identify from a recording instead: CSV with columns t,u_outer,u_inner,y_outer,y_inner
+    /// (seconds, radians, metres; an empty y means no measurement that tick).
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// Ticks between a position and its measurement in the data.
+    #[arg(long, default_value_t = 1)]
+    latency: usize,
+    /// Where to write the identified model (the estimator reads it with --model).
+    #[arg(long, value_name = "FILE", default_value = "estimator.ron")]
+    out: PathBuf,
+    /// Overwrite the output file.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
+    if args.out.exists() && !args.force {
+        bail!(
+            "{} exists; pass --force to overwrite it",
+            args.out.display()
+        );
+    }
+    let truth = SimConfig::default();
+    let (log, from_sim) = match &args.csv {
+        Some(path) => (read_csv(path, args.latency)?, false),
+        None => {
+            let level = find_level(&args.level)?;
+            let sensing = SensingConfig {
+                latency_ticks: args.latency,
+                ..SensingConfig::default()
+            };
+            (
+                excitation_run(
+                    &level,
+                    truth.clone(),
+                    sensing,
+                    50.0,
+                    args.seconds,
+                    args.seed,
+                )
+                .context("excitation run")?,
+                true,
+            )
+        }
+    };
+    let tuning = FilterTuning::default();
+    // Start well away from the truth, as with an unknown board.
+    let initial = AxisModel {
+        a: 30.0,
+        bk: 600.0,
+        k2: 0.7,
+        ..AxisModel::default()
+    };
+    let outer = identify_axis(
+        &log.outer,
+        log.period_s,
+        log.latency_ticks,
+        &tuning,
+        &initial,
+    )?;
+    let inner = identify_axis(
+        &log.inner,
+        log.period_s,
+        log.latency_ticks,
+        &tuning,
+        &initial,
+    )?;
+    let servo = truth.servo;
+    println!(
+        "{} ticks at {:.0} Hz, latency {} ticks",
+        log.outer.u.len(),
+        1.0 / log.period_s,
+        log.latency_ticks
+    );
+    println!(
+        "{:<22} {:>10} {:>10} {:>10} {:>8} {:>8}",
+        "parameter", "true", "outer", "inner", "err out", "err in"
+    );
+    let tau = |m: &AxisModel| m.a / m.bk;
+    let rows: [(&str, f64, f64, f64); 5] = [
+        (
+            "servo lag a/bK (s)",
+            servo.a / (servo.b * servo.k),
+            tau(&outer.model),
+            tau(&inner.model),
+        ),
+        ("a (1/s)", servo.a, outer.model.a, inner.model.a),
+        (
+            "bK (1/s²)",
+            servo.b * servo.k,
+            outer.model.bk,
+            inner.model.bk,
+        ),
+        ("K₂", servo.k2, outer.model.k2, inner.model.k2),
+        ("d (1/s)", 0.0, outer.model.d, inner.model.d),
+    ];
+    for (name, t, o, i) in rows {
+        if from_sim && t != 0.0 {
+            println!(
+                "{name:<22} {t:>10.4} {o:>10.4} {i:>10.4} {:>7.1}% {:>7.1}%",
+                100.0 * (o - t) / t,
+                100.0 * (i - t) / t
+            );
+        } else if from_sim {
+            println!(
+                "{name:<22} {t:>10.4} {o:>10.4} {i:>10.4} {:>8} {:>8}",
+                "(abs)", "(abs)"
+            );
+        } else {
+            println!("{name:<22} {:>10} {o:>10.4} {i:>10.4}", "-");
+        }
+    }
+    println!(
+        "{:<22} {:>10.4} {:>10.4} {:>10.4}   (5/7·g, fixed by physics)",
+        "c (m/s² per rad)", outer.model.c, outer.model.c, inner.model.c
+    );
+    println!(
+        "(K₂ and the lag a/bK are well identified; a and bK separately are not: see the README)"
+    );
+    println!(
+        "RMS one-step prediction error: outer {:.3} mm, inner {:.3} mm",
+        outer.rms_prediction_error * 1e3,
+        inner.rms_prediction_error * 1e3
+    );
+    let model = EstimatorModel {
+        outer: outer.model,
+        inner: inner.model,
+        tuning,
+        latency_ticks: log.latency_ticks,
+        ..EstimatorModel::default()
+    };
+    std::fs::write(&args.out, model.to_ron())
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    println!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn read_csv(path: &Path, latency: usize) -> anyhow::Result<SysidLog> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut log = SysidLog {
+        period_s: 0.0,
+        latency_ticks: latency,
+        outer: AxisLog::default(),
+        inner: AxisLog::default(),
+    };
+    let mut times = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if line.trim().is_empty()
+            || line.starts_with('#')
+            || (i == 0 && fields[0].parse::<f64>().is_err())
+        {
+            continue;
+        }
+        if fields.len() != 5 {
+            bail!(
+                "{}:{}: expected 5 columns (t,u_outer,u_inner,y_outer,y_inner), got {}",
+                path.display(),
+                i + 1,
+                fields.len()
+            );
+        }
+        let number = |k: usize| -> anyhow::Result<f64> {
+            fields[k]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .with_context(|| {
+                    format!(
+                        "{}:{}: column {}: {:?} is not a finite number",
+                        path.display(),
+                        i + 1,
+                        k + 1,
+                        fields[k]
+                    )
+                })
+        };
+        let optional = |k: usize| -> anyhow::Result<Option<f64>> {
+            if fields[k].is_empty() {
+                Ok(None)
+            } else {
+                number(k).map(Some)
+            }
+        };
+        times.push(number(0)?);
+        log.outer.u.push(number(1)?);
+        log.inner.u.push(number(2)?);
+        log.outer.y.push(optional(3)?);
+        log.inner.y.push(optional(4)?);
+    }
+    if times.len() < 2 {
+        bail!("{}: no data rows", path.display());
+    }
+    log.period_s = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
+    if log.period_s <= 0.0 {
+        bail!("{}: time must increase", path.display());
+    }
+    Ok(log)
+}

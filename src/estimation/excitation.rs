@@ -1,0 +1,82 @@
+//! Data for identification from the simulated board: a gentle PD hold near the plate's centre
+//! plus a multisine on each axis, recorded through the simulated sensor.
+
+use crate::level::Level;
+use crate::rng::SplitMix64;
+use crate::sim::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
+
+use super::sysid::{AxisLog, SysidLog};
+
+/// PD gains of the hold, rad/m and rad·s/m.
+const HOLD_GAIN: f64 = 1.0;
+const HOLD_DAMPING: f64 = 0.5;
+
+/// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
+const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
+
+/// Runs the simulated board for `seconds` with excitation; the ball is re-placed at the centre
+/// whenever a run ends. Returns the log (what a real recording would hold).
+pub fn excitation_run(
+    level: &Level,
+    sim_config: SimConfig,
+    sensing: SensingConfig,
+    loop_hz: f64,
+    seconds: f64,
+    seed: u64,
+) -> Result<SysidLog, SimError> {
+    let mut sim = BoardSim::new(level, sim_config)?;
+    let mut sensor = SimSensor::new(SensingConfig { seed, ..sensing });
+    let mut rng = SplitMix64::new(seed ^ 0x5EED);
+    let phases: Vec<[f64; 2]> = FREQUENCIES
+        .iter()
+        .map(|_| [rng.u01(), rng.u01()].map(|p| p * std::f64::consts::TAU))
+        .collect();
+    let centre = [level.surface[0] / 2.0, level.surface[1] / 2.0];
+    sim.place_ball(centre, [0.0, 0.0]);
+    let period = 1.0 / loop_hz;
+    let ticks = (seconds * loop_hz).round() as usize;
+    let mut log = SysidLog {
+        period_s: period,
+        latency_ticks: sensing.latency_ticks,
+        outer: AxisLog::default(),
+        inner: AxisLog::default(),
+    };
+    let mut recent: Vec<[f64; 2]> = Vec::new();
+    for k in 0..ticks {
+        let truth = (sim.status() == RunStatus::Rolling).then(|| sim.ball().position);
+        let z = sensor.measure(truth);
+        // PD on the measurements keeps the ball near the centre (velocity over three ticks).
+        if let Some(z) = z {
+            recent.push(z);
+        }
+        let t = k as f64 * period;
+        let mut u = [0.0; 2];
+        for axis in 0..2 {
+            let hold = match (recent.len(), recent.last()) {
+                (n, Some(last)) if n > 3 => {
+                    let v = (last[axis] - recent[n - 4][axis]) / (3.0 * period);
+                    -HOLD_GAIN * (last[axis] - centre[axis]) - HOLD_DAMPING * v
+                }
+                _ => 0.0,
+            };
+            let multisine: f64 = FREQUENCIES
+                .iter()
+                .zip(&phases)
+                .map(|(f, p)| 0.006 * (std::f64::consts::TAU * f * t + p[axis]).sin())
+                .sum();
+            u[axis] = (hold + multisine).clamp(-0.1, 0.1);
+        }
+        log.outer.u.push(u[0]);
+        log.inner.u.push(u[1]);
+        log.outer.y.push(z.map(|p| p[0]));
+        log.inner.y.push(z.map(|p| p[1]));
+        sim.advance(u, period);
+        if sim.status() != RunStatus::Rolling {
+            sim.reset();
+            sim.place_ball(centre, [0.0, 0.0]);
+            sensor.clear();
+            recent.clear();
+        }
+    }
+    Ok(log)
+}

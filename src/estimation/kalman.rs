@@ -1,0 +1,246 @@
+//! A Kalman filter for one axis on the discrete ball + servo model, with the control signal as
+//! input: predict every tick, update when a measurement arrives (possibly late by whole ticks),
+//! Mahalanobis gating of outliers, Joseph-form covariance update kept symmetric.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use super::model::{DiscreteModel, Matrix5, State};
+
+/// Noise and gating settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FilterTuning {
+    /// Standard deviation of the measured position, metres.
+    pub measurement_sigma: f64,
+    /// Unmodelled ball acceleration (white, per tick), m/s².
+    pub ball_accel_sigma: f64,
+    /// Unmodelled servo acceleration, rad/s².
+    pub servo_accel_sigma: f64,
+    /// Random walk of the tilt offset per second, rad/√s.
+    pub offset_walk: f64,
+    /// Innovations beyond this many standard deviations are rejected as outliers.
+    pub gate_sigmas: f64,
+    /// Ticks without an accepted measurement after which the estimate is stale.
+    pub stale_after: u32,
+}
+
+impl Default for FilterTuning {
+    fn default() -> Self {
+        FilterTuning {
+            measurement_sigma: 0.0005,
+            ball_accel_sigma: 0.05,
+            servo_accel_sigma: 2.0,
+            offset_walk: 0.002,
+            gate_sigmas: 4.0,
+            stale_after: 10,
+        }
+    }
+}
+
+/// What became of a measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeasurementOutcome {
+    Accepted,
+    /// Rejected by the gate (an outlier).
+    Gated,
+    /// Older than the filter's memory.
+    TooLate,
+    /// Not finite: ignored.
+    Invalid,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Snapshot {
+    tick: u64,
+    x: State,
+    p: Matrix5,
+    /// The command applied from this tick to the next.
+    u: f64,
+}
+
+/// The filter of one axis.
+#[derive(Debug, Clone)]
+pub struct AxisFilter {
+    model: DiscreteModel,
+    tuning: FilterTuning,
+    q: Matrix5,
+    x: State,
+    p: Matrix5,
+    tick: u64,
+    history: VecDeque<Snapshot>,
+    max_latency: usize,
+    since_accepted: u32,
+    last_innovation: Option<f64>,
+}
+
+impl AxisFilter {
+    /// A filter starting at position `y0` at rest, servo level, offset unknown.
+    pub fn new(
+        model: DiscreteModel,
+        tuning: FilterTuning,
+        y0: f64,
+        max_latency: usize,
+    ) -> AxisFilter {
+        let t = model.period_s;
+        // Process noise: accelerations held over a tick enter position and velocity as T²/2, T.
+        let mut q = Matrix5::zeros();
+        let mut add = |i: usize, j: usize, s: f64| {
+            let g = [t * t / 2.0, t];
+            for (a, ga) in g.iter().enumerate() {
+                for (b, gb) in g.iter().enumerate() {
+                    q[(i + a, j + b)] += ga * gb * s * s;
+                }
+            }
+        };
+        add(0, 0, tuning.ball_accel_sigma);
+        add(2, 2, tuning.servo_accel_sigma);
+        q[(4, 4)] = tuning.offset_walk * tuning.offset_walk * t;
+        let p = Matrix5::from_diagonal(&State::from([
+            tuning.measurement_sigma.powi(2) * 4.0,
+            0.05f64.powi(2),
+            0.02f64.powi(2),
+            0.5f64.powi(2),
+            0.02f64.powi(2),
+        ]));
+        AxisFilter {
+            model,
+            tuning,
+            q,
+            x: State::from([y0, 0.0, 0.0, 0.0, 0.0]),
+            p,
+            tick: 0,
+            history: VecDeque::new(),
+            max_latency,
+            since_accepted: 0,
+            last_innovation: None,
+        }
+    }
+
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    pub fn covariance(&self) -> &Matrix5 {
+        &self.p
+    }
+
+    /// No measurement accepted for `stale_after` ticks.
+    pub fn is_stale(&self) -> bool {
+        self.since_accepted >= self.tuning.stale_after
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Advances one tick with the command `u` that was applied over it.
+    pub fn predict(&mut self, u: f64) {
+        let u = if u.is_finite() { u } else { 0.0 };
+        self.history.push_back(Snapshot {
+            tick: self.tick,
+            x: self.x,
+            p: self.p,
+            u,
+        });
+        while self.history.len() > self.max_latency + 1 {
+            self.history.pop_front();
+        }
+        let (x, p) = self.propagate(&self.x, &self.p, u);
+        self.x = x;
+        self.p = p;
+        self.tick += 1;
+        self.since_accepted = self.since_accepted.saturating_add(1);
+    }
+
+    fn propagate(&self, x: &State, p: &Matrix5, u: f64) -> (State, Matrix5) {
+        let phi = &self.model.phi;
+        (
+            self.model.step(x, u),
+            symmetric(phi * p * phi.transpose() + self.q),
+        )
+    }
+
+    /// A measured position `z` of the ball at tick `tick` (≤ the current tick).
+    pub fn update(&mut self, z: f64, tick: u64) -> MeasurementOutcome {
+        if !z.is_finite() {
+            return MeasurementOutcome::Invalid;
+        }
+        if tick == self.tick {
+            let (x0, p0) = (self.x, self.p);
+            let (x, p, outcome) = self.correct(&x0, &p0, z);
+            self.x = x;
+            self.p = p;
+            if outcome == MeasurementOutcome::Accepted {
+                self.since_accepted = 0;
+            }
+            return outcome;
+        }
+        // A late measurement: correct the state it belongs to, then replay the commands since.
+        let Some(at) = self.history.iter().position(|s| s.tick == tick) else {
+            return MeasurementOutcome::TooLate;
+        };
+        let s = self.history[at];
+        let (mut x, mut p, outcome) = self.correct(&s.x, &s.p, z);
+        if outcome != MeasurementOutcome::Accepted {
+            return outcome;
+        }
+        for k in at..self.history.len() {
+            let u = self.history[k].u;
+            self.history[k].x = x;
+            self.history[k].p = p;
+            (x, p) = self.propagate(&x, &p, u);
+        }
+        self.x = x;
+        self.p = p;
+        self.since_accepted = 0;
+        outcome
+    }
+
+    /// The innovation (measured minus predicted position) of the last update that got that far.
+    pub fn last_innovation(&self) -> Option<f64> {
+        self.last_innovation
+    }
+
+    fn correct(&mut self, x: &State, p: &Matrix5, z: f64) -> (State, Matrix5, MeasurementOutcome) {
+        let r = self.tuning.measurement_sigma.powi(2);
+        let innovation = z - x[0];
+        self.last_innovation = Some(innovation);
+        let s = p[(0, 0)] + r;
+        if innovation * innovation > self.tuning.gate_sigmas.powi(2) * s {
+            return (*x, *p, MeasurementOutcome::Gated);
+        }
+        let k: State = p.column(0) / s;
+        let mut i_kh = Matrix5::identity();
+        for row in 0..5 {
+            i_kh[(row, 0)] -= k[row];
+        }
+        let p = i_kh * p * i_kh.transpose() + k * k.transpose() * r;
+        (
+            x + k * innovation,
+            symmetric(p),
+            MeasurementOutcome::Accepted,
+        )
+    }
+
+    /// Normalised estimation error squared of `truth` against the estimate of the states given.
+    pub fn nees(&self, truth: &[f64], states: &[usize]) -> f64 {
+        let n = states.len();
+        let mut e = nalgebra::DVector::zeros(n);
+        let mut p = nalgebra::DMatrix::zeros(n, n);
+        for (i, &a) in states.iter().enumerate() {
+            e[i] = truth[i] - self.x[a];
+            for (j, &b) in states.iter().enumerate() {
+                p[(i, j)] = self.p[(a, b)];
+            }
+        }
+        match p.try_inverse() {
+            Some(inv) => (e.transpose() * inv * &e)[(0, 0)],
+            None => f64::INFINITY,
+        }
+    }
+}
+
+fn symmetric(p: Matrix5) -> Matrix5 {
+    (p + p.transpose()) * 0.5
+}

@@ -1,0 +1,16 @@
+//! Estimation: the paper's Kalman filter on a linear ball + servo model per axis, and the
+//! system identification that gives it its parameters. `model`, `kalman`, `sysid` and
+//! `optimize` are plain Rust; `excitation` collects identification data from the simulated
+//! board; `plugin` is the Estimate stage.
+
+pub mod excitation;
+pub mod kalman;
+pub mod model;
+pub mod optimize;
+pub mod plugin;
+pub mod sysid;
+
+pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};
+pub use model::{AxisModel, DiscreteModel, Discretisation, ROLLING_GAIN, State};
+pub use plugin::{EstimatePlugin, EstimatorModel};
+pub use sysid::{AxisLog, Identified, SysidError, SysidLog, identify_axis, prediction_cost};

@@ -1,0 +1,164 @@
+//! The Estimate stage: one filter per axis turns measurements and the applied control into the
+//! ball state that Plan and Control read.
+
+use std::path::Path;
+
+use bevy::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::kalman::{AxisFilter, FilterTuning};
+use super::model::{AxisModel, Discretisation};
+use crate::schedule::{LoopConfig, LoopSystems};
+use crate::signals::{BallMeasurement, BallState, ControlSignal};
+
+/// The estimator's model of both axes, as `labyrinth sysid` writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EstimatorModel {
+    pub format: String,
+    pub version: u32,
+    /// Outer axis (moves the ball along x), inner axis (along y).
+    pub outer: AxisModel,
+    pub inner: AxisModel,
+    pub tuning: FilterTuning,
+    /// Ticks between a position and its measurement.
+    pub latency_ticks: usize,
+}
+
+const FORMAT: &str = "labyrinth-estimator";
+
+impl Default for EstimatorModel {
+    fn default() -> Self {
+        EstimatorModel {
+            format: FORMAT.into(),
+            version: 1,
+            outer: AxisModel::default(),
+            inner: AxisModel::default(),
+            tuning: FilterTuning::default(),
+            latency_ticks: 1,
+        }
+    }
+}
+
+impl EstimatorModel {
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
+            .expect("plain data serialises")
+    }
+
+    pub fn load(path: &Path) -> anyhow::Result<EstimatorModel> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let model: EstimatorModel = ron::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}:{}: {}",
+                path.display(),
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
+        if model.format != FORMAT || model.version != 1 {
+            anyhow::bail!(
+                "{}: not an estimator model of version 1 (format {:?}, version {})",
+                path.display(),
+                model.format,
+                model.version
+            );
+        }
+        for (name, axis) in [("outer", &model.outer), ("inner", &model.inner)] {
+            if !axis.is_valid() {
+                anyhow::bail!(
+                    "{}: the {name} axis model is not usable: {axis:?}",
+                    path.display()
+                );
+            }
+        }
+        Ok(model)
+    }
+}
+
+/// The two filters of the Estimate stage.
+#[derive(Resource)]
+pub struct Estimator {
+    pub axes: Option<[AxisFilter; 2]>,
+    model: EstimatorModel,
+}
+
+impl Estimator {
+    pub fn new(model: EstimatorModel) -> Estimator {
+        Estimator { axes: None, model }
+    }
+
+    /// Forgets the state (for a new run); the next measurement starts the filters again.
+    pub fn reset(&mut self) {
+        self.axes = None;
+    }
+}
+
+/// Adds the Estimate stage.
+pub struct EstimatePlugin {
+    pub model: EstimatorModel,
+}
+
+impl Plugin for EstimatePlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(Estimator::new(self.model.clone()))
+            .init_resource::<BallMeasurement>()
+            .init_resource::<ControlSignal>()
+            .init_resource::<BallState>()
+            .add_systems(FixedUpdate, estimate.in_set(LoopSystems::Estimate));
+    }
+}
+
+fn estimate(
+    mut estimator: ResMut<Estimator>,
+    measurement: Res<BallMeasurement>,
+    control: Res<ControlSignal>,
+    config: Res<LoopConfig>,
+    mut state: ResMut<BallState>,
+) {
+    let estimator = &mut *estimator;
+    let model = &estimator.model;
+    match &mut estimator.axes {
+        None => {
+            // Start where the ball is first seen.
+            let Some(p) = measurement
+                .position
+                .filter(|p| p.iter().all(|v| v.is_finite()))
+            else {
+                state.stale = true;
+                return;
+            };
+            let period = config.period_s();
+            let make = |axis: &AxisModel, y0: f64| {
+                AxisFilter::new(
+                    axis.discretise(period, Discretisation::ZeroOrderHold),
+                    model.tuning,
+                    y0,
+                    model.latency_ticks.max(4),
+                )
+            };
+            estimator.axes = Some([make(&model.outer, p[0]), make(&model.inner, p[1])]);
+        }
+        Some(axes) => {
+            for (i, f) in axes.iter_mut().enumerate() {
+                f.predict(control.u[i]);
+                if let Some(p) = measurement.position {
+                    // The measurement belongs to tick `measurement.tick`; the filter counts from its start.
+                    let lag = model.latency_ticks as u64;
+                    f.update(p[i], f.tick().saturating_sub(lag));
+                }
+            }
+        }
+    }
+    if let Some(axes) = &estimator.axes {
+        let (a, b) = (axes[0].state(), axes[1].state());
+        *state = BallState {
+            position: [a[0], b[0]],
+            velocity: [a[1], b[1]],
+            tilt: [a[2], b[2]],
+            tilt_offset: [a[4], b[4]],
+            stale: axes[0].is_stale(),
+        };
+    }
+}

@@ -1,0 +1,146 @@
+//! System identification by prediction error: the parameters of the axis model that make the
+//! Kalman filter's one-step predictions of the measured ball position best, found by
+//! Nelder–Mead. The ball's gain c is the physics of a rolling solid ball (5/7·g), which makes
+//! the servo's static gain K₂ identifiable; b and K appear only as their product bK.
+//!
+//! From positions sampled at 50 Hz, K₂ and the servo's lag τ = a/(bK) are well determined; a
+//! and bK separately are not (their errors run to 10–40 % on simulated data, along a valley of
+//! nearly constant τ), which the command line reports.
+
+use serde::{Deserialize, Serialize};
+
+use super::kalman::{AxisFilter, FilterTuning};
+use super::model::{AxisModel, Discretisation, ROLLING_GAIN};
+use super::optimize::nelder_mead;
+
+/// One axis of a recorded run, tick by tick.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct AxisLog {
+    /// Command applied from each tick to the next, radians.
+    pub u: Vec<f64>,
+    /// Ball position measured at each tick (of the state `latency` ticks earlier), metres.
+    pub y: Vec<Option<f64>>,
+}
+
+/// A recorded run for identification.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SysidLog {
+    pub period_s: f64,
+    pub latency_ticks: usize,
+    pub outer: AxisLog,
+    pub inner: AxisLog,
+}
+
+/// The result for one axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Identified {
+    pub model: AxisModel,
+    /// RMS one-step prediction error of the position, metres.
+    pub rms_prediction_error: f64,
+    pub evaluations: usize,
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SysidError {
+    #[error("the log has {0} ticks; identification needs at least 500 (10 s at 50 Hz)")]
+    TooShort(usize),
+    #[error("u has {u} ticks but y has {y}")]
+    Mismatch { u: usize, y: usize },
+    #[error("fewer than half the ticks have a measurement")]
+    TooFewMeasurements,
+}
+
+/// Ticks at the start that the cost ignores while the filter settles.
+const SETTLE: usize = 50;
+
+/// Mean squared one-step prediction error of `model` on `log`.
+pub fn prediction_cost(
+    model: &AxisModel,
+    log: &AxisLog,
+    period_s: f64,
+    latency: usize,
+    tuning: &FilterTuning,
+) -> f64 {
+    if !model.is_valid() {
+        return f64::INFINITY;
+    }
+    let discrete = model.discretise(period_s, Discretisation::ZeroOrderHold);
+    let tuning = FilterTuning {
+        gate_sigmas: 1e6,
+        ..*tuning
+    };
+    let y0 = log.y.iter().flatten().next().copied().unwrap_or(0.0);
+    let mut filter = AxisFilter::new(discrete, tuning, y0, latency);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (k, (&u, z)) in log.u.iter().zip(&log.y).enumerate() {
+        if let Some(z) = z
+            && k >= latency
+        {
+            filter.update(*z, (k - latency) as u64);
+            if k >= SETTLE
+                && let Some(e) = filter.last_innovation()
+            {
+                sum += e * e;
+                n += 1;
+            }
+        }
+        filter.predict(u);
+    }
+    if n == 0 {
+        f64::INFINITY
+    } else {
+        sum / n as f64
+    }
+}
+
+/// Identifies a, bK, K₂ and d of one axis, starting from `initial`.
+pub fn identify_axis(
+    log: &AxisLog,
+    period_s: f64,
+    latency: usize,
+    tuning: &FilterTuning,
+    initial: &AxisModel,
+) -> Result<Identified, SysidError> {
+    if log.u.len() != log.y.len() {
+        return Err(SysidError::Mismatch {
+            u: log.u.len(),
+            y: log.y.len(),
+        });
+    }
+    if log.u.len() < 500 {
+        return Err(SysidError::TooShort(log.u.len()));
+    }
+    if log.y.iter().flatten().count() * 2 < log.y.len() {
+        return Err(SysidError::TooFewMeasurements);
+    }
+    let to_model = |p: &[f64]| AxisModel {
+        a: p[0].exp(),
+        bk: p[1].exp(),
+        k2: p[2].exp(),
+        c: ROLLING_GAIN,
+        d: p[3],
+        h: initial.h,
+    };
+    // A filter that trusts its model: parameter errors then show as prediction errors instead
+    // of being absorbed by the process noise.
+    let tuning = FilterTuning {
+        ball_accel_sigma: 0.003,
+        servo_accel_sigma: 0.05,
+        ..*tuning
+    };
+    let mut evaluations = 0;
+    let mut cost = |p: &[f64]| {
+        evaluations += 1;
+        prediction_cost(&to_model(p), log, period_s, latency, &tuning)
+    };
+    let start = [initial.a.ln(), initial.bk.ln(), initial.k2.ln(), initial.d];
+    let (mut best, _) = nelder_mead(&mut cost, &start, &[0.4, 0.4, 0.3, 0.2], 400);
+    // A restart from the optimum escapes a collapsed simplex.
+    let (again, value) = nelder_mead(&mut cost, &best, &[0.1, 0.1, 0.05, 0.05], 300);
+    best = again;
+    Ok(Identified {
+        model: to_model(&best),
+        rms_prediction_error: value.sqrt(),
+        evaluations,
+    })
+}
