@@ -10,7 +10,7 @@ use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
 use labyrinth::{LoopConfig, StepTicks, headless_app};
 
 #[test]
-fn identification_recovers_the_servo_gain_and_lag() {
+fn identification_recovers_the_servo_parameters_within_ten_percent() {
     let level = find_level("flat-sine").unwrap();
     let truth = SimConfig::default();
     let log = excitation_run(

@@ -19,7 +19,7 @@ pub struct SysidArgs {
     #[arg(long, default_value = "flat-sine")]
     level: String,
     /// Simulated seconds of excitation.
-    #[arg(long, default_value_t = 120.0)]
+    #[arg(long, default_value_t = 180.0)]
     seconds: f64,
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -140,7 +140,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         "c (m/s² per rad)", outer.model.c, outer.model.c, inner.model.c
     );
     println!(
-        "(K₂ and the lag a/bK are well identified; a and bK separately are not: see the README)"
+        "(d is viscous damping; the simulated board has none, only Coulomb rolling resistance, which d absorbs)"
     );
     println!(
         "RMS one-step prediction error: outer {:.3} mm, inner {:.3} mm",

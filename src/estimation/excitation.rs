@@ -62,7 +62,7 @@ pub fn excitation_run(
             let multisine: f64 = FREQUENCIES
                 .iter()
                 .zip(&phases)
-                .map(|(f, p)| 0.006 * (std::f64::consts::TAU * f * t + p[axis]).sin())
+                .map(|(f, p)| amplitude(*f) * (std::f64::consts::TAU * f * t + p[axis]).sin())
                 .sum();
             u[axis] = (hold + multisine).clamp(-0.1, 0.1);
         }
@@ -79,4 +79,11 @@ pub fn excitation_run(
         }
     }
     Ok(log)
+}
+
+/// Amplitude (rad) of one multisine component: more near the servo's corner, where its
+/// dynamics show, while the summed tilt rate stays well under the servo's limit.
+fn amplitude(f: f64) -> f64 {
+    // Summed over 2.1–8 Hz the worst-case rate is about 2.5 rad/s, under the 3 rad/s limit.
+    if f < 2.0 { 0.006 } else { 0.021 }
 }

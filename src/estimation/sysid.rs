@@ -3,9 +3,9 @@
 //! Nelder–Mead. The ball's gain c is the physics of a rolling solid ball (5/7·g), which makes
 //! the servo's static gain K₂ identifiable; b and K appear only as their product bK.
 //!
-//! From positions sampled at 50 Hz, K₂ and the servo's lag τ = a/(bK) are well determined; a
-//! and bK separately are not (their errors run to 10–40 % on simulated data, along a valley of
-//! nearly constant τ), which the command line reports.
+//! The servo's lag a/(bK) and K₂ show at any excitation; a and bK separately only with enough
+//! excitation near the servo's corner frequency (see `excitation`), where the ball's position,
+//! sampled at 50 Hz, still moves measurably.
 
 use serde::{Deserialize, Serialize};
 
