@@ -8,6 +8,7 @@
 //! from the player, z up.
 
 pub mod app;
+pub mod camera;
 pub mod estimation;
 pub mod learning;
 pub mod level;
@@ -16,6 +17,7 @@ pub mod schedule;
 pub mod signals;
 pub mod sim;
 pub mod table;
+pub mod vision;
 
 pub use app::{StepTicks, headless_app};
 pub use schedule::{LoopConfig, LoopPlugin, LoopSystems, LoopTick};

@@ -4,6 +4,7 @@ mod levels;
 mod lwpr;
 mod sim;
 mod sysid;
+mod vision;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -34,6 +35,8 @@ pub enum Command {
     Sim(sim::SimArgs),
     /// Identify the estimator's ball + servo model (from the simulated board or a recording).
     Sysid(sysid::SysidArgs),
+    /// Synthetic camera frames and the vision pipeline.
+    Vision(vision::VisionArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -45,6 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Lwpr(args)) => lwpr::run(args),
         Some(Command::Sim(args)) => sim::run(args),
         Some(Command::Sysid(args)) => sysid::run(args),
+        Some(Command::Vision(args)) => vision::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

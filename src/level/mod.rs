@@ -5,7 +5,7 @@ pub mod geometry;
 mod load;
 mod locate;
 mod plugin;
-mod validate;
+pub mod validate;
 
 pub use format::{Bump, Goal, Hole, Level, Perturbation, Unevenness, Vec2, Wall};
 pub use load::{LevelError, Location, Problem, level_files, load_level, parse_level};

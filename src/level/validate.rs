@@ -4,6 +4,9 @@ use super::format::{Level, Perturbation, Vec2};
 use super::geometry::{distance, point_segment_distance, segment_segment_distance, sub};
 use super::load::Problem;
 
+/// Width of the board's frame around the playing surface, metres.
+pub const FRAME_WIDTH: f64 = 0.02;
+
 /// Tolerance for "on the edge" comparisons, metres.
 const EPS: f64 = 1e-9;
 
@@ -173,8 +176,23 @@ pub fn validate(level: &Level) -> Vec<Problem> {
             ),
         );
     }
+    // Markers sit on the plate or on the frame around it (up to FRAME_WIDTH outside the surface),
+    // where the ball cannot cover them.
     for (i, m) in level.markers.iter().enumerate() {
-        markers_ok &= check_point(format!("marker {i}"), *m, &mut report);
+        let item = format!("marker {i}");
+        if !finite(m) {
+            report(item, "every number must be finite (no NaN or inf)".into());
+            markers_ok = false;
+        } else if !inside(*m, -FRAME_WIDTH) {
+            report(
+                item,
+                format!(
+                    "({}, {}) lies more than {FRAME_WIDTH} m outside the surface",
+                    m[0], m[1]
+                ),
+            );
+            markers_ok = false;
+        }
     }
     if markers_ok {
         let m = &level.markers;

@@ -1,0 +1,52 @@
+//! Camera frames: what Sense takes from a camera, and the sources that make them — a synthetic
+//! camera that renders the simulated board, and a folder of image files.
+
+pub mod folder;
+pub mod pinhole;
+pub mod synthetic;
+
+pub use folder::ImageFolder;
+pub use pinhole::{CameraPose, Intrinsics};
+pub use synthetic::{BoardView, SyntheticCamera, SyntheticConfig};
+
+/// An RGB8 frame, row-major, with the time it was taken.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<u8>,
+    pub time_s: f64,
+}
+
+impl Frame {
+    pub fn new(width: u32, height: u32, time_s: f64) -> Frame {
+        Frame {
+            width,
+            height,
+            rgb: vec![0; (width * height * 3) as usize],
+            time_s,
+        }
+    }
+
+    #[inline]
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = ((y * self.width + x) * 3) as usize;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), image::ImageError> {
+        image::save_buffer(
+            path,
+            &self.rgb,
+            self.width,
+            self.height,
+            image::ColorType::Rgb8,
+        )
+    }
+}
+
+/// Anything that yields frames.
+pub trait FrameSource {
+    /// The next frame, or `None` when there is none (end of a recording, camera lost).
+    fn next_frame(&mut self) -> Option<Frame>;
+}

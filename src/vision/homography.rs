@@ -1,0 +1,123 @@
+//! Plane-to-image homographies by the normalised direct linear transform (Hartley), and the
+//! camera centre they imply for known intrinsics.
+
+use nalgebra::{Matrix3, SMatrix, SymmetricEigen, Vector3};
+
+/// A homography mapping board points (metres) to image pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Homography(pub Matrix3<f64>);
+
+impl Homography {
+    /// From four or more correspondences (board, image); `None` when they are degenerate.
+    pub fn from_points(board: &[[f64; 2]], image: &[[f64; 2]]) -> Option<Homography> {
+        let n = board.len();
+        if n < 4 || image.len() != n {
+            return None;
+        }
+        let (tb, ti) = (normaliser(board), normaliser(image));
+        let mut ata = SMatrix::<f64, 9, 9>::zeros();
+        for (b, i) in board.iter().zip(image) {
+            let p = tb * Vector3::new(b[0], b[1], 1.0);
+            let q = ti * Vector3::new(i[0], i[1], 1.0);
+            let (x, y, u, v) = (p.x, p.y, q.x, q.y);
+            let rows = [
+                [-x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u],
+                [0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v],
+            ];
+            for r in rows {
+                let r = SMatrix::<f64, 9, 1>::from(r);
+                ata += r * r.transpose();
+            }
+        }
+        let eig = SymmetricEigen::new(ata);
+        let (k, _) = eig
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))?;
+        let h = eig.eigenvectors.column(k);
+        let hn = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]);
+        let full = ti.try_inverse()? * hn * tb;
+        let scale = full[(2, 2)];
+        if !scale.is_finite() || scale.abs() < 1e-15 {
+            return None;
+        }
+        let m = full / scale;
+        m.iter().all(|v| v.is_finite()).then_some(Homography(m))
+    }
+
+    #[inline]
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        let v = self.0 * Vector3::new(p[0], p[1], 1.0);
+        [v.x / v.z, v.y / v.z]
+    }
+
+    pub fn inverse(&self) -> Option<Homography> {
+        self.0.try_inverse().map(Homography)
+    }
+
+    /// The camera's centre in the board frame (metres, z toward the camera), from intrinsics K.
+    pub fn camera_centre(&self, k: &Matrix3<f64>) -> Option<Vector3<f64>> {
+        let m = k.try_inverse()? * self.0;
+        let (c1, c2, c3) = (
+            m.column(0).into_owned(),
+            m.column(1).into_owned(),
+            m.column(2).into_owned(),
+        );
+        let mut lambda = 2.0 / (c1.norm() + c2.norm());
+        // The board lies in front of the camera.
+        if c3.z * lambda < 0.0 {
+            lambda = -lambda;
+        }
+        let (r1, r2, t) = (c1 * lambda, c2 * lambda, c3 * lambda);
+        let r3 = r1.cross(&r2);
+        let r = Matrix3::from_columns(&[r1, r2, r3]);
+        Some(-(r.transpose() * t))
+    }
+}
+
+/// Similarity moving the points' centroid to the origin and their mean distance to √2.
+fn normaliser(points: &[[f64; 2]]) -> Matrix3<f64> {
+    let n = points.len() as f64;
+    let (mx, my) = (
+        points.iter().map(|p| p[0]).sum::<f64>() / n,
+        points.iter().map(|p| p[1]).sum::<f64>() / n,
+    );
+    let mean_d = points
+        .iter()
+        .map(|p| ((p[0] - mx).powi(2) + (p[1] - my).powi(2)).sqrt())
+        .sum::<f64>()
+        / n;
+    let s = if mean_d > 0.0 {
+        std::f64::consts::SQRT_2 / mean_d
+    } else {
+        1.0
+    };
+    Matrix3::new(s, 0.0, -s * mx, 0.0, s, -s * my, 0.0, 0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recovers_a_known_homography() {
+        let truth = Homography(Matrix3::new(
+            900.0, 30.0, 100.0, -20.0, -880.0, 400.0, 0.1, 0.3, 1.0,
+        ));
+        let board = [
+            [0.0, 0.0],
+            [0.27, 0.0],
+            [0.27, 0.22],
+            [0.0, 0.22],
+            [0.1, 0.1],
+        ];
+        let image: Vec<[f64; 2]> = board.iter().map(|p| truth.apply(*p)).collect();
+        let h = Homography::from_points(&board, &image).unwrap();
+        for p in [[0.05, 0.2], [0.2, 0.03]] {
+            let (a, b) = (h.apply(p), truth.apply(p));
+            assert!((a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6);
+        }
+        assert!(Homography::from_points(&board[..3], &image[..3]).is_none());
+    }
+}

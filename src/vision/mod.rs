@@ -1,0 +1,13 @@
+//! Vision: from a camera frame to the ball's position on the board, as in the paper. All plain
+//! Rust: `markers`, `homography`, `background` and `pipeline`.
+
+pub mod background;
+pub mod homography;
+pub mod markers;
+pub mod pipeline;
+pub mod plugin;
+
+pub use homography::Homography;
+pub use markers::MarkerState;
+pub use pipeline::{Detection, Vision, VisionConfig};
+pub use plugin::{LatestFrame, MarkerStatus, VisionPlugin};

@@ -1,0 +1,78 @@
+//! `labyrinth vision render` then `labyrinth vision run`, as a user runs them.
+
+use std::process::Command;
+
+#[test]
+fn render_then_run_scores_the_detections() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_labyrinth");
+    let out = Command::new(bin)
+        .args([
+            "vision",
+            "render",
+            "--level",
+            "brio-medium",
+            "--frames",
+            "40",
+            "--seed",
+            "2",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("frame_00039.png").exists() && dir.path().join("truth.csv").exists());
+    let out = Command::new(bin)
+        .args(["vision", "run", "--frames"])
+        .arg(dir.path())
+        .arg("--truth")
+        .arg(dir.path().join("truth.csv"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("frame,x_m,y_m,confidence,markers_seen,homography_age\n"));
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.chars().next().is_some_and(|c| c.is_ascii_digit()))
+            .count(),
+        40
+    );
+    let value = |key: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("no {key} in {text}"));
+        line[key.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(value("# detection rate: ") >= 99.0, "{text}");
+    assert!(value("# RMS error: ") < 0.5, "{text}");
+    assert_eq!(value("# false detections: "), 0.0);
+    assert!(value("# pipeline: ") > 0.0);
+}
+
+#[test]
+fn run_without_frames_or_level_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(["vision", "run", "--frames"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--level"));
+}

@@ -1,0 +1,243 @@
+//! The vision pipeline on synthetic frames of a simulated run: accuracy, detection, no ghost
+//! detections after a fall, a hidden marker, a ball that stands still.
+
+use labyrinth::camera::{BoardView, Frame, SyntheticCamera, SyntheticConfig};
+use labyrinth::level::{Level, find_level};
+use labyrinth::rng::SplitMix64;
+use labyrinth::sim::{BoardSim, RunStatus, SimConfig};
+use labyrinth::vision::{MarkerState, Vision, VisionConfig};
+
+struct Scored {
+    visible: usize,
+    detected: usize,
+    false_detections: usize,
+    rms_mm: f64,
+}
+
+/// Runs `frames` frames of the sim with random tilt through camera and pipeline; `edit` may
+/// change a frame before the pipeline sees it.
+fn run(
+    level: &Level,
+    frames: usize,
+    seed: u64,
+    fall_at: Option<usize>,
+    mut edit: impl FnMut(usize, &mut Frame),
+    mut check: impl FnMut(usize, &labyrinth::vision::Detection),
+) -> Scored {
+    let mut camera = SyntheticCamera::new(
+        level,
+        SyntheticConfig {
+            seed,
+            ..SyntheticConfig::default()
+        },
+    );
+    let mut vision = Vision::new(VisionConfig::default(), level.surface, &level.markers);
+    let mut sim = BoardSim::new(level, SimConfig::default()).unwrap();
+    let mut rng = SplitMix64::new(seed);
+    let mut u = [0.0f64; 2];
+    let mut s = Scored {
+        visible: 0,
+        detected: 0,
+        false_detections: 0,
+        rms_mm: 0.0,
+    };
+    let mut se = 0.0;
+    for k in 0..frames {
+        let placed = k >= 5;
+        let visible = placed && sim.status() != RunStatus::Lost;
+        let b = sim.ball();
+        let mut frame = camera.render(&BoardView {
+            tilt: sim.tilt(),
+            ball: visible.then_some([b.position[0], b.position[1], b.height]),
+            ball_radius: 0.006,
+            time_s: k as f64 * 0.02,
+        });
+        edit(k, &mut frame);
+        let d = vision.process(&frame);
+        check(k, &d);
+
+        if visible {
+            s.visible += 1;
+            if let Some(p) = d.position {
+                s.detected += 1;
+                se += (p[0] - b.position[0]).powi(2) + (p[1] - b.position[1]).powi(2);
+            }
+        } else if k > 0 && d.position.is_some() {
+            s.false_detections += 1;
+        }
+        if Some(k) == fall_at {
+            // Roll the ball into the nearest hole; it stays gone for a while.
+            let hole = &level.holes[0];
+            sim.reset();
+            sim.place_ball([hole.centre[0] - 0.015, hole.centre[1]], [0.15, 0.0]);
+            u = [0.0, 0.0];
+        }
+        let in_fall = fall_at.is_some_and(|f| k >= f && k < f + 40);
+        if in_fall {
+            sim.advance([0.0, 0.0], 0.02);
+        } else if placed {
+            for v in &mut u {
+                *v = (0.97 * *v + 0.012 * rng.gauss()).clamp(-0.09, 0.09);
+            }
+            sim.advance(u, 0.02);
+            if sim.status() != RunStatus::Rolling && rng.u01() < 0.05 {
+                sim.reset();
+            }
+        }
+    }
+    s.rms_mm = 1e3 * (se / s.detected.max(1) as f64).sqrt();
+    s
+}
+
+#[test]
+fn finds_the_ball_to_half_a_millimetre_and_nothing_after_a_fall() {
+    let level = find_level("brio-medium").unwrap();
+    let s = run(&level, 240, 3, None, |_, _| {}, |_, _| {});
+    let s2 = run(&level, 240, 4, Some(120), |_, _| {}, |_, _| {});
+    for s in [&s, &s2] {
+        eprintln!(
+            "visible {} detected {} false {} RMS {:.3} mm",
+            s.visible, s.detected, s.false_detections, s.rms_mm
+        );
+        assert!(s.rms_mm < 0.5, "RMS {}", s.rms_mm);
+        assert!(
+            s.detected * 100 >= s.visible * 99,
+            "{} of {}",
+            s.detected,
+            s.visible
+        );
+        assert_eq!(s.false_detections, 0);
+    }
+    assert!(
+        s2.visible < 240 - 5 - 20,
+        "the second run must include frames after a fall ({})",
+        s2.visible
+    );
+}
+
+#[test]
+fn a_hidden_marker_does_not_stop_the_positions() {
+    let level = find_level("brio-easy").unwrap();
+    let mut hidden_seen = 0;
+    let s = run(
+        &level,
+        120,
+        5,
+        None,
+        |k, frame| {
+            // A hand over the red marker (lower left) for 20 frames.
+            if (60..80).contains(&k) {
+                let (mut sx, mut sy, mut n) = (0u32, 0u32, 0u32);
+                for y in 0..frame.height {
+                    for x in 0..frame.width {
+                        if labyrinth::vision::markers::classify(frame.pixel(x, y)) == Some(0) {
+                            (sx, sy, n) = (sx + x, sy + y, n + 1);
+                        }
+                    }
+                }
+                let (cx, cy) = (sx / n.max(1), sy / n.max(1));
+                for y in cy.saturating_sub(30)..(cy + 30).min(frame.height) {
+                    for x in cx.saturating_sub(30)..(cx + 30).min(frame.width) {
+                        let i = ((y * frame.width + x) * 3) as usize;
+                        frame.rgb[i..i + 3].copy_from_slice(&[200, 170, 150]);
+                    }
+                }
+            }
+        },
+        |k, d| {
+            if (61..80).contains(&k) {
+                assert_eq!(d.markers[0], MarkerState::Missing, "frame {k}");
+                assert!(d.homography_age > 0);
+                hidden_seen += d.position.is_some() as usize;
+            }
+            if k > 85 {
+                assert_eq!(
+                    d.markers,
+                    [MarkerState::Seen; 4],
+                    "frame {k}: the marker is found again"
+                );
+            }
+        },
+    );
+    assert!(
+        hidden_seen >= 18,
+        "positions while the marker was hidden: {hidden_seen}"
+    );
+    assert!(s.rms_mm < 0.6, "{}", s.rms_mm);
+}
+
+#[test]
+fn a_ball_standing_still_is_not_swallowed_by_the_background() {
+    let level = find_level("flat-sine").unwrap();
+    let mut camera = SyntheticCamera::new(&level, SyntheticConfig::default());
+    let mut vision = Vision::new(VisionConfig::default(), level.surface, &level.markers);
+    for k in 0..600 {
+        // The ball rolls in over 40 frames, then stands still for the rest.
+        let x = 0.05 + 0.002 * (k.min(40) as f64);
+        let ball = (k >= 5).then_some([x, 0.1, 0.006]);
+        let d = vision.process(&camera.render(&BoardView {
+            tilt: [0.0, 0.0],
+            ball,
+            ball_radius: 0.006,
+            time_s: 0.0,
+        }));
+        if k > 6 {
+            let p = d
+                .position
+                .unwrap_or_else(|| panic!("frame {k}: ball not seen"));
+            assert!(
+                (p[0] - x).abs() < 0.001 && (p[1] - 0.1).abs() < 0.001,
+                "frame {k}: {p:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
+    use bevy::prelude::*;
+    use labyrinth::signals::{BallMeasurement, ControlSignal};
+    use labyrinth::sim::{SimBoard, SimPlugin};
+    use labyrinth::vision::{MarkerStatus, VisionPlugin};
+    use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
+
+    #[derive(Resource, Default)]
+    struct Errors(Vec<f64>);
+    let level = find_level("flat-sine").unwrap();
+    let mut board = BoardSim::new(&level, SimConfig::default()).unwrap();
+    board.place_ball([0.08, 0.1], [0.05, 0.02]);
+    let mut app = headless_app(LoopConfig::default());
+    app.add_plugins(SimPlugin::new(board, None))
+        .add_plugins(VisionPlugin {
+            camera: SyntheticConfig::default(),
+            vision: VisionConfig::default(),
+        })
+        .init_resource::<Errors>()
+        .add_systems(
+            FixedUpdate,
+            (|m: Res<BallMeasurement>, b: Res<SimBoard>, mut e: ResMut<Errors>| {
+                if let Some(p) = m.position {
+                    let t = b.0.ball().position;
+                    e.0.push((p[0] - t[0]).hypot(p[1] - t[1]));
+                }
+            })
+            .in_set(LoopSystems::Estimate),
+        );
+    app.world_mut().resource_mut::<ControlSignal>().u = [0.01, 0.0];
+    app.step_ticks(30);
+    let errors = &app.world().resource::<Errors>().0;
+    // The ball is on the board from the first frame, so the background model needs a few
+    // frames (while the ball rolls off its first place) before it can see it.
+    assert!(
+        errors.len() >= 22,
+        "measured in {} of 30 ticks",
+        errors.len()
+    );
+    // While the ball still overlaps its first place the blob is a crescent; then it is exact.
+    assert!(errors.iter().all(|e| *e < 0.004), "{errors:?}");
+    assert!(errors[8..].iter().all(|e| *e < 0.0008), "{errors:?}");
+    assert_eq!(
+        app.world().resource::<MarkerStatus>().markers,
+        [MarkerState::Seen; 4]
+    );
+}
