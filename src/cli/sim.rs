@@ -6,11 +6,13 @@ use std::time::Instant;
 use anyhow::Context;
 use bevy::prelude::*;
 use clap::{Args, Subcommand};
+use labyrinth::camera::SyntheticConfig;
 use labyrinth::level::find_level;
 use labyrinth::signals::{Actor, ControlSignal};
 use labyrinth::sim::{
     BallLost, BoardSim, GoalReached, ResetRun, SensingConfig, SimConfig, SimPlugin, SimSensor,
 };
+use labyrinth::vision::{VisionConfig, VisionPlugin};
 use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
 #[derive(Args, Debug)]
@@ -34,7 +36,17 @@ pub enum SimAction {
         /// Control loop ticks per second.
         #[arg(long, default_value_t = 50.0)]
         loop_hz: f64,
+        /// How the loop sees the ball: the simulated sensor, or the synthetic camera and the
+        /// vision pipeline (much slower: a frame is rendered every tick).
+        #[arg(long, value_enum, default_value_t = Sensing::Sim)]
+        sensing: Sensing,
     },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensing {
+    Sim,
+    Vision,
 }
 
 #[derive(Resource, Default)]
@@ -49,6 +61,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         seconds,
         physics_hz,
         loop_hz,
+        sensing,
     } = args.action;
     let level = find_level(&level)?;
     let config = SimConfig {
@@ -57,13 +70,21 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     };
     let board = BoardSim::new(&level, config).context("building the simulated board")?;
     let mut app = headless_app(LoopConfig { rate_hz: loop_hz });
-    app.add_plugins(SimPlugin::new(
-        board,
-        Some(SimSensor::new(SensingConfig::default())),
-    ))
-    .init_resource::<Tally>()
-    .add_systems(FixedUpdate, tilt_pattern.in_set(LoopSystems::Control))
-    .add_systems(FixedUpdate, restart_after_a_run.in_set(LoopSystems::Learn));
+    match sensing {
+        Sensing::Sim => app.add_plugins(SimPlugin::new(
+            board,
+            Some(SimSensor::new(SensingConfig::default())),
+        )),
+        Sensing::Vision => app
+            .add_plugins(SimPlugin::new(board, None))
+            .add_plugins(VisionPlugin {
+                camera: SyntheticConfig::default(),
+                vision: VisionConfig::default(),
+            }),
+    };
+    app.init_resource::<Tally>()
+        .add_systems(FixedUpdate, tilt_pattern.in_set(LoopSystems::Control))
+        .add_systems(FixedUpdate, restart_after_a_run.in_set(LoopSystems::Learn));
     let ticks = (seconds * loop_hz).round() as u32;
     let wall = Instant::now();
     let mut done = 0;
@@ -75,7 +96,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     let elapsed = wall.elapsed().as_secs_f64();
     let tally = app.world().resource::<Tally>();
     println!(
-        "level {}: {seconds} s simulated at {physics_hz} Hz physics, {loop_hz} Hz loop",
+        "level {}: {seconds} s simulated at {physics_hz} Hz physics, {loop_hz} Hz loop, {sensing:?} sensing",
         level.name
     );
     println!("runs ended: {} falls, {} goals", tally.falls, tally.goals);
