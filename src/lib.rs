@@ -9,9 +9,12 @@
 
 pub mod app;
 pub mod camera;
+pub mod control;
 pub mod estimation;
+pub mod eval;
 pub mod learning;
 pub mod level;
+pub mod planning;
 pub mod rng;
 pub mod schedule;
 pub mod signals;

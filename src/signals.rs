@@ -33,8 +33,10 @@ pub struct BallState {
 /// What the planner wants (Plan writes it).
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct Target {
-    /// Desired point on the path, metres.
+    /// Desired point on the path (the nearest point plus the look-ahead), metres.
     pub point: [f64; 2],
+    /// The path's point nearest to the ball, metres.
+    pub nearest: [f64; 2],
     /// Desired ball velocity, m/s.
     pub velocity: [f64; 2],
 }

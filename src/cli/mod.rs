@@ -4,6 +4,7 @@ mod levels;
 mod lwpr;
 mod sim;
 mod sysid;
+mod train;
 mod vision;
 
 use std::path::PathBuf;
@@ -37,6 +38,8 @@ pub enum Command {
     Sysid(sysid::SysidArgs),
     /// Synthetic camera frames and the vision pipeline.
     Vision(vision::VisionArgs),
+    /// Runs along the level's path on the simulated board with a controller, a line per run.
+    Train(train::TrainArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -49,6 +52,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Sim(args)) => sim::run(args),
         Some(Command::Sysid(args)) => sysid::run(args),
         Some(Command::Vision(args)) => vision::run(args),
+        Some(Command::Train(args)) => train::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

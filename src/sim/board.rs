@@ -335,7 +335,8 @@ impl BoardSim {
 
     /// One physics step with servo command `u` (outer, inner), radians.
     pub fn step(&mut self, u: [f64; 2]) {
-        if self.status != RunStatus::Rolling {
+        // A fallen ball is gone; one at the goal may roll on (runs back along the path start there).
+        if self.status == RunStatus::Lost {
             return;
         }
         let dt = self.physics_dt();
@@ -401,7 +402,7 @@ impl BoardSim {
             || ball.position[1] > d + 0.02;
         if ball.height < 0.0 || off_board {
             self.status = RunStatus::Lost;
-        } else {
+        } else if self.status == RunStatus::Rolling {
             let goal = &self.level.goal;
             let (dx, dy) = (
                 ball.position[0] - goal.centre[0],

@@ -1,0 +1,79 @@
+//! `labyrinth train`: runs along the level's path on the simulated board, a line per run.
+
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use labyrinth::control::PidGains;
+use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
+use labyrinth::eval::{Outcome, RunLog, RunRules, RunsPlugin};
+use labyrinth::level::find_level;
+use labyrinth::planning::PlannerConfig;
+use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
+use labyrinth::{LoopConfig, StepTicks, headless_app};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Controller {
+    /// The paper's dual PID (the learning controllers are not built yet).
+    Pid,
+}
+
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    #[arg(long, default_value = "flat-sine")]
+    level: String,
+    #[arg(long, value_enum, default_value_t = Controller::Pid)]
+    controller: Controller,
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Seed of the simulated sensor's noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Estimator model written by `labyrinth sysid` (default: the simulated board's own).
+    #[arg(long, value_name = "FILE")]
+    model: Option<std::path::PathBuf>,
+}
+
+pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
+    let Controller::Pid = args.controller;
+    let level = find_level(&args.level)?;
+    let model = match &args.model {
+        Some(path) => EstimatorModel::load(path)?,
+        None => EstimatorModel::default(),
+    };
+    let board =
+        BoardSim::new(&level, SimConfig::default()).context("building the simulated board")?;
+    let sensing = SensingConfig {
+        seed: args.seed,
+        ..SensingConfig::default()
+    };
+    let mut app = headless_app(LoopConfig::default());
+    app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))))
+        .add_plugins(EstimatePlugin { model })
+        .add_plugins(RunsPlugin {
+            planner: PlannerConfig::default(),
+            gains: PidGains::default(),
+            rules: RunRules::default(),
+        });
+    println!("run,direction,rmsoe_mm,finished,duration_s");
+    let mut printed = 0;
+    let mut ticks = 0u64;
+    while printed < args.runs {
+        app.step_ticks(50);
+        ticks += 50;
+        let log = app.world().resource::<RunLog>();
+        for (direction, score) in log.runs.iter().skip(printed).take(args.runs - printed) {
+            printed += 1;
+            println!(
+                "{printed},{direction:?},{:.3},{},{:.2}",
+                score.rmsoe_mm,
+                score.outcome == Outcome::Finished,
+                score.duration_s
+            );
+        }
+        if ticks > 50 * 3600 * 24 {
+            anyhow::bail!("no run ended in a simulated day");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,146 @@
+//! The loop's run protocol on the simulated board: Plan picks the target on the path, Control
+//! runs the PID, and after each tick the run is scored; a finished or failed run places the ball
+//! at the start of the next one, alternating forward and reverse along the path.
+
+use bevy::prelude::*;
+
+use super::run::{RunRules, RunScore, RunTracker};
+use crate::control::{Pid, PidGains};
+use crate::estimation::plugin::Estimator;
+use crate::planning::{Direction, PathFollower, PlannerConfig};
+use crate::schedule::{LoopConfig, LoopSystems};
+use crate::signals::{Actor, BallMeasurement, BallState, ControlSignal, Target};
+use crate::sim::{RunStatus, SimBoard, SimSensing};
+
+/// The runs so far.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct RunLog {
+    pub runs: Vec<(Direction, RunScore)>,
+}
+
+/// The current run.
+#[derive(Resource)]
+pub struct RunProtocol {
+    pub follower: PathFollower,
+    pub direction: Direction,
+    tracker: RunTracker,
+    rules: RunRules,
+    pid: [Pid; 2],
+    pub gains: PidGains,
+}
+
+/// Plan and Control stages with the PID, and the run protocol (needs the sim and estimator).
+pub struct RunsPlugin {
+    pub planner: PlannerConfig,
+    pub gains: PidGains,
+    pub rules: RunRules,
+}
+
+impl Plugin for RunsPlugin {
+    fn build(&self, app: &mut App) {
+        let path = app
+            .world()
+            .get_resource::<SimBoard>()
+            .map(|b| b.0.level().path.clone())
+            .expect("RunsPlugin needs the SimPlugin first");
+        let follower = PathFollower::new(&path, self.planner);
+        let tracker = RunTracker::new(self.rules, follower.length(), self.planner.speed);
+        app.insert_resource(RunProtocol {
+            follower,
+            direction: Direction::Forward,
+            tracker,
+            rules: self.rules,
+            pid: [Pid::default(); 2],
+            gains: self.gains,
+        })
+        .init_resource::<RunLog>()
+        .init_resource::<Target>()
+        .add_systems(Startup, start_first_run)
+        .add_systems(FixedUpdate, plan.in_set(LoopSystems::Plan))
+        .add_systems(FixedUpdate, control.in_set(LoopSystems::Control))
+        .add_systems(FixedUpdate, score.after(LoopSystems::Actuate));
+    }
+}
+
+fn start_first_run(mut board: ResMut<SimBoard>, protocol: Res<RunProtocol>) {
+    let start = protocol.follower.start(protocol.direction);
+    board.0.reset();
+    board.0.place_ball(start, [0.0, 0.0]);
+}
+
+fn plan(protocol: Res<RunProtocol>, state: Res<BallState>, mut target: ResMut<Target>) {
+    let p = protocol.follower.plan(state.position, protocol.direction);
+    *target = Target {
+        point: p.target,
+        nearest: p.nearest,
+        velocity: p.desired_velocity,
+    };
+}
+
+fn control(
+    mut protocol: ResMut<RunProtocol>,
+    state: Res<BallState>,
+    target: Res<Target>,
+    config: Res<LoopConfig>,
+    mut signal: ResMut<ControlSignal>,
+) {
+    let dt = config.period_s();
+    let gains = protocol.gains;
+    let mut u = [0.0; 2];
+    for (i, pid) in protocol.pid.iter_mut().enumerate() {
+        // Position error toward the path (the look-ahead point sets the direction of the desired
+        // velocity), so that the ball moves at the planner's speed rather than chasing the point.
+        u[i] = pid.update(
+            &gains,
+            target.nearest[i] - state.position[i],
+            target.velocity[i] - state.velocity[i],
+            dt,
+        );
+    }
+    *signal = ControlSignal {
+        u,
+        actor: Actor::Pid,
+    };
+}
+
+#[allow(clippy::too_many_arguments)]
+fn score(
+    mut protocol: ResMut<RunProtocol>,
+    mut board: ResMut<SimBoard>,
+    measurement: Res<BallMeasurement>,
+    config: Res<LoopConfig>,
+    mut log: ResMut<RunLog>,
+    mut estimator: ResMut<Estimator>,
+    sensing: Option<ResMut<SimSensing>>,
+) {
+    let protocol = &mut *protocol;
+    let truth = board.0.ball().position;
+    let plan = protocol.follower.plan(truth, protocol.direction);
+    let deviation = measurement
+        .position
+        .map(|p| protocol.follower.plan(p, protocol.direction).deviation);
+    let lost = board.0.status() == RunStatus::Lost;
+    if let Some(score) = protocol
+        .tracker
+        .tick(config.period_s(), deviation, plan.progress, lost)
+    {
+        log.runs.push((protocol.direction, score));
+        protocol.direction = match protocol.direction {
+            Direction::Forward => Direction::Reverse,
+            Direction::Reverse => Direction::Forward,
+        };
+        protocol.tracker = RunTracker::new(
+            protocol.rules,
+            protocol.follower.length(),
+            protocol.follower.config.speed,
+        );
+        protocol.pid = [Pid::default(); 2];
+        let start = protocol.follower.start(protocol.direction);
+        board.0.reset();
+        board.0.place_ball(start, [0.0, 0.0]);
+        estimator.reset();
+        if let Some(mut s) = sensing {
+            s.0.clear();
+        }
+    }
+}

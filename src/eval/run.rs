@@ -1,0 +1,141 @@
+//! Scoring one run: RMSOE (root mean squared orthogonal deviation of the measured ball from the
+//! desired path), and whether the run finished.
+
+use serde::{Deserialize, Serialize};
+
+/// When a run counts as not finished.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunRules {
+    /// A run times out after this many times its nominal duration (path length / speed).
+    pub timeout_factor: f64,
+    /// Off the path by more than this …
+    pub max_deviation: f64,
+    /// … for longer than this, seconds, and the run is abandoned.
+    pub max_off_path_s: f64,
+    /// The run is finished within this arc length of the path's end, metres.
+    pub finish_within: f64,
+}
+
+impl Default for RunRules {
+    fn default() -> Self {
+        RunRules {
+            timeout_factor: 3.0,
+            max_deviation: 0.03,
+            max_off_path_s: 1.0,
+            finish_within: 0.005,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Outcome {
+    Finished,
+    TimedOut,
+    Lost,
+    OffPath,
+}
+
+/// The score of a finished run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunScore {
+    pub rmsoe_mm: f64,
+    pub outcome: Outcome,
+    pub duration_s: f64,
+}
+
+/// Accumulates one run, tick by tick.
+#[derive(Debug, Clone)]
+pub struct RunTracker {
+    rules: RunRules,
+    nominal_s: f64,
+    path_length: f64,
+    sum_sq: f64,
+    samples: usize,
+    elapsed: f64,
+    off_path: f64,
+}
+
+impl RunTracker {
+    pub fn new(rules: RunRules, path_length: f64, speed: f64) -> RunTracker {
+        RunTracker {
+            rules,
+            nominal_s: path_length / speed,
+            path_length,
+            sum_sq: 0.0,
+            samples: 0,
+            elapsed: 0.0,
+            off_path: 0.0,
+        }
+    }
+
+    /// One tick of `dt`: the measured deviation from the path (if the ball was seen) and the
+    /// progress along it. Returns the score once the run is over.
+    pub fn tick(
+        &mut self,
+        dt: f64,
+        deviation: Option<f64>,
+        progress: f64,
+        lost: bool,
+    ) -> Option<RunScore> {
+        self.elapsed += dt;
+        if let Some(d) = deviation.filter(|d| d.is_finite()) {
+            self.sum_sq += d * d;
+            self.samples += 1;
+            self.off_path = if d > self.rules.max_deviation {
+                self.off_path + dt
+            } else {
+                0.0
+            };
+        }
+        let outcome = if lost {
+            Some(Outcome::Lost)
+        } else if progress >= self.path_length - self.rules.finish_within {
+            Some(Outcome::Finished)
+        } else if self.off_path > self.rules.max_off_path_s {
+            Some(Outcome::OffPath)
+        } else if self.elapsed > self.rules.timeout_factor * self.nominal_s {
+            Some(Outcome::TimedOut)
+        } else {
+            None
+        };
+        outcome.map(|outcome| RunScore {
+            rmsoe_mm: self.rmsoe_mm(),
+            outcome,
+            duration_s: self.elapsed,
+        })
+    }
+
+    pub fn rmsoe_mm(&self) -> f64 {
+        if self.samples == 0 {
+            f64::NAN
+        } else {
+            1e3 * (self.sum_sq / self.samples as f64).sqrt()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_and_ends_runs() {
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        assert_eq!(t.tick(0.02, Some(0.003), 0.01, false), None);
+        let s = t.tick(0.02, Some(0.004), 0.099, false).unwrap();
+        assert_eq!(s.outcome, Outcome::Finished);
+        assert!((s.rmsoe_mm - (12.5f64).sqrt()).abs() < 1e-9);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut end = None;
+        for _ in 0..400 {
+            end = end.or(t.tick(0.02, Some(0.001), 0.0, false));
+        }
+        assert_eq!(end.unwrap().outcome, Outcome::TimedOut);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut end = None;
+        for _ in 0..60 {
+            end = end.or(t.tick(0.02, Some(0.05), 0.01, false));
+        }
+        assert_eq!(end.unwrap().outcome, Outcome::OffPath);
+    }
+}

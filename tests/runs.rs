@@ -1,0 +1,74 @@
+//! Runs along the path with the PID in the loop: Sense → Estimate → Plan → Control → Actuate.
+
+use labyrinth::control::PidGains;
+use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
+use labyrinth::eval::{Outcome, RunLog, RunRules, RunsPlugin};
+use labyrinth::level::find_level;
+use labyrinth::planning::{Direction, PlannerConfig};
+use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
+use labyrinth::{LoopConfig, StepTicks, headless_app};
+
+#[test]
+fn the_pid_follows_the_sine_path_both_ways() {
+    let level = find_level("flat-sine").unwrap();
+    let board = BoardSim::new(&level, SimConfig::default()).unwrap();
+    let mut app = headless_app(LoopConfig::default());
+    app.add_plugins(SimPlugin::new(
+        board,
+        Some(SimSensor::new(SensingConfig::default())),
+    ))
+    .add_plugins(EstimatePlugin {
+        model: EstimatorModel::default(),
+    })
+    .add_plugins(RunsPlugin {
+        planner: PlannerConfig::default(),
+        gains: PidGains::default(),
+        rules: RunRules::default(),
+    });
+    app.step_ticks(4 * 8 * 50);
+    let log = app.world().resource::<RunLog>();
+    assert!(log.runs.len() >= 4, "{} runs", log.runs.len());
+    for (k, (direction, score)) in log.runs.iter().take(4).enumerate() {
+        assert_eq!(
+            *direction,
+            if k % 2 == 0 {
+                Direction::Forward
+            } else {
+                Direction::Reverse
+            }
+        );
+        assert_eq!(score.outcome, Outcome::Finished, "run {k}: {score:?}");
+        assert!(score.rmsoe_mm < 3.0, "run {k}: {score:?}");
+        // At the planner's speed: the nominal 7 s, not much faster or slower.
+        assert!((6.0..9.0).contains(&score.duration_s), "run {k}: {score:?}");
+    }
+}
+
+#[test]
+fn train_prints_a_line_per_run() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args([
+            "train",
+            "--level",
+            "flat-sine",
+            "--controller",
+            "pid",
+            "--runs",
+            "3",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "run,direction,rmsoe_mm,finished,duration_s");
+    assert_eq!(lines.len(), 4, "{text}");
+    assert!(
+        lines[1].starts_with("1,Forward,") && lines[2].starts_with("2,Reverse,"),
+        "{text}"
+    );
+}
