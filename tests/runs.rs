@@ -24,11 +24,12 @@ fn the_pid_follows_the_sine_path_both_ways() {
         planner: PlannerConfig::default(),
         gains: PidGains::default(),
         rules: RunRules::default(),
+        learner: None,
     });
     app.step_ticks(4 * 8 * 50);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 4, "{} runs", log.runs.len());
-    for (k, (direction, score)) in log.runs.iter().take(4).enumerate() {
+    for (k, (direction, score, _)) in log.runs.iter().take(4).enumerate() {
         assert_eq!(
             *direction,
             if k % 2 == 0 {
@@ -65,10 +66,54 @@ fn train_prints_a_line_per_run() {
     );
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "run,direction,rmsoe_mm,finished,duration_s");
+    assert_eq!(
+        lines[0],
+        "run,direction,rmsoe_mm,finished,duration_s,learner_share"
+    );
     assert_eq!(lines.len(), 4, "{text}");
     assert!(
         lines[1].starts_with("1,Forward,") && lines[2].starts_with("2,Reverse,"),
         "{text}"
+    );
+}
+
+#[test]
+fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
+    use labyrinth::control::Mapping;
+    use labyrinth::eval::Learning;
+    let level = find_level("flat-sine").unwrap();
+    let board = BoardSim::new(&level, SimConfig::default()).unwrap();
+    let mut app = headless_app(LoopConfig::default());
+    app.add_plugins(SimPlugin::new(
+        board,
+        Some(SimSensor::new(SensingConfig::default())),
+    ))
+    .add_plugins(EstimatePlugin {
+        model: EstimatorModel::default(),
+    })
+    .add_plugins(RunsPlugin {
+        planner: PlannerConfig::default(),
+        gains: PidGains::default(),
+        rules: RunRules::default(),
+        learner: Some(Mapping::Lwpr2),
+    });
+    // Before any data the PID acts alone.
+    app.step_ticks(1);
+    assert_eq!(app.world().resource::<Learning>().learner_share(), 0.0);
+    app.step_ticks(3 * 12 * 50);
+    let log = app.world().resource::<RunLog>();
+    assert!(log.runs.len() >= 3, "{} runs", log.runs.len());
+    assert!(log.runs.iter().all(|(_, s, _)| s.rmsoe_mm.is_finite()));
+    assert!(
+        log.runs[2].2 > 0.5,
+        "the learner acts in most of run 3: {:?}",
+        log.runs[2]
+    );
+    let learner = app.world().resource::<Learning>().learner.as_ref().unwrap();
+    assert!(learner.receptive_fields() > 2);
+    let trained: u64 = learner.models().iter().map(|m| m.n_data()).sum();
+    assert!(
+        trained > 2 * 3 * 300,
+        "trained on every tick of both axes: {trained}"
     );
 }

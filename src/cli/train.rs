@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use labyrinth::control::PidGains;
+use labyrinth::control::{Mapping, PidGains};
 use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
 use labyrinth::eval::{Outcome, RunLog, RunRules, RunsPlugin};
 use labyrinth::level::find_level;
@@ -14,8 +14,12 @@ use labyrinth::{LoopConfig, StepTicks, headless_app};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Controller {
-    /// The paper's dual PID (the learning controllers are not built yet).
+    /// The paper's dual PID.
     Pid,
+    /// LWPR per axis from (v, v⁺) to u, learning online, the PID where it is not confident.
+    Lwpr2,
+    /// LWPR per axis from (v, p_outer, p_inner, v⁺) to u, likewise.
+    Lwpr4,
 }
 
 #[derive(Args, Debug)]
@@ -35,7 +39,11 @@ pub struct TrainArgs {
 }
 
 pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
-    let Controller::Pid = args.controller;
+    let learner = match args.controller {
+        Controller::Pid => None,
+        Controller::Lwpr2 => Some(Mapping::Lwpr2),
+        Controller::Lwpr4 => Some(Mapping::Lwpr4),
+    };
     let level = find_level(&args.level)?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
@@ -54,18 +62,19 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
             planner: PlannerConfig::default(),
             gains: PidGains::default(),
             rules: RunRules::default(),
+            learner,
         });
-    println!("run,direction,rmsoe_mm,finished,duration_s");
+    println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
     let mut printed = 0;
     let mut ticks = 0u64;
     while printed < args.runs {
         app.step_ticks(50);
         ticks += 50;
         let log = app.world().resource::<RunLog>();
-        for (direction, score) in log.runs.iter().skip(printed).take(args.runs - printed) {
+        for (direction, score, share) in log.runs.iter().skip(printed).take(args.runs - printed) {
             printed += 1;
             println!(
-                "{printed},{direction:?},{:.3},{},{:.2}",
+                "{printed},{direction:?},{:.3},{},{:.2},{share:.3}",
                 score.rmsoe_mm,
                 score.outcome == Outcome::Finished,
                 score.duration_s

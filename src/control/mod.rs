@@ -1,6 +1,8 @@
 //! Control: the controllers of the Control stage. `pid` is the paper's dual PID; the learning
-//! controllers (LWPR-2, LWPR-4) come with issue 7's remaining work.
+//! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID.
 
+pub mod learner;
 pub mod pid;
 
+pub use learner::{Learner, Mapping};
 pub use pid::{Pid, PidGains};

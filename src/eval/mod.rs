@@ -3,5 +3,5 @@
 pub mod plugin;
 pub mod run;
 
-pub use plugin::{RunLog, RunProtocol, RunsPlugin};
+pub use plugin::{Learning, RunLog, RunProtocol, RunsPlugin};
 pub use run::{Outcome, RunRules, RunScore, RunTracker};

@@ -5,17 +5,39 @@
 use bevy::prelude::*;
 
 use super::run::{RunRules, RunScore, RunTracker};
-use crate::control::{Pid, PidGains};
+use crate::control::{Learner, Mapping, Pid, PidGains};
 use crate::estimation::plugin::Estimator;
 use crate::planning::{Direction, PathFollower, PlannerConfig};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, BallState, ControlSignal, Target};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
 
-/// The runs so far.
+/// The runs so far: direction, score, and the share of control the learner gave.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct RunLog {
-    pub runs: Vec<(Direction, RunScore)>,
+    pub runs: Vec<(Direction, RunScore, f64)>,
+}
+
+/// Who controls and who learns (for the UI and the logs).
+#[derive(Resource)]
+pub struct Learning {
+    pub learner: Option<Learner>,
+    /// Velocity, position and command of the last tick, to learn from once its result is seen.
+    previous: Option<([f64; 2], [f64; 2], [f64; 2])>,
+    /// Axis-ticks of this run, and how many of them the learner commanded.
+    axis_ticks: u32,
+    learner_ticks: u32,
+}
+
+impl Learning {
+    /// Share of this run's commands that came from the learner.
+    pub fn learner_share(&self) -> f64 {
+        if self.axis_ticks == 0 {
+            0.0
+        } else {
+            self.learner_ticks as f64 / self.axis_ticks as f64
+        }
+    }
 }
 
 /// The current run.
@@ -34,6 +56,8 @@ pub struct RunsPlugin {
     pub planner: PlannerConfig,
     pub gains: PidGains,
     pub rules: RunRules,
+    /// A learning controller that acts where it is confident (the PID elsewhere).
+    pub learner: Option<Mapping>,
 }
 
 impl Plugin for RunsPlugin {
@@ -54,10 +78,17 @@ impl Plugin for RunsPlugin {
             gains: self.gains,
         })
         .init_resource::<RunLog>()
+        .insert_resource(Learning {
+            learner: self.learner.map(Learner::new),
+            previous: None,
+            axis_ticks: 0,
+            learner_ticks: 0,
+        })
         .init_resource::<Target>()
         .add_systems(Startup, start_first_run)
         .add_systems(FixedUpdate, plan.in_set(LoopSystems::Plan))
         .add_systems(FixedUpdate, control.in_set(LoopSystems::Control))
+        .add_systems(FixedUpdate, learn.in_set(LoopSystems::Learn))
         .add_systems(FixedUpdate, score.after(LoopSystems::Actuate));
     }
 }
@@ -79,6 +110,7 @@ fn plan(protocol: Res<RunProtocol>, state: Res<BallState>, mut target: ResMut<Ta
 
 fn control(
     mut protocol: ResMut<RunProtocol>,
+    mut learning: ResMut<Learning>,
     state: Res<BallState>,
     target: Res<Target>,
     config: Res<LoopConfig>,
@@ -86,21 +118,45 @@ fn control(
 ) {
     let dt = config.period_s();
     let gains = protocol.gains;
+    let learned = learning.learner.as_ref().map_or([None, None], |l| {
+        l.command(state.velocity, state.position, target.velocity)
+    });
     let mut u = [0.0; 2];
     for (i, pid) in protocol.pid.iter_mut().enumerate() {
         // Position error toward the path (the look-ahead point sets the direction of the desired
         // velocity), so that the ball moves at the planner's speed rather than chasing the point.
-        u[i] = pid.update(
+        let pid_u = pid.update(
             &gains,
             target.nearest[i] - state.position[i],
             target.velocity[i] - state.velocity[i],
             dt,
         );
+        u[i] = learned[i].map_or(pid_u, |v| v.clamp(-gains.limit, gains.limit));
     }
-    *signal = ControlSignal {
-        u,
-        actor: Actor::Pid,
+    let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
+    learning.axis_ticks += 2;
+    learning.learner_ticks += by_learner;
+    let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {
+        (2, Some(Mapping::Lwpr2)) => Actor::Lwpr2,
+        (2, Some(Mapping::Lwpr4)) => Actor::Lwpr4,
+        _ => Actor::Pid,
     };
+    *signal = ControlSignal { u, actor };
+}
+
+/// Trains the learner on the last tick: its state and command, and the velocity that followed.
+fn learn(mut learning: ResMut<Learning>, state: Res<BallState>, signal: Res<ControlSignal>) {
+    let learning = &mut *learning;
+    let Some(learner) = learning.learner.as_mut() else {
+        return;
+    };
+    if let Some((v, p, u)) = learning.previous
+        && !state.stale
+    {
+        // LWPR checks its inputs: a non-finite estimate is refused, never learned.
+        let _ = learner.learn(v, p, u, state.velocity);
+    }
+    learning.previous = (!state.stale).then_some((state.velocity, state.position, signal.u));
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -111,6 +167,7 @@ fn score(
     config: Res<LoopConfig>,
     mut log: ResMut<RunLog>,
     mut estimator: ResMut<Estimator>,
+    mut learning: ResMut<Learning>,
     sensing: Option<ResMut<SimSensing>>,
 ) {
     let protocol = &mut *protocol;
@@ -124,7 +181,11 @@ fn score(
         .tracker
         .tick(config.period_s(), deviation, plan.progress, lost)
     {
-        log.runs.push((protocol.direction, score));
+        log.runs
+            .push((protocol.direction, score, learning.learner_share()));
+        learning.previous = None;
+        learning.axis_ticks = 0;
+        learning.learner_ticks = 0;
         protocol.direction = match protocol.direction {
             Direction::Forward => Direction::Reverse,
             Direction::Reverse => Direction::Forward,

@@ -1,0 +1,146 @@
+//! The learning controllers of the paper: per axis an LWPR inverse model from the current
+//! velocity and the wanted next velocity (LWPR-2), or those plus the ball's position (LWPR-4),
+//! to the control signal. Trained after every tick on what happened, whoever acted; where the
+//! model has no confident prediction yet, the PID acts.
+
+use serde::{Deserialize, Serialize};
+
+use crate::learning::lwpr::{Lwpr, LwprError};
+
+/// Which inputs the inverse model takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mapping {
+    /// (v, v⁺) → u per axis.
+    Lwpr2,
+    /// (v, p_outer, p_inner, v⁺) → u per axis.
+    Lwpr4,
+}
+
+/// Scales that bring inputs and output to about unit size for LWPR's metric.
+const VELOCITY_SCALE: f64 = 0.1;
+const POSITION_SCALE: f64 = 0.1;
+const CONTROL_SCALE: f64 = 0.05;
+/// Activation a trustworthy field must reach for the model to act.
+const CONFIDENT: f64 = 0.2;
+/// Samples (forgetting-weighted) a field must have seen for the model to act on it.
+const MIN_DATA: f64 = 30.0;
+
+/// Both axes' inverse models.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    pub mapping: Mapping,
+    models: [Lwpr; 2],
+}
+
+impl Learner {
+    pub fn new(mapping: Mapping) -> Learner {
+        let n_in = match mapping {
+            Mapping::Lwpr2 => 2,
+            Mapping::Lwpr4 => 4,
+        };
+        let make = || {
+            let mut m = Lwpr::new(n_in, 1).expect("valid sizes");
+            let p = m.params_mut();
+            let norm: Vec<f64> = match mapping {
+                Mapping::Lwpr2 => vec![VELOCITY_SCALE, VELOCITY_SCALE],
+                Mapping::Lwpr4 => vec![
+                    VELOCITY_SCALE,
+                    POSITION_SCALE,
+                    POSITION_SCALE,
+                    VELOCITY_SCALE,
+                ],
+            };
+            p.norm_in = norm;
+            p.norm_out = vec![CONTROL_SCALE];
+            p.set_init_d_spherical(4.0).expect("positive");
+            p.set_init_alpha(50.0).expect("positive");
+            p.w_gen = 0.2;
+            m
+        };
+        Learner {
+            mapping,
+            models: [make(), make()],
+        }
+    }
+
+    fn input(
+        &self,
+        axis: usize,
+        velocity: [f64; 2],
+        position: [f64; 2],
+        next_velocity: [f64; 2],
+    ) -> Vec<f64> {
+        match self.mapping {
+            Mapping::Lwpr2 => vec![velocity[axis], next_velocity[axis]],
+            Mapping::Lwpr4 => vec![
+                velocity[axis],
+                position[0],
+                position[1],
+                next_velocity[axis],
+            ],
+        }
+    }
+
+    /// The command per axis that should turn `velocity` into `wanted` by the next tick, where
+    /// the model is confident.
+    pub fn command(
+        &self,
+        velocity: [f64; 2],
+        position: [f64; 2],
+        wanted: [f64; 2],
+    ) -> [Option<f64>; 2] {
+        [0, 1].map(|axis| {
+            let x = self.input(axis, velocity, position, wanted);
+            if !self.supported(axis, &x) {
+                return None;
+            }
+            let p = self.models[axis].predict(&x, CONFIDENT).ok()?;
+            p[0].is_finite().then_some(p[0])
+        })
+    }
+
+    /// Whether a trustworthy field activated above `CONFIDENT` has seen data around `x`: a
+    /// field fitted on one kind of data (a ball at rest, say) extrapolates to others badly, and
+    /// a learner that acts on that can lock itself out of ever seeing them.
+    fn supported(&self, axis: usize, x: &[f64]) -> bool {
+        let model = &self.models[axis];
+        let norm = &model.params().norm_in;
+        let xn: Vec<f64> = x.iter().zip(norm).map(|(v, n)| v / n).collect();
+        let n = xn.len();
+        model.receptive_fields(0).iter().any(|rf| {
+            if !rf.trustworthy || rf.n_data[0] < MIN_DATA {
+                return false;
+            }
+            let dx: Vec<f64> = (0..n).map(|i| xn[i] - rf.c[i]).collect();
+            let q: f64 = (0..n)
+                .map(|j| dx[j] * (0..n).map(|i| rf.d[i + j * n] * dx[i]).sum::<f64>())
+                .sum();
+            let inside =
+                (0..n).all(|i| (xn[i] - rf.mean_x[i]).abs() <= 2.5 * rf.var_x[i].sqrt() + 0.02);
+            (-0.5 * q).exp() > CONFIDENT && inside
+        })
+    }
+
+    /// Learns from one tick: at `velocity` and `position`, command `u` led to `next_velocity`.
+    pub fn learn(
+        &mut self,
+        velocity: [f64; 2],
+        position: [f64; 2],
+        u: [f64; 2],
+        next_velocity: [f64; 2],
+    ) -> Result<(), LwprError> {
+        for (axis, command) in u.iter().enumerate() {
+            let x = self.input(axis, velocity, position, next_velocity);
+            self.models[axis].update(&x, &[*command])?;
+        }
+        Ok(())
+    }
+
+    pub fn receptive_fields(&self) -> usize {
+        self.models.iter().map(|m| m.num_rfs()[0]).sum()
+    }
+
+    pub fn models(&self) -> &[Lwpr; 2] {
+        &self.models
+    }
+}
