@@ -1,31 +1,14 @@
 //! Runs along the path with the PID in the loop: Sense → Estimate → Plan → Control → Actuate.
 
-use labyrinth::control::PidGains;
-use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
-use labyrinth::eval::{Outcome, RunLog, RunRules, RunsPlugin};
+use labyrinth::StepTicks;
+use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
 use labyrinth::level::find_level;
-use labyrinth::planning::{Direction, PlannerConfig};
-use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
-use labyrinth::{LoopConfig, StepTicks, headless_app};
+use labyrinth::planning::Direction;
 
 #[test]
 fn the_pid_follows_the_sine_path_both_ways() {
     let level = find_level("flat-sine").unwrap();
-    let board = BoardSim::new(&level, SimConfig::default()).unwrap();
-    let mut app = headless_app(LoopConfig::default());
-    app.add_plugins(SimPlugin::new(
-        board,
-        Some(SimSensor::new(SensingConfig::default())),
-    ))
-    .add_plugins(EstimatePlugin {
-        model: EstimatorModel::default(),
-    })
-    .add_plugins(RunsPlugin {
-        planner: PlannerConfig::default(),
-        gains: PidGains::default(),
-        rules: RunRules::default(),
-        learner: None,
-    });
+    let mut app = runs_app(&level, RunSetup::default()).unwrap();
     app.step_ticks(4 * 8 * 50);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 4, "{} runs", log.runs.len());
@@ -82,21 +65,14 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
     use labyrinth::control::Mapping;
     use labyrinth::eval::Learning;
     let level = find_level("flat-sine").unwrap();
-    let board = BoardSim::new(&level, SimConfig::default()).unwrap();
-    let mut app = headless_app(LoopConfig::default());
-    app.add_plugins(SimPlugin::new(
-        board,
-        Some(SimSensor::new(SensingConfig::default())),
-    ))
-    .add_plugins(EstimatePlugin {
-        model: EstimatorModel::default(),
-    })
-    .add_plugins(RunsPlugin {
-        planner: PlannerConfig::default(),
-        gains: PidGains::default(),
-        rules: RunRules::default(),
-        learner: Some(Mapping::Lwpr2),
-    });
+    let mut app = runs_app(
+        &level,
+        RunSetup {
+            learner: Some(Mapping::Lwpr2),
+            ..RunSetup::default()
+        },
+    )
+    .unwrap();
     // Before any data the PID acts alone.
     app.step_ticks(1);
     assert_eq!(app.world().resource::<Learning>().learner_share(), 0.0);

@@ -4,13 +4,12 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use labyrinth::control::{Mapping, PidGains};
-use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
-use labyrinth::eval::{Outcome, RunLog, RunRules, RunsPlugin};
+use labyrinth::StepTicks;
+use labyrinth::control::Mapping;
+use labyrinth::estimation::EstimatorModel;
+use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
 use labyrinth::level::find_level;
-use labyrinth::planning::PlannerConfig;
-use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
-use labyrinth::{LoopConfig, StepTicks, headless_app};
+use labyrinth::sim::SensingConfig;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Controller {
@@ -49,21 +48,16 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         Some(path) => EstimatorModel::load(path)?,
         None => EstimatorModel::default(),
     };
-    let board =
-        BoardSim::new(&level, SimConfig::default()).context("building the simulated board")?;
-    let sensing = SensingConfig {
-        seed: args.seed,
-        ..SensingConfig::default()
+    let setup = RunSetup {
+        sensing: SensingConfig {
+            seed: args.seed,
+            ..SensingConfig::default()
+        },
+        model,
+        learner,
+        ..RunSetup::default()
     };
-    let mut app = headless_app(LoopConfig::default());
-    app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))))
-        .add_plugins(EstimatePlugin { model })
-        .add_plugins(RunsPlugin {
-            planner: PlannerConfig::default(),
-            gains: PidGains::default(),
-            rules: RunRules::default(),
-            learner,
-        });
+    let mut app = runs_app(&level, setup).context("building the simulated board")?;
     println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
     let mut printed = 0;
     let mut ticks = 0u64;
