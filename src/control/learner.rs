@@ -23,7 +23,7 @@ const CONTROL_SCALE: f64 = 0.05;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
-const MIN_DATA: f64 = 30.0;
+const MIN_DATA: f64 = 100.0;
 
 /// Both axes' inverse models.
 #[derive(Debug, Clone)]
