@@ -167,6 +167,53 @@ fn a_hidden_marker_does_not_stop_the_positions() {
 }
 
 #[test]
+fn a_bad_marker_detection_is_rejected() {
+    let level = find_level("brio-easy").unwrap();
+    let mut rejected = 0;
+    let s = run(
+        &level,
+        100,
+        6,
+        None,
+        |k, frame| {
+            // Frames 50–70: the red marker covered, and a red patch 18 px to its right.
+            if (50..70).contains(&k) {
+                let (mut sx, mut sy, mut n) = (0u32, 0u32, 0u32);
+                for y in 0..frame.height {
+                    for x in 0..frame.width {
+                        if labyrinth::vision::markers::classify(frame.pixel(x, y)) == Some(0) {
+                            (sx, sy, n) = (sx + x, sy + y, n + 1);
+                        }
+                    }
+                }
+                let (cx, cy) = (sx / n.max(1), sy / n.max(1));
+                for y in cy.saturating_sub(9)..cy + 9 {
+                    for x in cx.saturating_sub(9)..cx + 28 {
+                        let i = ((y * frame.width + x) * 3) as usize;
+                        let colour = if x >= cx + 12 {
+                            [215, 35, 35]
+                        } else {
+                            [120, 82, 50]
+                        };
+                        frame.rgb[i..i + 3].copy_from_slice(&colour);
+                    }
+                }
+            }
+        },
+        |k, d| {
+            if (51..70).contains(&k) {
+                rejected += (d.markers[0] == MarkerState::Rejected) as usize;
+            }
+        },
+    );
+    assert!(
+        rejected >= 15,
+        "the shifted red marker was rejected in only {rejected} of 19 frames"
+    );
+    assert!(s.rms_mm < 0.6, "{}", s.rms_mm);
+}
+
+#[test]
 fn a_ball_standing_still_is_not_swallowed_by_the_background() {
     let level = find_level("flat-sine").unwrap();
     let mut camera = SyntheticCamera::new(&level, SyntheticConfig::default());

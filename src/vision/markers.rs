@@ -9,6 +9,8 @@ pub enum MarkerState {
     Seen,
     #[default]
     Missing,
+    /// Seen, but where the other three say it cannot be (a bad detection); left out.
+    Rejected,
 }
 
 /// Colour class of a pixel: 0 red, 1 green, 2 blue, 3 yellow.

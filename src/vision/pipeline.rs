@@ -102,14 +102,19 @@ impl Vision {
     }
 
     pub fn process(&mut self, frame: &Frame) -> Detection {
-        let seen = self.tracker.detect(frame);
-        let states = seen.map(|p| {
+        let mut seen = self.tracker.detect(frame);
+        let mut states = seen.map(|p| {
             if p.is_some() {
                 MarkerState::Seen
             } else {
                 MarkerState::Missing
             }
         });
+        if let Some(bad) = self.bad_marker(&seen) {
+            seen[bad] = None;
+            states[bad] = MarkerState::Rejected;
+            self.tracker.last[bad] = None;
+        }
         let all: Option<Vec<[f64; 2]>> = seen.iter().copied().collect();
         match all.and_then(|image| Homography::from_points(&self.markers_board, &image)) {
             Some(h) => {
@@ -200,6 +205,39 @@ impl Vision {
     /// yellow-brown, so chroma (r − b) separates them whatever the ball's shading, and a quarter
     /// of the luminance keeps the ball apart from the black holes. Only the board's part of the
     /// image is converted.
+    /// A marker whose image shift since the last homography disagrees with the other three's
+    /// (which agree among themselves): a misdetection, e.g. something red near the red marker.
+    fn bad_marker(&self, seen: &[Option<[f64; 2]>; 4]) -> Option<usize> {
+        let old = self.homography?;
+        let shifts: Vec<[f64; 2]> = seen
+            .iter()
+            .zip(&self.markers_board)
+            .map(|(p, b)| {
+                p.map(|p| (p, old.apply(*b)))
+                    .map(|(p, q)| [p[0] - q[0], p[1] - q[1]])
+            })
+            .collect::<Option<Vec<_>>>()?;
+        let off = |k: usize, without: &[usize]| {
+            let others: Vec<&[f64; 2]> = shifts
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != k && !without.contains(i))
+                .map(|(_, s)| s)
+                .collect();
+            let n = others.len() as f64;
+            let mean = [
+                others.iter().map(|s| s[0]).sum::<f64>() / n,
+                others.iter().map(|s| s[1]).sum::<f64>() / n,
+            ];
+            (shifts[k][0] - mean[0]).hypot(shifts[k][1] - mean[1])
+        };
+        let worst = (0..4).max_by(|&a, &b| off(a, &[]).total_cmp(&off(b, &[])))?;
+        let consistent = (0..4)
+            .filter(|&k| k != worst)
+            .all(|k| off(k, &[worst]) < 3.0);
+        (off(worst, &[]) > 8.0 && consistent).then_some(worst)
+    }
+
     fn convert_channel(&mut self, frame: &Frame, h: &Homography) {
         let (w, hgt) = (frame.width as usize, frame.height as usize);
         self.grey.resize(w * hgt, 0);
