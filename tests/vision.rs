@@ -115,6 +115,19 @@ fn finds_the_ball_to_half_a_millimetre_and_nothing_after_a_fall() {
     );
 }
 
+/// Where the red marker is in a frame, in whole pixels.
+fn red_marker_centre(frame: &Frame) -> (u32, u32) {
+    let (mut sx, mut sy, mut n) = (0u32, 0u32, 0u32);
+    for y in 0..frame.height {
+        for x in 0..frame.width {
+            if labyrinth::vision::markers::classify(frame.pixel(x, y)) == Some(0) {
+                (sx, sy, n) = (sx + x, sy + y, n + 1);
+            }
+        }
+    }
+    (sx / n.max(1), sy / n.max(1))
+}
+
 #[test]
 fn a_hidden_marker_does_not_stop_the_positions() {
     let level = find_level("brio-easy").unwrap();
@@ -127,15 +140,7 @@ fn a_hidden_marker_does_not_stop_the_positions() {
         |k, frame| {
             // A hand over the red marker (lower left) for 20 frames.
             if (60..80).contains(&k) {
-                let (mut sx, mut sy, mut n) = (0u32, 0u32, 0u32);
-                for y in 0..frame.height {
-                    for x in 0..frame.width {
-                        if labyrinth::vision::markers::classify(frame.pixel(x, y)) == Some(0) {
-                            (sx, sy, n) = (sx + x, sy + y, n + 1);
-                        }
-                    }
-                }
-                let (cx, cy) = (sx / n.max(1), sy / n.max(1));
+                let (cx, cy) = red_marker_centre(frame);
                 for y in cy.saturating_sub(30)..(cy + 30).min(frame.height) {
                     for x in cx.saturating_sub(30)..(cx + 30).min(frame.width) {
                         let i = ((y * frame.width + x) * 3) as usize;
@@ -178,15 +183,7 @@ fn a_bad_marker_detection_is_rejected() {
         |k, frame| {
             // Frames 50–70: the red marker covered, and a red patch 18 px to its right.
             if (50..70).contains(&k) {
-                let (mut sx, mut sy, mut n) = (0u32, 0u32, 0u32);
-                for y in 0..frame.height {
-                    for x in 0..frame.width {
-                        if labyrinth::vision::markers::classify(frame.pixel(x, y)) == Some(0) {
-                            (sx, sy, n) = (sx + x, sy + y, n + 1);
-                        }
-                    }
-                }
-                let (cx, cy) = (sx / n.max(1), sy / n.max(1));
+                let (cx, cy) = red_marker_centre(frame);
                 for y in cy.saturating_sub(9)..cy + 9 {
                     for x in cx.saturating_sub(9)..cx + 28 {
                         let i = ((y * frame.width + x) * 3) as usize;
