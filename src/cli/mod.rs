@@ -1,5 +1,6 @@
 //! Subcommands. Each lives in its own file and only does argument handling and printing.
 
+mod eval;
 mod levels;
 mod lwpr;
 mod sim;
@@ -40,6 +41,8 @@ pub enum Command {
     Vision(vision::VisionArgs),
     /// Runs along the level's path on the simulated board with a controller, a line per run.
     Train(train::TrainArgs),
+    /// The paper's evaluation on the simulated board (scenario × controller, RMSOE).
+    Eval(eval::EvalArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -53,6 +56,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Sysid(args)) => sysid::run(args),
         Some(Command::Vision(args)) => vision::run(args),
         Some(Command::Train(args)) => train::run(args),
+        Some(Command::Eval(args)) => eval::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }
