@@ -93,3 +93,41 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
         "trained on every tick of both axes: {trained}"
     );
 }
+
+#[test]
+fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
+    use labyrinth::control::Mapping;
+    let level = find_level("flat-sine").unwrap();
+    let late_mean = |learner: Option<Mapping>| {
+        let mut app = runs_app(
+            &level,
+            RunSetup {
+                learner,
+                ..RunSetup::default()
+            },
+        )
+        .unwrap();
+        while app.world().resource::<RunLog>().runs.len() < 40 {
+            app.step_ticks(250);
+        }
+        let runs = app.world().resource::<RunLog>().runs.clone();
+        assert!(
+            runs[30..40]
+                .iter()
+                .all(|(_, s, _)| s.outcome == Outcome::Finished)
+        );
+        let late: f64 = runs[30..40].iter().map(|(_, s, _)| s.rmsoe_mm).sum::<f64>() / 10.0;
+        (late, runs)
+    };
+    let (pid, _) = late_mean(None);
+    let (lwpr4, runs) = late_mean(Some(Mapping::Lwpr4));
+    eprintln!("RMSOE of runs 31–40: PID {pid:.3} mm, LWPR-4 {lwpr4:.3} mm");
+    assert!(lwpr4 < pid, "LWPR-4 {lwpr4} vs PID {pid}");
+    // The learner's share grows from nothing at the start to (nearly) all of the late runs.
+    assert!(
+        runs[0].2 < 0.9 && runs[35].2 > 0.95,
+        "share {} → {}",
+        runs[0].2,
+        runs[35].2
+    );
+}

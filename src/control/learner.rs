@@ -18,10 +18,18 @@ pub enum Mapping {
 
 /// Scales that bring inputs and output to about unit size for LWPR's metric.
 const VELOCITY_SCALE: f64 = 0.1;
-const POSITION_SCALE: f64 = 0.1;
+/// Wide in position: the position dependence (an offset in half the board) is learned by the
+/// fields' metrics narrowing where it matters; narrow fields from the start left LWPR-4 with
+/// too little data per field to act well (measured: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m).
+const POSITION_SCALE: f64 = 1.0;
 const CONTROL_SCALE: f64 = 0.05;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
+/// Ticks between a command and the velocity it is learned to produce ("the next state"): a
+/// command shows in the ball's velocity only after the servo's lag and the sensing latency, so
+/// the velocity one tick later says little about it. Measured on flat-sine (RMSOE of runs 31–60,
+/// LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10; the PID gets 1.57.
+pub const HORIZON_TICKS: usize = 8;
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;
 

@@ -5,6 +5,7 @@
 use bevy::prelude::*;
 
 use super::run::{RunRules, RunScore, RunTracker};
+use crate::control::learner::HORIZON_TICKS;
 use crate::control::{Learner, Mapping, Pid, PidGains};
 use crate::estimation::plugin::Estimator;
 use crate::planning::{Direction, PathFollower, PlannerConfig};
@@ -22,8 +23,8 @@ pub struct RunLog {
 #[derive(Resource)]
 pub struct Learning {
     pub learner: Option<Learner>,
-    /// Velocity, position and command of the last tick, to learn from once its result is seen.
-    previous: Option<([f64; 2], [f64; 2], [f64; 2])>,
+    /// Velocity, position and command of the last ticks, to learn from once their result is seen.
+    previous: std::collections::VecDeque<([f64; 2], [f64; 2], [f64; 2])>,
     /// Axis-ticks of this run, and how many of them the learner commanded.
     axis_ticks: u32,
     learner_ticks: u32,
@@ -80,7 +81,7 @@ impl Plugin for RunsPlugin {
         .init_resource::<RunLog>()
         .insert_resource(Learning {
             learner: self.learner.map(Learner::new),
-            previous: None,
+            previous: std::collections::VecDeque::new(),
             axis_ticks: 0,
             learner_ticks: 0,
         })
@@ -144,19 +145,29 @@ fn control(
     *signal = ControlSignal { u, actor };
 }
 
-/// Trains the learner on the last tick: its state and command, and the velocity that followed.
+/// Trains the learner on the state and command of `HORIZON_TICKS` ago and the velocity now.
 fn learn(mut learning: ResMut<Learning>, state: Res<BallState>, signal: Res<ControlSignal>) {
     let learning = &mut *learning;
     let Some(learner) = learning.learner.as_mut() else {
         return;
     };
-    if let Some((v, p, u)) = learning.previous
-        && !state.stale
+    let horizon = HORIZON_TICKS;
+    if state.stale {
+        learning.previous.clear();
+        return;
+    }
+    if learning.previous.len() >= horizon
+        && let Some(&(v, p, u)) = learning.previous.front()
     {
         // LWPR checks its inputs: a non-finite estimate is refused, never learned.
         let _ = learner.learn(v, p, u, state.velocity);
     }
-    learning.previous = (!state.stale).then_some((state.velocity, state.position, signal.u));
+    learning
+        .previous
+        .push_back((state.velocity, state.position, signal.u));
+    while learning.previous.len() > horizon {
+        learning.previous.pop_front();
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -183,7 +194,7 @@ fn score(
     {
         log.runs
             .push((protocol.direction, score, learning.learner_share()));
-        learning.previous = None;
+        learning.previous.clear();
         learning.axis_ticks = 0;
         learning.learner_ticks = 0;
         protocol.direction = match protocol.direction {
