@@ -80,13 +80,19 @@ struct Result {
 }
 
 impl Result {
-    /// (mean, SD) of RMSOE over the finished runs among the last 30, and how many finished.
+    /// (mean, SD) of RMSOE over the finished runs among the last 30 (over all of them when none
+    /// finished), and how many finished.
     fn summary(&self) -> (f64, f64, usize, usize) {
         let last: Vec<_> = self.runs.iter().rev().take(30).collect();
         let finished: Vec<f64> = last.iter().filter(|r| r.2).map(|r| r.1).collect();
-        let n = finished.len().max(1) as f64;
-        let mean = finished.iter().sum::<f64>() / n;
-        let sd = (finished.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let scored: Vec<f64> = if finished.is_empty() {
+            last.iter().map(|r| r.1).filter(|v| v.is_finite()).collect()
+        } else {
+            finished.clone()
+        };
+        let n = scored.len().max(1) as f64;
+        let mean = scored.iter().sum::<f64>() / n;
+        let sd = (scored.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
         (mean, sd, finished.len(), last.len())
     }
 
