@@ -1,30 +1,22 @@
 //! `labyrinth eval` on a shortened protocol.
 
-use std::process::Command;
+mod common;
 
 #[test]
 fn eval_writes_runs_and_summarises_the_last_runs() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "eval",
-            "--scenario",
-            "1",
-            "--controller",
-            "pid",
-            "--runs",
-            "6",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "pid",
+        "--runs",
+        "6",
+        "--out",
+        out_dir.as_str(),
+    ]);
     let last = text.lines().last().unwrap();
     assert!(
         last.starts_with("RMSOE runs 1-6: ") && last.ends_with("mm, finished 6/6"),
@@ -48,26 +40,18 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
 fn the_reversal_breaks_the_pid() {
     // Scenario 2b: the PID pushes the wrong way in the bottom half and cannot finish.
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "eval",
-            "--scenario",
-            "2b",
-            "--controller",
-            "pid",
-            "--runs",
-            "2",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "2b",
+        "--controller",
+        "pid",
+        "--runs",
+        "2",
+        "--out",
+        out_dir.as_str(),
+    ]);
     assert!(
         text.lines().last().unwrap().ends_with("finished 0/2"),
         "{text}"

@@ -1,45 +1,35 @@
 //! `labyrinth vision render` then `labyrinth vision run`, as a user runs them.
 
+mod common;
+
 use std::process::Command;
 
 #[test]
 fn render_then_run_scores_the_detections() {
     let dir = tempfile::tempdir().unwrap();
-    let bin = env!("CARGO_BIN_EXE_labyrinth");
-    let out = Command::new(bin)
-        .args([
-            "vision",
-            "render",
-            "--level",
-            "brio-medium",
-            "--frames",
-            "40",
-            "--seed",
-            "2",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
+    let truth = format!("{out_dir}/truth.csv");
+    common::labyrinth_ok([
+        "vision",
+        "render",
+        "--level",
+        "brio-medium",
+        "--frames",
+        "40",
+        "--seed",
+        "2",
+        "--out",
+        out_dir.as_str(),
+    ]);
     assert!(dir.path().join("frame_00039.png").exists() && dir.path().join("truth.csv").exists());
-    let out = Command::new(bin)
-        .args(["vision", "run", "--frames"])
-        .arg(dir.path())
-        .arg("--truth")
-        .arg(dir.path().join("truth.csv"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = common::labyrinth_ok([
+        "vision",
+        "run",
+        "--frames",
+        out_dir.as_str(),
+        "--truth",
+        truth.as_str(),
+    ]);
     assert!(text.starts_with("frame,x_m,y_m,confidence,markers_seen,homography_age\n"));
     assert_eq!(
         text.lines()

@@ -1,5 +1,7 @@
 //! Runs along the path with the PID in the loop: Sense → Estimate → Plan → Control → Actuate.
 
+mod common;
+
 use labyrinth::StepTicks;
 use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
 use labyrinth::level::find_level;
@@ -30,24 +32,15 @@ fn the_pid_follows_the_sine_path_both_ways() {
 
 #[test]
 fn train_prints_a_line_per_run() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "train",
-            "--level",
-            "flat-sine",
-            "--controller",
-            "pid",
-            "--runs",
-            "3",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = common::labyrinth_ok([
+        "train",
+        "--level",
+        "flat-sine",
+        "--controller",
+        "pid",
+        "--runs",
+        "3",
+    ]);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],

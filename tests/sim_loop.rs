@@ -1,6 +1,8 @@
 //! The simulated board inside the loop: Sense measures it, Actuate drives it, runs end with a
 //! message, and `labyrinth sim bench` reports its speed.
 
+mod common;
+
 use bevy::prelude::*;
 use labyrinth::level::{Hole, find_level};
 use labyrinth::signals::{BallMeasurement, ControlSignal};
@@ -86,17 +88,7 @@ fn a_fall_ends_the_run_with_a_message_and_a_reset_starts_again() {
 
 #[test]
 fn sim_bench_prints_its_realtime_factor_last() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args(["sim", "bench", "--level", "brio-easy", "--seconds", "2"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = common::labyrinth_ok(["sim", "bench", "--level", "brio-easy", "--seconds", "2"]);
     let last = text.lines().last().unwrap();
     let factor: f64 = last
         .strip_prefix("realtime factor: ")

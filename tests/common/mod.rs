@@ -1,0 +1,23 @@
+//! Shared by the command-line tests: running the `labyrinth` binary as a user would.
+
+use std::ffi::OsStr;
+use std::process::Command;
+
+/// Runs `labyrinth ARGS…` in the project folder, requires it to succeed, and returns stdout.
+pub fn labyrinth_ok<I, S>(args: I) -> String
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "labyrinth failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("stdout is UTF-8")
+}
