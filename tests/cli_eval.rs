@@ -31,9 +31,102 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
     assert!(mean > 0.0 && mean < 3.0, "{last}");
     let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
-    assert!(
-        csv.starts_with("run,direction,rmsoe_mm,finished,duration_s,learner_share\n1,Forward,")
-    );
+    assert!(csv.starts_with(
+        "run,direction,rmsoe_mm,finished,duration_s,learner_share,receptive_fields\n1,Forward,"
+    ));
+    for figure in ["learning_curve.png", "trajectories.png"] {
+        let img = image::open(dir.path().join(figure)).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (900, 560), "{figure}");
+        // Something is drawn: the blue of the runs (dots or forward trajectories).
+        let blue = img.pixels().filter(|p| p[2] > 150 && p[0] < 80).count();
+        assert!(blue > 200, "{figure}: {blue} blue pixels");
+    }
+}
+
+/// The number of runs that finished, from the summary line.
+fn finished(text: &str) -> usize {
+    let last = text.lines().last().unwrap();
+    let tail = last.rsplit("finished ").next().unwrap();
+    tail.split('/').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_saved_learner_is_loaded_by_train_and_refused_for_another_mapping() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap().to_string();
+    let model = dir.path().join("lwpr2.ron");
+    let model = model.to_str().unwrap();
+    common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "lwpr2",
+        "--runs",
+        "3",
+        "--out",
+        out_dir.as_str(),
+        "--save-model",
+        model,
+    ]);
+    // The loaded learner acts from the first run on.
+    let text = common::labyrinth_ok([
+        "train",
+        "--controller",
+        "lwpr2",
+        "--runs",
+        "1",
+        "--load-model",
+        model,
+    ]);
+    let share: f64 = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(share > 0.3, "{text}");
+    let wrong = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args([
+            "train",
+            "--controller",
+            "lwpr4",
+            "--runs",
+            "1",
+            "--load-model",
+            model,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(!wrong.status.success());
+    let err = String::from_utf8_lossy(&wrong.stderr);
+    assert!(err.contains("Lwpr2") && err.contains("lwpr2.ron"), "{err}");
+}
+
+#[test]
+fn the_reversal_aware_teacher_finishes_2b() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap().to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "2b",
+        "--controller",
+        "pid",
+        "--teacher",
+        "reversal-aware",
+        "--teacher-runs",
+        "4",
+        "--runs",
+        "4",
+        "--out",
+        out_dir.as_str(),
+    ]);
+    assert!(finished(&text) >= 3, "{text}");
 }
 
 #[test]
@@ -52,8 +145,25 @@ fn the_reversal_breaks_the_pid() {
         "--out",
         out_dir.as_str(),
     ]);
-    assert!(
-        text.lines().last().unwrap().ends_with("finished 0/2"),
-        "{text}"
-    );
+    assert_eq!(finished(&text), 0, "{text}");
+}
+
+#[test]
+fn eval_runs_on_the_vision_pipeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap().to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "pid",
+        "--sensing",
+        "vision",
+        "--runs",
+        "1",
+        "--out",
+        out_dir.as_str(),
+    ]);
+    assert_eq!(finished(&text), 1, "{text}");
 }

@@ -14,9 +14,10 @@ fn the_pid_follows_the_sine_path_both_ways() {
     app.step_ticks(4 * 8 * 50);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 4, "{} runs", log.runs.len());
-    for (k, (direction, score, _)) in log.runs.iter().take(4).enumerate() {
+    for (k, run) in log.runs.iter().take(4).enumerate() {
+        let score = &run.score;
         assert_eq!(
-            *direction,
+            run.direction,
             if k % 2 == 0 {
                 Direction::Forward
             } else {
@@ -55,13 +56,13 @@ fn train_prints_a_line_per_run() {
 
 #[test]
 fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
-    use labyrinth::control::Mapping;
+    use labyrinth::control::{Learner, Mapping};
     use labyrinth::eval::Learning;
     let level = find_level("flat-sine").unwrap();
     let mut app = runs_app(
         &level,
         RunSetup {
-            learner: Some(Mapping::Lwpr2),
+            learner: Some(Learner::new(Mapping::Lwpr2)),
             ..RunSetup::default()
         },
     )
@@ -72,11 +73,11 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
     app.step_ticks(3 * 12 * 50);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 3, "{} runs", log.runs.len());
-    assert!(log.runs.iter().all(|(_, s, _)| s.rmsoe_mm.is_finite()));
+    assert!(log.runs.iter().all(|r| r.score.rmsoe_mm.is_finite()));
     assert!(
-        log.runs[2].2 > 0.5,
+        log.runs[2].learner_share > 0.5,
         "the learner acts in most of run 3: {:?}",
-        log.runs[2]
+        log.runs[2].learner_share
     );
     let learner = app.world().resource::<Learning>().learner.as_ref().unwrap();
     assert!(learner.receptive_fields() > 2);
@@ -89,13 +90,13 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
 
 #[test]
 fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
-    use labyrinth::control::Mapping;
+    use labyrinth::control::{Learner, Mapping};
     let level = find_level("flat-sine").unwrap();
     let late_mean = |learner: Option<Mapping>| {
         let mut app = runs_app(
             &level,
             RunSetup {
-                learner,
+                learner: learner.map(Learner::new),
                 ..RunSetup::default()
             },
         )
@@ -107,9 +108,9 @@ fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
         assert!(
             runs[30..40]
                 .iter()
-                .all(|(_, s, _)| s.outcome == Outcome::Finished)
+                .all(|r| r.score.outcome == Outcome::Finished)
         );
-        let late: f64 = runs[30..40].iter().map(|(_, s, _)| s.rmsoe_mm).sum::<f64>() / 10.0;
+        let late: f64 = runs[30..40].iter().map(|r| r.score.rmsoe_mm).sum::<f64>() / 10.0;
         (late, runs)
     };
     let (pid, _) = late_mean(None);
@@ -118,9 +119,9 @@ fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
     assert!(lwpr4 < pid, "LWPR-4 {lwpr4} vs PID {pid}");
     // The learner's share grows from nothing at the start to (nearly) all of the late runs.
     assert!(
-        runs[0].2 < 0.9 && runs[35].2 > 0.95,
+        runs[0].learner_share < 0.9 && runs[35].learner_share > 0.95,
         "share {} → {}",
-        runs[0].2,
-        runs[35].2
+        runs[0].learner_share,
+        runs[35].learner_share
     );
 }

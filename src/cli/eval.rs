@@ -1,60 +1,20 @@
 //! `labyrinth eval`: the paper's protocol on the simulated board — a scenario, a controller, N
-//! alternating runs — scored by RMSOE over the last 30 runs (171–200 for N = 200).
+//! alternating runs — scored by RMSOE over the last 30 runs (171–200 for N = 200), with the
+//! paper's two figures; `--table` runs every scenario × controller in parallel.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use labyrinth::StepTicks;
-use labyrinth::control::Mapping;
-use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
-use labyrinth::level::{Perturbation, find_level};
-use labyrinth::planning::Direction;
-use labyrinth::sim::{SensingConfig, SimConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use labyrinth::control::{Learner, Teacher, TeacherKind};
+use labyrinth::eval::plots;
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, SensingMode, evaluate};
 
 use super::train::Controller;
-
-/// The paper's scenarios.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Scenario {
-    /// Flat board, sine path.
-    #[value(name = "1")]
-    S1,
-    /// Sine path, a servo offset in the bottom half.
-    #[value(name = "2a")]
-    S2a,
-    /// Sine path, the outer servo reversed in the bottom half.
-    #[value(name = "2b")]
-    S2b,
-    /// Flat board, the path of a real maze.
-    #[value(name = "3")]
-    S3,
-}
-
-impl Scenario {
-    const ALL: [Scenario; 4] = [Scenario::S1, Scenario::S2a, Scenario::S2b, Scenario::S3];
-
-    fn name(self) -> &'static str {
-        match self {
-            Scenario::S1 => "1",
-            Scenario::S2a => "2a",
-            Scenario::S2b => "2b",
-            Scenario::S3 => "3",
-        }
-    }
-
-    fn setup(self) -> (&'static str, Perturbation) {
-        match self {
-            Scenario::S1 => ("flat-sine", Perturbation::None),
-            // About 1.1° on the outer axis while the ball is in the bottom half.
-            Scenario::S2a => ("flat-sine", Perturbation::Offset(0.02)),
-            Scenario::S2b => ("flat-sine", Perturbation::Reversal),
-            Scenario::S3 => ("flat-maze-path", Perturbation::None),
-        }
-    }
-}
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -67,129 +27,193 @@ pub struct EvalArgs {
     table: bool,
     #[arg(long, default_value_t = 200)]
     runs: usize,
+    /// Seed of the sensor's noise (and the camera's, with `--sensing vision`).
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Folder for runs.csv (and table.csv).
+    /// Ball positions from the simulator, or from rendered camera frames through the vision
+    /// pipeline (slower).
+    #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
+    sensing: SensingMode,
+    /// A scripted teacher that plays the first `--teacher-runs` runs instead of the PID.
+    #[arg(long, value_enum)]
+    teacher: Option<TeacherArg>,
+    #[arg(long, default_value_t = 20)]
+    teacher_runs: usize,
+    /// Random exploration added to the learner's commands, radians (held 8 ticks).
+    #[arg(long, default_value_t = 0.0)]
+    explore: f64,
+    /// Start from a learner saved by `--save-model` (not with `--table`).
+    #[arg(long, value_name = "FILE")]
+    load_model: Option<PathBuf>,
+    /// Save the learner as it ended (with `--table`: a folder, one file per job).
+    #[arg(long, value_name = "PATH")]
+    save_model: Option<PathBuf>,
+    /// Folder for runs.csv, learning_curve.png and trajectories.png (with `--table`: every
+    /// job's runs and table.csv).
     #[arg(long)]
     out: PathBuf,
 }
 
-/// One scenario × controller.
-struct Result {
-    runs: Vec<(Direction, f64, bool, f64, f64)>,
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TeacherArg {
+    /// The PID with the outer axis negated in the bottom half (knows scenario 2b's reversal).
+    ReversalAware,
 }
 
-impl Result {
-    /// (mean, SD) of RMSOE over the finished runs among the last 30 (over all of them when none
-    /// finished), and how many finished.
-    fn summary(&self) -> (f64, f64, usize, usize) {
-        let last: Vec<_> = self.runs.iter().rev().take(30).collect();
-        let finished: Vec<f64> = last.iter().filter(|r| r.2).map(|r| r.1).collect();
-        let scored: Vec<f64> = if finished.is_empty() {
-            last.iter().map(|r| r.1).filter(|v| v.is_finite()).collect()
-        } else {
-            finished.clone()
-        };
-        let n = scored.len().max(1) as f64;
-        let mean = scored.iter().sum::<f64>() / n;
-        let sd = (scored.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
-        (mean, sd, finished.len(), last.len())
-    }
-
-    fn first_last(&self) -> (usize, usize) {
-        let n = self.runs.len();
-        (n.saturating_sub(30) + 1, n)
-    }
-}
-
-fn evaluate(
-    scenario: Scenario,
-    controller: Controller,
-    runs: usize,
-    seed: u64,
-) -> anyhow::Result<Result> {
-    let (level_name, perturbation) = scenario.setup();
-    let level = find_level(level_name)?;
-    let learner = match controller {
-        Controller::Pid => None,
-        Controller::Lwpr2 => Some(Mapping::Lwpr2),
-        Controller::Lwpr4 => Some(Mapping::Lwpr4),
-    };
-    let setup = RunSetup {
-        sim: SimConfig {
-            perturbation: Some(perturbation),
-            ..SimConfig::default()
-        },
-        sensing: SensingConfig {
-            seed,
-            ..SensingConfig::default()
-        },
-        learner,
-        ..RunSetup::default()
-    };
-    let mut app = runs_app(&level, setup).context("building the simulated board")?;
-    let mut ticks = 0u64;
-    while app.world().resource::<RunLog>().runs.len() < runs {
-        app.step_ticks(250);
-        ticks += 250;
-        if ticks > 50 * 3600 * 24 * 7 {
-            bail!("fewer than {runs} runs in a simulated week");
+impl EvalArgs {
+    fn options(&self) -> anyhow::Result<EvalOptions> {
+        if !(self.explore.is_finite() && (0.0..=0.1).contains(&self.explore)) {
+            bail!("--explore must be between 0 and 0.1 rad");
         }
-    }
-    let log = app.world().resource::<RunLog>();
-    let runs = log
-        .runs
-        .iter()
-        .take(runs)
-        .map(|(d, s, share)| {
-            (
-                *d,
-                s.rmsoe_mm,
-                s.outcome == Outcome::Finished,
-                s.duration_s,
-                *share,
-            )
+        if self.runs == 0 {
+            bail!("--runs must be at least 1");
+        }
+        Ok(EvalOptions {
+            runs: self.runs,
+            seed: self.seed,
+            sensing: self.sensing,
+            teacher: self.teacher.map(|t| Teacher {
+                kind: match t {
+                    TeacherArg::ReversalAware => TeacherKind::ReversalAware,
+                },
+                runs: self.teacher_runs,
+            }),
+            exploration: self.explore,
         })
-        .collect();
-    Ok(Result { runs })
+    }
 }
 
-fn write_runs(path: &Path, result: &Result) -> anyhow::Result<()> {
-    let mut text = String::from("run,direction,rmsoe_mm,finished,duration_s,learner_share\n");
-    for (k, (d, rmsoe, finished, duration, share)) in result.runs.iter().enumerate() {
+fn write_runs(path: &Path, result: &Evaluation) -> anyhow::Result<()> {
+    let mut text =
+        String::from("run,direction,rmsoe_mm,finished,duration_s,learner_share,receptive_fields\n");
+    for (k, r) in result.runs.iter().enumerate() {
         writeln!(
             text,
-            "{},{d:?},{rmsoe:.4},{finished},{duration:.3},{share:.4}",
-            k + 1
+            "{},{:?},{:.4},{},{:.3},{:.4},{}",
+            k + 1,
+            r.direction,
+            r.score.rmsoe_mm,
+            r.score.outcome == labyrinth::eval::Outcome::Finished,
+            r.score.duration_s,
+            r.learner_share,
+            r.receptive_fields
         )?;
     }
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-fn cell(result: &Result) -> String {
-    let (mean, sd, finished, total) = result.summary();
-    if finished * 2 <= total {
+fn cell(result: &Evaluation) -> String {
+    let s = result.summary();
+    if s.dnf() {
         "DNF".to_string()
     } else {
-        format!("{mean:.1} ({sd:.1})")
+        format!("{:.1} ({:.1})", s.mean_mm, s.sd_mm)
     }
+}
+
+fn bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// The two figures of one evaluation.
+fn figures(out: &Path, title: &str, result: &Evaluation, pid: Option<f64>) -> anyhow::Result<()> {
+    plots::learning_curve(
+        &out.join("learning_curve.png"),
+        title,
+        &result.runs,
+        pid.map(|level| ("PID, last 30 runs", level)),
+    )?;
+    let n = result.runs.len();
+    let early = 1..=n.min(4);
+    let late = n.saturating_sub(3).max(1)..=n;
+    plots::trajectories(
+        &out.join("trajectories.png"),
+        title,
+        &result.level.path,
+        [result.level.surface[0], result.level.surface[1]],
+        &result.runs,
+        early,
+        late,
+    )
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    if !args.table {
-        let (scenario, controller) = (
-            args.scenario.expect("clap requires it"),
-            args.controller.expect("clap requires it"),
-        );
-        let result = evaluate(scenario, controller, args.runs, args.seed)?;
-        write_runs(&args.out.join("runs.csv"), &result)?;
-        let (mean, sd, finished, total) = result.summary();
-        let (first, last) = result.first_last();
-        println!("wrote {}", args.out.join("runs.csv").display());
-        println!("RMSOE runs {first}-{last}: {mean:.2} ({sd:.2}) mm, finished {finished}/{total}");
-        return Ok(ExitCode::SUCCESS);
+    let options = args.options()?;
+    if args.table {
+        return table(&args, &options);
+    }
+    let (scenario, controller) = (
+        args.scenario.expect("clap requires it"),
+        args.controller.expect("clap requires it"),
+    );
+    let learner = match (controller.mapping(), &args.load_model) {
+        (None, Some(_)) => bail!("--load-model needs a learning controller (lwpr2 or lwpr4)"),
+        (None, None) => None,
+        (Some(m), None) => Some(Learner::new(m)),
+        (Some(m), Some(path)) => Some(Learner::load(path, m)?),
+    };
+    if args.save_model.is_some() && learner.is_none() {
+        bail!("--save-model needs a learning controller (lwpr2 or lwpr4)");
+    }
+    let progress = bar(options.runs);
+    progress.set_message(format!("scenario {} {controller}", scenario.name()));
+    // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
+    let (result, pid) = std::thread::scope(|scope| {
+        let pid = learner.is_some().then(|| {
+            scope.spawn(|| {
+                evaluate(
+                    scenario,
+                    None,
+                    &EvalOptions {
+                        teacher: None,
+                        ..options.clone()
+                    },
+                    &|_| {},
+                )
+            })
+        });
+        let result = evaluate(scenario, learner, &options, &|done| {
+            progress.set_position(done as u64)
+        });
+        let pid = pid.map(|h| h.join().expect("the PID's evaluation does not panic"));
+        (result, pid)
+    });
+    progress.finish_and_clear();
+    let result = result?;
+    let pid_level = pid.transpose()?.map(|p| p.summary().mean_mm);
+    write_runs(&args.out.join("runs.csv"), &result)?;
+    let title = format!("scenario {}, {controller}", scenario.name());
+    figures(&args.out, &title, &result, pid_level)?;
+    if let (Some(path), Some(learner)) = (&args.save_model, &result.learner) {
+        learner.save(path)?;
+        println!("saved the learner to {}", path.display());
+    }
+    println!(
+        "wrote runs.csv, learning_curve.png, trajectories.png to {}",
+        args.out.display()
+    );
+    if let Some(level) = pid_level {
+        println!("PID over the same runs: {level:.2} mm");
+    }
+    let s = result.summary();
+    println!(
+        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}",
+        s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn table(args: &EvalArgs, options: &EvalOptions) -> anyhow::Result<ExitCode> {
+    if args.load_model.is_some() {
+        bail!("--load-model is for one scenario and controller, not --table");
     }
     let controllers = [Controller::Pid, Controller::Lwpr2, Controller::Lwpr4];
     let jobs: Vec<(Scenario, Controller)> = Scenario::ALL
@@ -199,28 +223,39 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(jobs.len());
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<anyhow::Result<Result>>>> =
+    let next = AtomicUsize::new(0);
+    let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
+    let progress = bar(options.runs * jobs.len());
+    progress.set_message("table");
+    let results: std::sync::Mutex<Vec<Option<anyhow::Result<Evaluation>>>> =
         std::sync::Mutex::new((0..jobs.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&(s, c)) = jobs.get(k) else { break };
-                    let r = evaluate(s, c, args.runs, args.seed);
-                    eprintln!("done: scenario {} {c:?}", s.name());
+                    let learner = c.mapping().map(Learner::new);
+                    let r = evaluate(s, learner, options, &|n| {
+                        done[k].store(n, Ordering::Relaxed);
+                        let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();
+                        progress.set_position(total as u64);
+                    });
                     results.lock().expect("no worker panicked")[k] = Some(r);
                 }
             });
         }
     });
-    let results: Vec<Result> = results
+    progress.finish_and_clear();
+    let results: Vec<Evaluation> = results
         .into_inner()
         .expect("no worker panicked")
         .into_iter()
         .map(|r| r.expect("every job ran"))
         .collect::<anyhow::Result<_>>()?;
+    if let Some(dir) = &args.save_model {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let mut csv = String::from("scenario,controller,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
     println!("| scenario | PID | LWPR-2 | LWPR-4 |\n|---|---|---|---|");
     for (i, s) in Scenario::ALL.iter().enumerate() {
@@ -228,17 +263,20 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         println!("| {} | {} |", s.name(), cells.join(" | "));
         for (j, c) in controllers.iter().enumerate() {
             let r = &results[i * 3 + j];
-            write_runs(
-                &args
-                    .out
-                    .join(format!("runs_{}_{c:?}.csv", s.name()).to_lowercase()),
-                r,
-            )?;
-            let (mean, sd, finished, total) = r.summary();
+            let stem = format!("{}_{c:?}", s.name()).to_lowercase();
+            write_runs(&args.out.join(format!("runs_{stem}.csv")), r)?;
+            if let (Some(dir), Some(learner)) = (&args.save_model, &r.learner) {
+                learner.save(&dir.join(format!("model_{stem}.ron")))?;
+            }
+            let m = r.summary();
             writeln!(
                 csv,
-                "{},{c:?},{mean:.3},{sd:.3},{finished},{total}",
-                s.name()
+                "{},{c:?},{:.3},{:.3},{},{}",
+                s.name(),
+                m.mean_mm,
+                m.sd_mm,
+                m.finished,
+                m.of
             )?;
         }
     }

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
-use labyrinth::control::Mapping;
+use labyrinth::control::{Learner, Mapping};
 use labyrinth::estimation::EstimatorModel;
 use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
 use labyrinth::level::find_level;
@@ -19,6 +19,27 @@ pub enum Controller {
     Lwpr2,
     /// LWPR per axis from (v, p_outer, p_inner, v⁺) to u, likewise.
     Lwpr4,
+}
+
+impl std::fmt::Display for Controller {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Controller::Pid => "PID",
+            Controller::Lwpr2 => "LWPR-2",
+            Controller::Lwpr4 => "LWPR-4",
+        })
+    }
+}
+
+impl Controller {
+    /// The learner's mapping; `None` for the PID alone.
+    pub fn mapping(self) -> Option<Mapping> {
+        match self {
+            Controller::Pid => None,
+            Controller::Lwpr2 => Some(Mapping::Lwpr2),
+            Controller::Lwpr4 => Some(Mapping::Lwpr4),
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -35,14 +56,26 @@ pub struct TrainArgs {
     /// Estimator model written by `labyrinth sysid` (default: the simulated board's own).
     #[arg(long, value_name = "FILE")]
     model: Option<std::path::PathBuf>,
+    /// Start from a learner saved by `--save-model`.
+    #[arg(long, value_name = "FILE")]
+    load_model: Option<std::path::PathBuf>,
+    /// Save the learner after the last run.
+    #[arg(long, value_name = "FILE")]
+    save_model: Option<std::path::PathBuf>,
 }
 
 pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
-    let learner = match args.controller {
-        Controller::Pid => None,
-        Controller::Lwpr2 => Some(Mapping::Lwpr2),
-        Controller::Lwpr4 => Some(Mapping::Lwpr4),
+    let learner = match (args.controller.mapping(), &args.load_model) {
+        (None, Some(_)) => {
+            anyhow::bail!("--load-model needs a learning controller (lwpr2 or lwpr4)")
+        }
+        (None, None) => None,
+        (Some(m), None) => Some(Learner::new(m)),
+        (Some(m), Some(path)) => Some(Learner::load(path, m)?),
     };
+    if args.save_model.is_some() && learner.is_none() {
+        anyhow::bail!("--save-model needs a learning controller (lwpr2 or lwpr4)");
+    }
     let level = find_level(&args.level)?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
@@ -65,17 +98,26 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         app.step_ticks(50);
         ticks += 50;
         let log = app.world().resource::<RunLog>();
-        for (direction, score, share) in log.runs.iter().skip(printed).take(args.runs - printed) {
+        for r in log.runs.iter().skip(printed).take(args.runs - printed) {
             printed += 1;
             println!(
-                "{printed},{direction:?},{:.3},{},{:.2},{share:.3}",
-                score.rmsoe_mm,
-                score.outcome == Outcome::Finished,
-                score.duration_s
+                "{printed},{:?},{:.3},{},{:.2},{:.3}",
+                r.direction,
+                r.score.rmsoe_mm,
+                r.score.outcome == Outcome::Finished,
+                r.score.duration_s,
+                r.learner_share
             );
         }
         if ticks > 50 * 3600 * 24 {
             anyhow::bail!("no run ended in a simulated day");
+        }
+    }
+    if let Some(path) = &args.save_model {
+        let learning = app.world().resource::<labyrinth::eval::Learning>();
+        if let Some(learner) = &learning.learner {
+            learner.save(path)?;
+            eprintln!("saved the learner to {}", path.display());
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -5,7 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::learning::lwpr::{Lwpr, LwprError};
+use std::path::Path;
+
+use crate::learning::lwpr::{Lwpr, LwprError, ModelFile};
 
 /// Which inputs the inverse model takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -150,5 +152,113 @@ impl Learner {
 
     pub fn models(&self) -> &[Lwpr; 2] {
         &self.models
+    }
+}
+
+/// A learner as written to a file by `--save-model`.
+#[derive(Serialize, Deserialize)]
+struct LearnerFile {
+    format: String,
+    version: u32,
+    mapping: Mapping,
+    outer: ModelFile,
+    inner: ModelFile,
+}
+
+const LEARNER_FORMAT: &str = "labyrinth-learner";
+
+impl Learner {
+    /// Writes both axes' models (RON, floats exact).
+    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        let [outer, inner] = [0, 1].map(|i| self.models[i].to_document());
+        let file = LearnerFile {
+            format: LEARNER_FORMAT.into(),
+            version: 1,
+            mapping: self.mapping,
+            outer,
+            inner,
+        };
+        let config = ron::ser::PrettyConfig::new().depth_limit(3);
+        let text = ron::ser::to_string_pretty(&file, config)?;
+        std::fs::write(path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    }
+
+    /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
+    pub fn load(path: &Path, mapping: Mapping) -> anyhow::Result<Learner> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let file: LearnerFile = ron::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}:{}: {}",
+                path.display(),
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
+        if file.format != LEARNER_FORMAT || file.version != 1 {
+            anyhow::bail!(
+                "{}: not a learner of version 1 (format {:?}, version {})",
+                path.display(),
+                file.format,
+                file.version
+            );
+        }
+        if file.mapping != mapping {
+            anyhow::bail!(
+                "{}: the model is {:?}, the controller asked for is {mapping:?}",
+                path.display(),
+                file.mapping
+            );
+        }
+        let fresh = Learner::new(mapping);
+        let mut models = Vec::new();
+        for (name, doc) in [("outer", file.outer), ("inner", file.inner)] {
+            let m = Lwpr::from_document(doc)
+                .map_err(|e| anyhow::anyhow!("{}: {name} axis: {e}", path.display()))?;
+            if m.params().n_in != fresh.models[0].params().n_in || m.params().n_out != 1 {
+                anyhow::bail!("{}: {name} axis has the wrong input size", path.display());
+            }
+            models.push(m);
+        }
+        let inner = models.pop().expect("two models");
+        let outer = models.pop().expect("two models");
+        Ok(Learner {
+            mapping,
+            models: [outer, inner],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_saved_learner_loads_back_and_commands_the_same() {
+        let mut learner = Learner::new(Mapping::Lwpr4);
+        for k in 0..3000 {
+            let t = k as f64 * 0.01;
+            let v = [0.05 * t.sin(), 0.04 * t.cos()];
+            let p = [0.1 + 0.05 * (0.3 * t).sin(), 0.1];
+            let next = [v[0] * 1.1 + 0.001, v[1] * 0.9];
+            learner
+                .learn(v, p, [next[0] - v[0], next[1] - v[1]], next)
+                .unwrap();
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.ron");
+        learner.save(&path).unwrap();
+        let back = Learner::load(&path, Mapping::Lwpr4).unwrap();
+        let query = ([0.02, 0.01], [0.12, 0.1], [0.03, 0.0]);
+        assert_eq!(
+            learner.command(query.0, query.1, query.2),
+            back.command(query.0, query.1, query.2)
+        );
+        assert_eq!(learner.receptive_fields(), back.receptive_fields());
+        let err = Learner::load(&path, Mapping::Lwpr2)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("Lwpr4"), "{err}");
     }
 }

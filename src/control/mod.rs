@@ -1,8 +1,12 @@
 //! Control: the controllers of the Control stage. `pid` is the paper's dual PID; the learning
 //! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID.
 
+pub mod exploration;
 pub mod learner;
 pub mod pid;
+pub mod teacher;
 
+pub use exploration::Exploration;
 pub use learner::{Learner, Mapping};
 pub use pid::{Pid, PidGains};
+pub use teacher::{Teacher, TeacherKind};

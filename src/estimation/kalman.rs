@@ -72,6 +72,8 @@ pub struct AxisFilter {
     max_latency: usize,
     since_accepted: u32,
     last_innovation: Option<f64>,
+    /// The innovation's predicted variance at that update.
+    last_innovation_variance: f64,
 }
 
 impl AxisFilter {
@@ -114,6 +116,7 @@ impl AxisFilter {
             max_latency,
             since_accepted: 0,
             last_innovation: None,
+            last_innovation_variance: tuning.measurement_sigma.powi(2),
         }
     }
 
@@ -202,11 +205,22 @@ impl AxisFilter {
         self.last_innovation
     }
 
+    /// The variance the filter predicted for that innovation.
+    pub fn last_innovation_variance(&self) -> f64 {
+        self.last_innovation_variance
+    }
+
+    /// Forgets the last innovation (so a caller can tell whether the next update produced one).
+    pub fn clear_innovation(&mut self) {
+        self.last_innovation = None;
+    }
+
     fn correct(&mut self, x: &State, p: &Matrix5, z: f64) -> (State, Matrix5, MeasurementOutcome) {
         let r = self.tuning.measurement_sigma.powi(2);
         let innovation = z - x[0];
         self.last_innovation = Some(innovation);
         let s = p[(0, 0)] + r;
+        self.last_innovation_variance = s;
         if innovation * innovation > self.tuning.gate_sigmas.powi(2) * s {
             return (*x, *p, MeasurementOutcome::Gated);
         }

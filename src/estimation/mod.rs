@@ -8,6 +8,7 @@ pub mod kalman;
 pub mod model;
 pub mod optimize;
 pub mod plugin;
+pub mod sign_bank;
 pub mod sysid;
 
 pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};

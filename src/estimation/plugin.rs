@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
+use super::sign_bank::SignTolerantFilter;
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallMeasurement, BallState, ControlSignal};
 
@@ -22,6 +23,10 @@ pub struct EstimatorModel {
     pub tuning: FilterTuning,
     /// Ticks between a position and its measurement.
     pub latency_ticks: usize,
+    /// Run each axis as a sign-tolerant pair of filters (the command may act negated on part
+    /// of the board, as in scenario 2b).
+    #[serde(default)]
+    pub sign_tolerant: bool,
 }
 
 const FORMAT: &str = "labyrinth-estimator";
@@ -35,6 +40,7 @@ impl Default for EstimatorModel {
             inner: AxisModel::default(),
             tuning: FilterTuning::default(),
             latency_ticks: 1,
+            sign_tolerant: false,
         }
     }
 }
@@ -80,7 +86,7 @@ impl EstimatorModel {
 /// The two filters of the Estimate stage.
 #[derive(Resource)]
 pub struct Estimator {
-    pub axes: Option<[AxisFilter; 2]>,
+    pub axes: Option<[SignTolerantFilter; 2]>,
     model: EstimatorModel,
 }
 
@@ -131,12 +137,13 @@ fn estimate(
             };
             let period = config.period_s();
             let make = |axis: &AxisModel, y0: f64| {
-                AxisFilter::new(
+                let filter = AxisFilter::new(
                     axis.discretise(period, Discretisation::ZeroOrderHold),
                     model.tuning,
                     y0,
                     model.latency_ticks.max(4),
-                )
+                );
+                SignTolerantFilter::new(filter, model.sign_tolerant)
             };
             estimator.axes = Some([make(&model.outer, p[0]), make(&model.inner, p[1])]);
         }

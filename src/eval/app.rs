@@ -7,37 +7,70 @@ use bevy::prelude::*;
 use super::plugin::RunsPlugin;
 use super::run::RunRules;
 use crate::app::headless_app;
-use crate::control::{Mapping, PidGains};
+use crate::camera::SyntheticConfig;
+use crate::control::{Learner, PidGains, Teacher};
 use crate::estimation::{EstimatePlugin, EstimatorModel};
 use crate::level::Level;
 use crate::planning::PlannerConfig;
 use crate::schedule::LoopConfig;
 use crate::sim::{BoardSim, SensingConfig, SimConfig, SimError, SimPlugin, SimSensor};
+use crate::vision::{VisionConfig, VisionPlugin};
+
+/// Where the loop's ball measurements come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SensingMode {
+    /// The simulator's position with noise, latency and dropouts.
+    #[default]
+    Sim,
+    /// A synthetic camera image every tick through the vision pipeline (about 20× slower).
+    Vision,
+}
 
 /// How a headless run session is set up.
 #[derive(Debug, Clone, Default)]
 pub struct RunSetup {
     pub sim: SimConfig,
     pub sensing: SensingConfig,
+    pub sensing_mode: SensingMode,
     pub model: EstimatorModel,
     pub planner: PlannerConfig,
     pub gains: PidGains,
     pub rules: RunRules,
-    /// A learning controller next to the PID; `None`: the PID alone.
-    pub learner: Option<Mapping>,
+    /// A learning controller next to the PID (fresh or pretrained); `None`: the PID alone.
+    pub learner: Option<Learner>,
+    /// A scripted teacher for the first runs.
+    pub teacher: Option<Teacher>,
+    /// Exploration added to the learner's commands, radians (see `control::exploration`).
+    pub exploration: f64,
 }
 
 /// A headless app that plays runs on `level`; step it with `StepTicks` and read `RunLog`.
 pub fn runs_app(level: &Level, setup: RunSetup) -> Result<App, SimError> {
     let board = BoardSim::new(level, setup.sim)?;
     let mut app = headless_app(LoopConfig::default());
-    app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(setup.sensing))))
-        .add_plugins(EstimatePlugin { model: setup.model })
+    match setup.sensing_mode {
+        SensingMode::Sim => {
+            app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(setup.sensing))));
+        }
+        SensingMode::Vision => {
+            app.add_plugins(SimPlugin::new(board, None))
+                .add_plugins(VisionPlugin {
+                    camera: SyntheticConfig {
+                        seed: setup.sensing.seed,
+                        ..SyntheticConfig::default()
+                    },
+                    vision: VisionConfig::default(),
+                });
+        }
+    }
+    app.add_plugins(EstimatePlugin { model: setup.model })
         .add_plugins(RunsPlugin {
             planner: setup.planner,
             gains: setup.gains,
             rules: setup.rules,
             learner: setup.learner,
+            teacher: setup.teacher,
+            exploration: setup.exploration,
         });
     Ok(app)
 }

@@ -1,9 +1,12 @@
 //! Evaluation: scoring runs (`run`, plain Rust) and the run protocol in the loop (`plugin`).
 
 pub mod app;
+pub mod plots;
 pub mod plugin;
 pub mod run;
+pub mod scenario;
 
-pub use app::{RunSetup, runs_app};
-pub use plugin::{Learning, RunLog, RunProtocol, RunsPlugin};
+pub use app::{RunSetup, SensingMode, runs_app};
+pub use plugin::{Learning, RunLog, RunProtocol, RunRecord, RunsPlugin};
 pub use run::{Outcome, RunRules, RunScore, RunTracker};
+pub use scenario::{EvalOptions, Evaluation, Scenario, Summary, evaluate};

@@ -6,17 +6,30 @@ use bevy::prelude::*;
 
 use super::run::{RunRules, RunScore, RunTracker};
 use crate::control::learner::HORIZON_TICKS;
-use crate::control::{Learner, Mapping, Pid, PidGains};
+use crate::control::{Exploration, Learner, Mapping, Pid, PidGains, Teacher};
 use crate::estimation::plugin::Estimator;
 use crate::planning::{Direction, PathFollower, PlannerConfig};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, BallState, ControlSignal, Target};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
 
-/// The runs so far: direction, score, and the share of control the learner gave.
+/// One run that ended.
+#[derive(Debug, Clone)]
+pub struct RunRecord {
+    pub direction: Direction,
+    pub score: RunScore,
+    /// Share of the run's axis-ticks the learner commanded.
+    pub learner_share: f64,
+    /// Receptive fields of the learner (both axes) when the run ended.
+    pub receptive_fields: usize,
+    /// The ball's true position each tick, metres (board frame).
+    pub trajectory: Vec<[f32; 2]>,
+}
+
+/// The runs so far.
 #[derive(Resource, Debug, Default, Clone)]
 pub struct RunLog {
-    pub runs: Vec<(Direction, RunScore, f64)>,
+    pub runs: Vec<RunRecord>,
 }
 
 /// Who controls and who learns (for the UI and the logs).
@@ -50,6 +63,11 @@ pub struct RunProtocol {
     rules: RunRules,
     pid: [Pid; 2],
     pub gains: PidGains,
+    pub teacher: Option<Teacher>,
+    /// Depth (y) of the playing surface, for the teacher.
+    depth: f64,
+    exploration: Exploration,
+    trajectory: Vec<[f32; 2]>,
 }
 
 /// Plan and Control stages with the PID, and the run protocol (needs the sim and estimator).
@@ -57,16 +75,21 @@ pub struct RunsPlugin {
     pub planner: PlannerConfig,
     pub gains: PidGains,
     pub rules: RunRules,
-    /// A learning controller that acts where it is confident (the PID elsewhere).
-    pub learner: Option<Mapping>,
+    /// A learning controller that acts where it is confident (the PID elsewhere), fresh or
+    /// pretrained.
+    pub learner: Option<Learner>,
+    /// A scripted teacher that plays the first runs instead of the PID and the learner.
+    pub teacher: Option<Teacher>,
+    /// Amplitude of the exploration added to the learner's commands, radians (0: none).
+    pub exploration: f64,
 }
 
 impl Plugin for RunsPlugin {
     fn build(&self, app: &mut App) {
-        let path = app
+        let (path, depth) = app
             .world()
             .get_resource::<SimBoard>()
-            .map(|b| b.0.level().path.clone())
+            .map(|b| (b.0.level().path.clone(), b.0.level().surface[1]))
             .expect("RunsPlugin needs the SimPlugin first");
         let follower = PathFollower::new(&path, self.planner);
         let tracker = RunTracker::new(self.rules, follower.length(), self.planner.speed);
@@ -77,10 +100,14 @@ impl Plugin for RunsPlugin {
             rules: self.rules,
             pid: [Pid::default(); 2],
             gains: self.gains,
+            teacher: self.teacher,
+            depth,
+            exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
+            trajectory: Vec::new(),
         })
         .init_resource::<RunLog>()
         .insert_resource(Learning {
-            learner: self.learner.map(Learner::new),
+            learner: self.learner.clone(),
             previous: std::collections::VecDeque::new(),
             axis_ticks: 0,
             learner_ticks: 0,
@@ -112,6 +139,7 @@ fn plan(protocol: Res<RunProtocol>, state: Res<BallState>, mut target: ResMut<Ta
 fn control(
     mut protocol: ResMut<RunProtocol>,
     mut learning: ResMut<Learning>,
+    log: Res<RunLog>,
     state: Res<BallState>,
     target: Res<Target>,
     config: Res<LoopConfig>,
@@ -122,20 +150,33 @@ fn control(
     let learned = learning.learner.as_ref().map_or([None, None], |l| {
         l.command(state.velocity, state.position, target.velocity)
     });
-    let mut u = [0.0; 2];
+    let mut pid_u = [0.0; 2];
     for (i, pid) in protocol.pid.iter_mut().enumerate() {
         // Position error toward the path (the look-ahead point sets the direction of the desired
         // velocity), so that the ball moves at the planner's speed rather than chasing the point.
-        let pid_u = pid.update(
+        pid_u[i] = pid.update(
             &gains,
             target.nearest[i] - state.position[i],
             target.velocity[i] - state.velocity[i],
             dt,
         );
-        u[i] = learned[i].map_or(pid_u, |v| v.clamp(-gains.limit, gains.limit));
     }
-    let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
     learning.axis_ticks += 2;
+    if let Some(teacher) = protocol.teacher.filter(|t| t.plays(log.runs.len())) {
+        let u = teacher.correct(pid_u, state.position, protocol.depth);
+        *signal = ControlSignal {
+            u,
+            actor: Actor::Teacher,
+        };
+        return;
+    }
+    let dither = protocol.exploration.offsets();
+    let u = [0, 1].map(|i| {
+        learned[i].map_or(pid_u[i], |v| {
+            (v + dither[i]).clamp(-gains.limit, gains.limit)
+        })
+    });
+    let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
     learning.learner_ticks += by_learner;
     let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {
         (2, Some(Mapping::Lwpr2)) => Actor::Lwpr2,
@@ -188,12 +229,21 @@ fn score(
         .position
         .map(|p| protocol.follower.plan(p, protocol.direction).deviation);
     let lost = board.0.status() == RunStatus::Lost;
+    protocol.trajectory.push([truth[0] as f32, truth[1] as f32]);
     if let Some(score) = protocol
         .tracker
         .tick(config.period_s(), deviation, plan.progress, lost)
     {
-        log.runs
-            .push((protocol.direction, score, learning.learner_share()));
+        log.runs.push(RunRecord {
+            direction: protocol.direction,
+            score,
+            learner_share: learning.learner_share(),
+            receptive_fields: learning
+                .learner
+                .as_ref()
+                .map_or(0, |l| l.receptive_fields()),
+            trajectory: std::mem::take(&mut protocol.trajectory),
+        });
         learning.previous.clear();
         learning.axis_ticks = 0;
         learning.learner_ticks = 0;

@@ -13,8 +13,9 @@ pub const FORMAT_VERSION: u32 = 1;
 
 const FORMAT_NAME: &str = "labyrinth-lwpr";
 
-#[derive(Serialize, Deserialize)]
-struct ModelFile {
+/// A model as plain data, as written to files (other documents can embed it).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ModelFile {
     format: String,
     version: u32,
     params: Params,
@@ -25,9 +26,9 @@ struct ModelFile {
 }
 
 impl Lwpr {
-    /// The model as a RON document (floats written so that they read back bit for bit).
-    pub fn to_ron(&self) -> Result<String, LwprError> {
-        let file = ModelFile {
+    /// The model as plain data.
+    pub fn to_document(&self) -> ModelFile {
+        ModelFile {
             format: FORMAT_NAME.into(),
             version: FORMAT_VERSION,
             params: self.params.clone(),
@@ -35,19 +36,11 @@ impl Lwpr {
             mean_x: self.mean_x.clone(),
             var_x: self.var_x.clone(),
             outputs: self.subs.clone(),
-        };
-        let config = ron::ser::PrettyConfig::new().depth_limit(3);
-        ron::ser::to_string_pretty(&file, config).map_err(|e| LwprError::Format(e.to_string()))
+        }
     }
 
-    /// Reads a document written by [`Lwpr::to_ron`], checking its format, version and shapes.
-    pub fn from_ron(text: &str) -> Result<Lwpr, LwprError> {
-        let file: ModelFile = ron::from_str(text).map_err(|e| {
-            LwprError::Format(format!(
-                "line {}, column {}: {}",
-                e.span.start.line, e.span.start.col, e.code
-            ))
-        })?;
+    /// The model from plain data, checking its format, version and shapes.
+    pub fn from_document(file: ModelFile) -> Result<Lwpr, LwprError> {
         if file.format != FORMAT_NAME {
             return Err(LwprError::Format(format!(
                 "not an LWPR model (format {:?})",
@@ -68,6 +61,24 @@ impl Lwpr {
             file.var_x,
             file.outputs,
         )
+    }
+
+    /// The model as a RON document (floats written so that they read back bit for bit).
+    pub fn to_ron(&self) -> Result<String, LwprError> {
+        let config = ron::ser::PrettyConfig::new().depth_limit(3);
+        ron::ser::to_string_pretty(&self.to_document(), config)
+            .map_err(|e| LwprError::Format(e.to_string()))
+    }
+
+    /// Reads a document written by [`Lwpr::to_ron`], checking its format, version and shapes.
+    pub fn from_ron(text: &str) -> Result<Lwpr, LwprError> {
+        let file: ModelFile = ron::from_str(text).map_err(|e| {
+            LwprError::Format(format!(
+                "line {}, column {}: {}",
+                e.span.start.line, e.span.start.col, e.code
+            ))
+        })?;
+        Lwpr::from_document(file)
     }
 
     pub fn save(&self, path: &Path) -> Result<(), LwprError> {

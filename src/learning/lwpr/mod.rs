@@ -36,7 +36,7 @@ mod rf;
 pub mod tasks;
 
 pub use error::LwprError;
-pub use io::FORMAT_VERSION;
+pub use io::{FORMAT_VERSION, ModelFile};
 pub use model::{Lwpr, Prediction, SubModel};
 pub use params::{Kernel, Params};
 pub use rf::ReceptiveField;

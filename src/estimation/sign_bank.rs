@@ -1,0 +1,161 @@
+//! A filter that tolerates a command whose sign flips somewhere on the board (scenario 2b's
+//! reversed linkage, or a servo mounted the other way round): two Kalman filters run side by
+//! side, one assuming the command acts as given and one assuming it acts negated, and the one
+//! whose innovations are likelier leads. The filter that falls behind is restarted from the
+//! leader's state, so it is ready the moment the sign really changes; the state is continuous
+//! across a flip, only its input's sign is not.
+
+use super::kalman::{AxisFilter, MeasurementOutcome};
+use super::model::State;
+
+/// Forgetting of the innovation evidence per tick: about 10 ticks of memory.
+const FORGET: f64 = 0.9;
+/// Evidence (twice the log-likelihood ratio) by which the trailing filter may fall behind
+/// before it is restarted from the leader.
+const RESTART_GAP: f64 = 12.0;
+/// Evidence the trailing filter needs over the leader to take over.
+const SWITCH_GAP: f64 = 3.0;
+/// Normalised innovations count at most this much (an outlier must not decide the sign).
+const NIS_CAP: f64 = 16.0;
+
+/// Two filters of one axis: the command's sign as given (index 0) and negated (index 1).
+#[derive(Debug, Clone)]
+pub struct SignTolerantFilter {
+    filters: [AxisFilter; 2],
+    /// Whether the negated filter runs at all (without it this is one plain filter).
+    tolerant: bool,
+    /// Forgetting sum of −2·log-likelihood of each filter's innovations.
+    evidence: [f64; 2],
+    leader: usize,
+}
+
+impl SignTolerantFilter {
+    /// The pair started from `filter`; with `tolerant` false, only the filter as given runs.
+    pub fn new(filter: AxisFilter, tolerant: bool) -> SignTolerantFilter {
+        SignTolerantFilter {
+            filters: [filter.clone(), filter],
+            tolerant,
+            // The command acts as given until the innovations say otherwise.
+            evidence: [0.0, RESTART_GAP / 2.0],
+            leader: 0,
+        }
+    }
+
+    /// The leading filter's estimate.
+    pub fn leader(&self) -> &AxisFilter {
+        &self.filters[self.leader]
+    }
+
+    /// The sign the command currently appears to act with: +1 or −1.
+    pub fn sign(&self) -> f64 {
+        if self.leader == 0 { 1.0 } else { -1.0 }
+    }
+
+    pub fn state(&self) -> &State {
+        self.leader().state()
+    }
+
+    pub fn is_stale(&self) -> bool {
+        self.leader().is_stale()
+    }
+
+    pub fn tick(&self) -> u64 {
+        self.leader().tick()
+    }
+
+    /// Advances one tick with the command `u` as given.
+    pub fn predict(&mut self, u: f64) {
+        self.filters[0].predict(u);
+        if self.tolerant {
+            self.filters[1].predict(-u);
+        }
+    }
+
+    /// A measured position `z` of tick `tick`; returns what the leader made of it.
+    pub fn update(&mut self, z: f64, tick: u64) -> MeasurementOutcome {
+        if !self.tolerant {
+            return self.filters[0].update(z, tick);
+        }
+        let mut outcomes = [MeasurementOutcome::Invalid; 2];
+        for (k, f) in self.filters.iter_mut().enumerate() {
+            f.clear_innovation();
+            outcomes[k] = f.update(z, tick);
+            if let Some(nu) = f.last_innovation() {
+                let s = f.last_innovation_variance();
+                let nis = (nu * nu / s).min(NIS_CAP);
+                self.evidence[k] = FORGET * self.evidence[k] + nis + s.ln();
+            }
+        }
+        let other = 1 - self.leader;
+        if self.evidence[other] + SWITCH_GAP < self.evidence[self.leader] {
+            self.leader = other;
+        }
+        let (lead, trail) = (self.leader, 1 - self.leader);
+        if self.evidence[trail] > self.evidence[lead] + RESTART_GAP {
+            self.filters[trail] = self.filters[lead].clone();
+            self.evidence[trail] = self.evidence[lead] + RESTART_GAP / 2.0;
+        }
+        outcomes[self.leader]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::kalman::FilterTuning;
+    use crate::estimation::model::{AxisModel, Discretisation};
+    use crate::rng::SplitMix64;
+
+    /// RMS velocity error of a plain filter and of the bank on a ball whose command acts
+    /// negated while its position is below zero.
+    fn velocity_errors(reversed_below_zero: bool) -> (f64, f64, usize) {
+        let model = AxisModel::default().discretise(0.02, Discretisation::ZeroOrderHold);
+        let tuning = FilterTuning::default();
+        let mut plain = AxisFilter::new(model, tuning, 0.0, 4);
+        let mut bank = SignTolerantFilter::new(plain.clone(), true);
+        let mut rng = SplitMix64::new(7);
+        let mut truth = State::zeros();
+        let (mut e_plain, mut e_bank, mut negative_ticks) = (0.0, 0.0, 0);
+        let n = 3000;
+        for k in 0..n {
+            // A PD command toward a target that swings between ±5 cm, so the ball spends time
+            // on both sides of zero.
+            let target = if (k / 150) % 2 == 0 { 0.05 } else { -0.05 };
+            let u_cmd = (2.0 * (target - truth[0]) - 1.0 * truth[1]).clamp(-0.1, 0.1);
+            let reversed = reversed_below_zero && truth[0] < 0.0;
+            negative_ticks += usize::from(reversed);
+            let u_applied = if reversed { -u_cmd } else { u_cmd };
+            truth = model.step(&truth, u_applied);
+            let z = truth[0] + tuning.measurement_sigma * rng.gauss();
+            plain.predict(u_cmd);
+            plain.update(z, plain.tick());
+            bank.predict(u_cmd);
+            bank.update(z, bank.tick());
+            if k > 100 {
+                e_plain += (plain.state()[1] - truth[1]).powi(2);
+                e_bank += (bank.state()[1] - truth[1]).powi(2);
+            }
+        }
+        let m = (n - 101) as f64;
+        ((e_plain / m).sqrt(), (e_bank / m).sqrt(), negative_ticks)
+    }
+
+    #[test]
+    fn follows_a_command_whose_sign_flips_in_half_the_board() {
+        let (plain, bank, reversed_ticks) = velocity_errors(true);
+        assert!(reversed_ticks > 500, "the test must exercise the reversal");
+        assert!(
+            bank < plain / 3.0,
+            "bank {bank:.4} m/s against plain {plain:.4} m/s"
+        );
+    }
+
+    #[test]
+    fn costs_little_where_the_sign_never_flips() {
+        let (plain, bank, _) = velocity_errors(false);
+        assert!(
+            bank < plain * 1.3,
+            "bank {bank:.4} m/s against plain {plain:.4} m/s"
+        );
+    }
+}

@@ -1,0 +1,196 @@
+//! The paper's evaluation: a scenario (level + perturbation), a controller, N alternating runs,
+//! scored by RMSOE over the last 30 runs (171–200 for N = 200).
+
+use anyhow::{Context, bail};
+
+use super::app::{RunSetup, SensingMode, runs_app};
+use super::plugin::{Learning, RunLog, RunRecord};
+use super::run::Outcome;
+use crate::StepTicks;
+use crate::control::{Learner, Teacher};
+use crate::estimation::EstimatorModel;
+use crate::level::{Level, Perturbation, find_level};
+use crate::sim::{SensingConfig, SimConfig};
+
+/// The paper's scenarios.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scenario {
+    /// Flat board, sine path.
+    #[value(name = "1")]
+    S1,
+    /// Sine path, a servo offset in the bottom half.
+    #[value(name = "2a")]
+    S2a,
+    /// Sine path, the outer servo reversed in the bottom half.
+    #[value(name = "2b")]
+    S2b,
+    /// Flat board, the path of a real maze.
+    #[value(name = "3")]
+    S3,
+}
+
+impl Scenario {
+    pub const ALL: [Scenario; 4] = [Scenario::S1, Scenario::S2a, Scenario::S2b, Scenario::S3];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::S1 => "1",
+            Scenario::S2a => "2a",
+            Scenario::S2b => "2b",
+            Scenario::S3 => "3",
+        }
+    }
+
+    /// The level and the perturbation of the simulated servos.
+    pub fn setup(self) -> (&'static str, Perturbation) {
+        match self {
+            Scenario::S1 => ("flat-sine", Perturbation::None),
+            // About 1.1° on the outer axis while the ball is in the bottom half.
+            Scenario::S2a => ("flat-sine", Perturbation::Offset(0.02)),
+            Scenario::S2b => ("flat-sine", Perturbation::Reversal),
+            Scenario::S3 => ("flat-maze-path", Perturbation::None),
+        }
+    }
+
+    /// The estimator the scenario is run with. Under 2b's reversal a filter that trusts the
+    /// command's sign estimates the velocity wrongly in the bottom half (the reversal-aware
+    /// teacher then loses the ball in every run); the sign-tolerant pair follows it. Elsewhere
+    /// the plain filter is better: the offset of 2a makes the pair switch falsely (LWPR-4 in
+    /// 2a: 1.4 mm plain, 2.2 mm with the pair).
+    pub fn estimator(self) -> EstimatorModel {
+        EstimatorModel {
+            sign_tolerant: self == Scenario::S2b,
+            ..EstimatorModel::default()
+        }
+    }
+}
+
+/// Everything about an evaluation but the scenario and the controller.
+#[derive(Debug, Clone)]
+pub struct EvalOptions {
+    pub runs: usize,
+    pub seed: u64,
+    pub sensing: SensingMode,
+    pub teacher: Option<Teacher>,
+    /// Exploration on the learner's commands, radians.
+    pub exploration: f64,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            runs: 200,
+            seed: 1,
+            sensing: SensingMode::Sim,
+            teacher: None,
+            exploration: 0.0,
+        }
+    }
+}
+
+/// The runs of one scenario × controller, and the learner as it ended.
+pub struct Evaluation {
+    pub level: Level,
+    pub runs: Vec<RunRecord>,
+    pub learner: Option<Learner>,
+}
+
+/// Mean and SD of RMSOE over the scored runs among the last 30, and how many finished.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    pub mean_mm: f64,
+    pub sd_mm: f64,
+    pub finished: usize,
+    pub of: usize,
+    /// 1-based numbers of the first and last run summarised.
+    pub first: usize,
+    pub last: usize,
+}
+
+impl Summary {
+    /// DNF when at most half of the summarised runs finished.
+    pub fn dnf(&self) -> bool {
+        self.finished * 2 <= self.of
+    }
+}
+
+impl Evaluation {
+    /// Over the finished runs among the last 30 (over all of them when none finished).
+    pub fn summary(&self) -> Summary {
+        let last: Vec<&RunRecord> = self.runs.iter().rev().take(30).collect();
+        let finished: Vec<f64> = last
+            .iter()
+            .filter(|r| r.score.outcome == Outcome::Finished)
+            .map(|r| r.score.rmsoe_mm)
+            .collect();
+        let scored: Vec<f64> = if finished.is_empty() {
+            last.iter()
+                .map(|r| r.score.rmsoe_mm)
+                .filter(|v| v.is_finite())
+                .collect()
+        } else {
+            finished.clone()
+        };
+        let n = scored.len().max(1) as f64;
+        let mean_mm = scored.iter().sum::<f64>() / n;
+        let sd_mm = (scored.iter().map(|v| (v - mean_mm).powi(2)).sum::<f64>() / n).sqrt();
+        Summary {
+            mean_mm,
+            sd_mm,
+            finished: finished.len(),
+            of: last.len(),
+            first: self.runs.len().saturating_sub(30) + 1,
+            last: self.runs.len(),
+        }
+    }
+}
+
+/// Plays `options.runs` runs of `scenario` with the PID and `learner` (none: the PID alone),
+/// calling `progress` with the number of runs done after each step of the app.
+pub fn evaluate(
+    scenario: Scenario,
+    learner: Option<Learner>,
+    options: &EvalOptions,
+    progress: &dyn Fn(usize),
+) -> anyhow::Result<Evaluation> {
+    let (level_name, perturbation) = scenario.setup();
+    let level = find_level(level_name)?;
+    let setup = RunSetup {
+        sim: SimConfig {
+            perturbation: Some(perturbation),
+            ..SimConfig::default()
+        },
+        sensing: SensingConfig {
+            seed: options.seed,
+            ..SensingConfig::default()
+        },
+        sensing_mode: options.sensing,
+        model: scenario.estimator(),
+        learner,
+        teacher: options.teacher,
+        exploration: options.exploration,
+        ..RunSetup::default()
+    };
+    let mut app = runs_app(&level, setup).context("building the simulated board")?;
+    let mut ticks = 0u64;
+    loop {
+        let done = app.world().resource::<RunLog>().runs.len();
+        progress(done.min(options.runs));
+        if done >= options.runs {
+            break;
+        }
+        app.step_ticks(250);
+        ticks += 250;
+        if ticks > 50 * 3600 * 24 * 7 {
+            bail!("fewer than {} runs in a simulated week", options.runs);
+        }
+    }
+    let mut runs = std::mem::take(&mut app.world_mut().resource_mut::<RunLog>().runs);
+    runs.truncate(options.runs);
+    let learner = app.world_mut().resource_mut::<Learning>().learner.take();
+    Ok(Evaluation {
+        level,
+        runs,
+        learner,
+    })
+}
