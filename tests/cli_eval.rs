@@ -131,7 +131,8 @@ fn the_reversal_aware_teacher_finishes_2b() {
 
 #[test]
 fn the_reversal_breaks_the_pid() {
-    // Scenario 2b: the PID pushes the wrong way in the bottom half and cannot finish.
+    // Scenario 2b without its teacher: the PID pushes the wrong way in the bottom half and
+    // cannot finish.
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
     let text = common::labyrinth_ok([
@@ -140,6 +141,8 @@ fn the_reversal_breaks_the_pid() {
         "2b",
         "--controller",
         "pid",
+        "--teacher",
+        "none",
         "--runs",
         "2",
         "--out",

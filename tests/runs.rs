@@ -125,3 +125,40 @@ fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
         runs[35].learner_share
     );
 }
+
+#[test]
+fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_cannot() {
+    use labyrinth::eval::{EvalOptions, Scenario, evaluate, fresh_learner};
+    let options = EvalOptions {
+        runs: 46,
+        ..EvalOptions::for_scenario(Scenario::S2b, 46, 1)
+    };
+    assert_eq!(options.teacher.map(|t| t.runs), Some(40));
+    let finished_after_teacher = |runs: &[labyrinth::eval::RunRecord]| {
+        runs[40..]
+            .iter()
+            .filter(|r| r.score.outcome == Outcome::Finished)
+            .count()
+    };
+    let pid = evaluate(Scenario::S2b, None, &options, &|_| {}).unwrap();
+    let learner = fresh_learner(labyrinth::control::Mapping::Lwpr4, true);
+    let lwpr4 = evaluate(Scenario::S2b, Some(learner), &options, &|_| {}).unwrap();
+    // The teacher finishes (nearly all) its runs; then only the learner goes on finishing.
+    let taught = pid.runs[..40]
+        .iter()
+        .filter(|r| r.score.outcome == Outcome::Finished)
+        .count();
+    assert!(taught >= 35, "the teacher finished {taught} of 40");
+    assert!(
+        finished_after_teacher(&pid.runs[..]) == 0,
+        "{:?}",
+        pid.summary()
+    );
+    assert!(
+        finished_after_teacher(&lwpr4.runs[..]) >= 5,
+        "{:?}",
+        lwpr4.runs[40..].iter().map(|r| r.score).collect::<Vec<_>>()
+    );
+    assert!(lwpr4.runs[..40].iter().all(|r| r.learner_share == 0.0));
+    assert!(lwpr4.runs[40..].iter().all(|r| r.learner_share > 0.95));
+}

@@ -12,7 +12,9 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::{Learner, Teacher, TeacherKind};
 use labyrinth::eval::plots;
-use labyrinth::eval::{EvalOptions, Evaluation, Scenario, SensingMode, evaluate};
+use labyrinth::eval::{
+    EvalOptions, Evaluation, Scenario, SensingMode, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+};
 
 use super::train::Controller;
 
@@ -34,14 +36,17 @@ pub struct EvalArgs {
     /// pipeline (slower).
     #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
     sensing: SensingMode,
-    /// A scripted teacher that plays the first `--teacher-runs` runs instead of the PID.
+    /// Who plays the first `--teacher-runs` runs instead of the PID and the learner (default:
+    /// the scenario's; in 2b the reversal-aware teacher, elsewhere none).
     #[arg(long, value_enum)]
     teacher: Option<TeacherArg>,
-    #[arg(long, default_value_t = 20)]
+    /// Runs the teacher plays.
+    #[arg(long, default_value_t = 40)]
     teacher_runs: usize,
-    /// Random exploration added to the learner's commands, radians (held 8 ticks).
-    #[arg(long, default_value_t = 0.0)]
-    explore: f64,
+    /// Random exploration added to the learner's commands, radians, held 8 ticks (default:
+    /// 0.01 for a taught learner, else 0).
+    #[arg(long)]
+    explore: Option<f64>,
     /// Start from a learner saved by `--save-model` (not with `--table`).
     #[arg(long, value_name = "FILE")]
     load_model: Option<PathBuf>,
@@ -56,30 +61,39 @@ pub struct EvalArgs {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TeacherArg {
+    /// Nobody: the PID and the learner from the first run.
+    None,
     /// The PID with the outer axis negated in the bottom half (knows scenario 2b's reversal).
     ReversalAware,
 }
 
 impl EvalArgs {
-    fn options(&self) -> anyhow::Result<EvalOptions> {
-        if !(self.explore.is_finite() && (0.0..=0.1).contains(&self.explore)) {
-            bail!("--explore must be between 0 and 0.1 rad");
-        }
+    /// The protocol for `scenario`: its own, with what the flags change.
+    fn options(&self, scenario: Scenario) -> anyhow::Result<EvalOptions> {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
         }
-        Ok(EvalOptions {
-            runs: self.runs,
-            seed: self.seed,
-            sensing: self.sensing,
-            teacher: self.teacher.map(|t| Teacher {
-                kind: match t {
-                    TeacherArg::ReversalAware => TeacherKind::ReversalAware,
-                },
-                runs: self.teacher_runs,
-            }),
-            exploration: self.explore,
-        })
+        let mut options = EvalOptions::for_scenario(scenario, self.runs, self.seed);
+        options.sensing = self.sensing;
+        if let Some(t) = self.teacher {
+            options.teacher = match t {
+                TeacherArg::None => None,
+                TeacherArg::ReversalAware => Some(Teacher {
+                    kind: TeacherKind::ReversalAware,
+                    runs: self.teacher_runs,
+                }),
+            };
+        }
+        if let Some(teacher) = &mut options.teacher {
+            teacher.runs = self.teacher_runs;
+        }
+        options.exploration = match self.explore {
+            Some(e) if e.is_finite() && (0.0..=0.1).contains(&e) => e,
+            Some(_) => bail!("--explore must be between 0 and 0.1 rad"),
+            None if options.teacher.is_some() => TAUGHT_EXPLORATION,
+            None => 0.0,
+        };
+        Ok(options)
     }
 }
 
@@ -146,18 +160,19 @@ fn figures(out: &Path, title: &str, result: &Evaluation, pid: Option<f64>) -> an
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let options = args.options()?;
     if args.table {
-        return table(&args, &options);
+        return table(&args);
     }
     let (scenario, controller) = (
         args.scenario.expect("clap requires it"),
         args.controller.expect("clap requires it"),
     );
+    let options = args.options(scenario)?;
+    let taught = options.teacher.is_some();
     let learner = match (controller.mapping(), &args.load_model) {
         (None, Some(_)) => bail!("--load-model needs a learning controller (lwpr2 or lwpr4)"),
         (None, None) => None,
-        (Some(m), None) => Some(Learner::new(m)),
+        (Some(m), None) => Some(fresh_learner(m, taught)),
         (Some(m), Some(path)) => Some(Learner::load(path, m)?),
     };
     if args.save_model.is_some() && learner.is_none() {
@@ -167,19 +182,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     progress.set_message(format!("scenario {} {controller}", scenario.name()));
     // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
     let (result, pid) = std::thread::scope(|scope| {
-        let pid = learner.is_some().then(|| {
-            scope.spawn(|| {
-                evaluate(
-                    scenario,
-                    None,
-                    &EvalOptions {
-                        teacher: None,
-                        ..options.clone()
-                    },
-                    &|_| {},
-                )
-            })
-        });
+        let pid = learner
+            .is_some()
+            .then(|| scope.spawn(|| evaluate(scenario, None, &options, &|_| {})));
         let result = evaluate(scenario, learner, &options, &|done| {
             progress.set_position(done as u64)
         });
@@ -188,7 +193,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     });
     progress.finish_and_clear();
     let result = result?;
-    let pid_level = pid.transpose()?.map(|p| p.summary().mean_mm);
+    let pid = pid.transpose()?.map(|p| p.summary());
+    // A PID that does not finish has no level to draw.
+    let pid_level = pid.filter(|p| !p.dnf()).map(|p| p.mean_mm);
     write_runs(&args.out.join("runs.csv"), &result)?;
     let title = format!("scenario {}, {controller}", scenario.name());
     figures(&args.out, &title, &result, pid_level)?;
@@ -200,8 +207,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         "wrote runs.csv, learning_curve.png, trajectories.png to {}",
         args.out.display()
     );
-    if let Some(level) = pid_level {
-        println!("PID over the same runs: {level:.2} mm");
+    if let Some(p) = pid {
+        println!(
+            "PID over the same runs: {:.2} mm, finished {}/{}",
+            p.mean_mm, p.finished, p.of
+        );
     }
     let s = result.summary();
     println!(
@@ -211,7 +221,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn table(args: &EvalArgs, options: &EvalOptions) -> anyhow::Result<ExitCode> {
+fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     if args.load_model.is_some() {
         bail!("--load-model is for one scenario and controller, not --table");
     }
@@ -220,12 +230,16 @@ fn table(args: &EvalArgs, options: &EvalOptions) -> anyhow::Result<ExitCode> {
         .iter()
         .flat_map(|s| controllers.iter().map(move |c| (*s, *c)))
         .collect();
+    let options: Vec<EvalOptions> = Scenario::ALL
+        .iter()
+        .map(|s| args.options(*s))
+        .collect::<anyhow::Result<_>>()?;
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(jobs.len());
     let next = AtomicUsize::new(0);
     let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
-    let progress = bar(options.runs * jobs.len());
+    let progress = bar(args.runs * jobs.len());
     progress.set_message("table");
     let results: std::sync::Mutex<Vec<Option<anyhow::Result<Evaluation>>>> =
         std::sync::Mutex::new((0..jobs.len()).map(|_| None).collect());
@@ -235,7 +249,9 @@ fn table(args: &EvalArgs, options: &EvalOptions) -> anyhow::Result<ExitCode> {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&(s, c)) = jobs.get(k) else { break };
-                    let learner = c.mapping().map(Learner::new);
+                    let options = &options[k / controllers.len()];
+                    let taught = options.teacher.is_some();
+                    let learner = c.mapping().map(|m| fresh_learner(m, taught));
                     let r = evaluate(s, learner, options, &|n| {
                         done[k].store(n, Ordering::Relaxed);
                         let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();

@@ -20,10 +20,6 @@ pub enum Mapping {
 
 /// Scales that bring inputs and output to about unit size for LWPR's metric.
 const VELOCITY_SCALE: f64 = 0.1;
-/// Wide in position: the position dependence (an offset in half the board) is learned by the
-/// fields' metrics narrowing where it matters; narrow fields from the start left LWPR-4 with
-/// too little data per field to act well (measured: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m).
-const POSITION_SCALE: f64 = 1.0;
 const CONTROL_SCALE: f64 = 0.05;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
@@ -35,15 +31,71 @@ pub const HORIZON_TICKS: usize = 8;
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;
 
+/// When the learner's prediction is trusted to act on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Support {
+    /// A trustworthy field activated above the cutoff that has seen 100+ samples around the
+    /// query (within 2.5 σ of its data per input). A learner that starts from nothing needs
+    /// this: acting on a field fitted on other data (a ball at rest, say) can lock it out of
+    /// ever seeing the data it lacks.
+    Data,
+    /// Any trustworthy field activated above the cutoff (LWPR's own confidence). For a learner
+    /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
+    /// half) the stricter rule hands it the ball at the worst places.
+    Activation,
+}
+
+/// How a learner is set up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LearnerConfig {
+    /// Position scale of LWPR-4's metric per axis, metres: the initial fields are about half
+    /// this wide.
+    pub position_scale: [f64; 2],
+    pub support: Support,
+}
+
+impl Default for LearnerConfig {
+    /// For a learner that starts from nothing with the PID beside it. Wide in position: the
+    /// position dependence (2a's offset in half the board) is learned by the metrics narrowing
+    /// where it matters; narrow fields from the start left LWPR-4 with too little data per field
+    /// (measured in scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m).
+    fn default() -> Self {
+        LearnerConfig {
+            position_scale: [1.0, 1.0],
+            support: Support::Data,
+        }
+    }
+}
+
+impl LearnerConfig {
+    /// For a learner taught first (by a teacher or from recordings): fine position fields, so
+    /// that 2b's reversal at half depth is resolved (it flips the sign of the mapping, which wide
+    /// linear fields average away), and LWPR's own confidence to act. Measured in 2b after 40
+    /// teacher runs, with exploration 0.01 rad (RMSOE of runs 171–200, finished): 2.2 mm 28/30,
+    /// seeds 2 and 3 1.9 mm 30/30 and 2.7 mm 30/30; wide fields (1 m) 32.7 mm 0/30; y at 0.05 m
+    /// 9.3 mm 6/30; without exploration 23 mm 0/30.
+    pub fn taught() -> Self {
+        LearnerConfig {
+            position_scale: [0.1, 0.03],
+            support: Support::Activation,
+        }
+    }
+}
+
 /// Both axes' inverse models.
 #[derive(Debug, Clone)]
 pub struct Learner {
     pub mapping: Mapping,
+    pub config: LearnerConfig,
     models: [Lwpr; 2],
 }
 
 impl Learner {
     pub fn new(mapping: Mapping) -> Learner {
+        Learner::with_config(mapping, LearnerConfig::default())
+    }
+
+    pub fn with_config(mapping: Mapping, config: LearnerConfig) -> Learner {
         let n_in = match mapping {
             Mapping::Lwpr2 => 2,
             Mapping::Lwpr4 => 4,
@@ -55,8 +107,8 @@ impl Learner {
                 Mapping::Lwpr2 => vec![VELOCITY_SCALE, VELOCITY_SCALE],
                 Mapping::Lwpr4 => vec![
                     VELOCITY_SCALE,
-                    POSITION_SCALE,
-                    POSITION_SCALE,
+                    config.position_scale[0],
+                    config.position_scale[1],
                     VELOCITY_SCALE,
                 ],
             };
@@ -69,6 +121,7 @@ impl Learner {
         };
         Learner {
             mapping,
+            config,
             models: [make(), make()],
         }
     }
@@ -101,7 +154,7 @@ impl Learner {
     ) -> [Option<f64>; 2] {
         [0, 1].map(|axis| {
             let x = self.input(axis, velocity, position, wanted);
-            if !self.supported(axis, &x) {
+            if self.config.support == Support::Data && !self.supported(axis, &x) {
                 return None;
             }
             let p = self.models[axis].predict(&x, CONFIDENT).ok()?;
@@ -161,6 +214,8 @@ struct LearnerFile {
     format: String,
     version: u32,
     mapping: Mapping,
+    #[serde(default)]
+    config: LearnerConfig,
     outer: ModelFile,
     inner: ModelFile,
 }
@@ -175,6 +230,7 @@ impl Learner {
             format: LEARNER_FORMAT.into(),
             version: 1,
             mapping: self.mapping,
+            config: self.config,
             outer,
             inner,
         };
@@ -211,7 +267,7 @@ impl Learner {
                 file.mapping
             );
         }
-        let fresh = Learner::new(mapping);
+        let fresh = Learner::with_config(mapping, file.config);
         let mut models = Vec::new();
         for (name, doc) in [("outer", file.outer), ("inner", file.inner)] {
             let m = Lwpr::from_document(doc)
@@ -225,6 +281,7 @@ impl Learner {
         let outer = models.pop().expect("two models");
         Ok(Learner {
             mapping,
+            config: file.config,
             models: [outer, inner],
         })
     }

@@ -7,6 +7,6 @@ pub mod pid;
 pub mod teacher;
 
 pub use exploration::Exploration;
-pub use learner::{Learner, Mapping};
+pub use learner::{Learner, LearnerConfig, Mapping, Support};
 pub use pid::{Pid, PidGains};
 pub use teacher::{Teacher, TeacherKind};

@@ -9,4 +9,6 @@ pub mod scenario;
 pub use app::{RunSetup, SensingMode, runs_app};
 pub use plugin::{Learning, RunLog, RunProtocol, RunRecord, RunsPlugin};
 pub use run::{Outcome, RunRules, RunScore, RunTracker};
-pub use scenario::{EvalOptions, Evaluation, Scenario, Summary, evaluate};
+pub use scenario::{
+    EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+};

@@ -7,7 +7,7 @@ use super::app::{RunSetup, SensingMode, runs_app};
 use super::plugin::{Learning, RunLog, RunRecord};
 use super::run::Outcome;
 use crate::StepTicks;
-use crate::control::{Learner, Teacher};
+use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
 use crate::level::{Level, Perturbation, find_level};
 use crate::sim::{SensingConfig, SimConfig};
@@ -52,6 +52,16 @@ impl Scenario {
         }
     }
 
+    /// Who plays the first runs. In 2b the PID pushes the wrong way in the bottom half and can
+    /// teach nothing; the paper played its first runs by hand, here the reversal-aware teacher
+    /// plays the first 40 (for every controller, so the PID's row shows it failing after).
+    pub fn teacher(self) -> Option<Teacher> {
+        (self == Scenario::S2b).then_some(Teacher {
+            kind: TeacherKind::ReversalAware,
+            runs: 40,
+        })
+    }
+
     /// The estimator the scenario is run with. Under 2b's reversal a filter that trusts the
     /// command's sign estimates the velocity wrongly in the bottom half (the reversal-aware
     /// teacher then loses the ball in every run); the sign-tolerant pair follows it. Elsewhere
@@ -74,6 +84,39 @@ pub struct EvalOptions {
     pub teacher: Option<Teacher>,
     /// Exploration on the learner's commands, radians.
     pub exploration: f64,
+}
+
+/// Exploration for a learner that was taught first: without it, training only on its own
+/// commands it drifts (see `control::exploration`).
+pub const TAUGHT_EXPLORATION: f64 = 0.01;
+
+/// A new learner of `mapping`, set up for having been taught first (by a teacher or from
+/// recordings) or for starting from nothing beside the PID.
+pub fn fresh_learner(mapping: Mapping, taught: bool) -> Learner {
+    let config = if taught {
+        LearnerConfig::taught()
+    } else {
+        LearnerConfig::default()
+    };
+    Learner::with_config(mapping, config)
+}
+
+impl EvalOptions {
+    /// The scenario's own protocol: its teacher, and exploration when a learner is taught.
+    pub fn for_scenario(scenario: Scenario, runs: usize, seed: u64) -> EvalOptions {
+        let teacher = scenario.teacher();
+        EvalOptions {
+            runs,
+            seed,
+            sensing: SensingMode::Sim,
+            teacher,
+            exploration: if teacher.is_some() {
+                TAUGHT_EXPLORATION
+            } else {
+                0.0
+            },
+        }
+    }
 }
 
 impl Default for EvalOptions {
