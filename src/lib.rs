@@ -15,6 +15,7 @@ pub mod eval;
 pub mod learning;
 pub mod level;
 pub mod planning;
+pub mod record;
 pub mod rng;
 pub mod schedule;
 pub mod signals;

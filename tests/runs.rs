@@ -140,9 +140,9 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
             .filter(|r| r.score.outcome == Outcome::Finished)
             .count()
     };
-    let pid = evaluate(Scenario::S2b, None, &options, &|_| {}).unwrap();
+    let pid = evaluate(Scenario::S2b, None, &options, None, &|_| {}).unwrap();
     let learner = fresh_learner(labyrinth::control::Mapping::Lwpr4, true);
-    let lwpr4 = evaluate(Scenario::S2b, Some(learner), &options, &|_| {}).unwrap();
+    let lwpr4 = evaluate(Scenario::S2b, Some(learner), &options, None, &|_| {}).unwrap();
     // The teacher finishes (nearly all) its runs; then only the learner goes on finishing.
     let taught = pid.runs[..40]
         .iter()

@@ -16,7 +16,9 @@ use labyrinth::eval::{
     EvalOptions, Evaluation, Scenario, SensingMode, TAUGHT_EXPLORATION, evaluate, fresh_learner,
 };
 
+use super::recording;
 use super::train::Controller;
+use labyrinth::level::find_level;
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -53,6 +55,19 @@ pub struct EvalArgs {
     /// Save the learner as it ended (with `--table`: a folder, one file per job).
     #[arg(long, value_name = "PATH")]
     save_model: Option<PathBuf>,
+    /// Teach the learner from these recordings first (then the scenario's teacher stays off
+    /// unless `--teacher` is given).
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    pretrain: Vec<PathBuf>,
+    /// Use recordings of another level or loop rate for pretraining.
+    #[arg(long)]
+    pretrain_force: bool,
+    /// Record every tick of the session (not with `--table`).
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+    /// Replace an existing recording.
+    #[arg(long)]
+    force: bool,
     /// Folder for runs.csv, learning_curve.png and trajectories.png (with `--table`: every
     /// job's runs and table.csv).
     #[arg(long)]
@@ -75,6 +90,10 @@ impl EvalArgs {
         }
         let mut options = EvalOptions::for_scenario(scenario, self.runs, self.seed);
         options.sensing = self.sensing;
+        // Recordings take the place of the scenario's teacher.
+        if !self.pretrain.is_empty() {
+            options.teacher = None;
+        }
         if let Some(t) = self.teacher {
             options.teacher = match t {
                 TeacherArg::None => None,
@@ -90,7 +109,7 @@ impl EvalArgs {
         options.exploration = match self.explore {
             Some(e) if e.is_finite() && (0.0..=0.1).contains(&e) => e,
             Some(_) => bail!("--explore must be between 0 and 0.1 rad"),
-            None if options.teacher.is_some() => TAUGHT_EXPLORATION,
+            None if options.teacher.is_some() || !self.pretrain.is_empty() => TAUGHT_EXPLORATION,
             None => 0.0,
         };
         Ok(options)
@@ -168,24 +187,46 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.controller.expect("clap requires it"),
     );
     let options = args.options(scenario)?;
-    let taught = options.teacher.is_some();
-    let learner = match (controller.mapping(), &args.load_model) {
+    let taught = options.teacher.is_some() || !args.pretrain.is_empty();
+    let mut learner = match (controller.mapping(), &args.load_model) {
         (None, Some(_)) => bail!("--load-model needs a learning controller (lwpr2 or lwpr4)"),
         (None, None) => None,
         (Some(m), None) => Some(fresh_learner(m, taught)),
         (Some(m), Some(path)) => Some(Learner::load(path, m)?),
     };
-    if args.save_model.is_some() && learner.is_none() {
-        bail!("--save-model needs a learning controller (lwpr2 or lwpr4)");
+    for (flag, given) in [
+        ("--save-model", args.save_model.is_some()),
+        ("--pretrain", !args.pretrain.is_empty()),
+    ] {
+        if given && learner.is_none() {
+            bail!("{flag} needs a learning controller (lwpr2 or lwpr4)");
+        }
     }
+    let level = find_level(scenario.setup().0)?;
+    if let Some(l) = &mut learner
+        && !args.pretrain.is_empty()
+    {
+        recording::teach(l, &args.pretrain, &level, args.pretrain_force)?;
+    }
+    let record = match &args.record {
+        Some(path) => Some(recording::start(
+            path,
+            &level,
+            scenario.name(),
+            &format!("{:?}", options.sensing).to_lowercase(),
+            &format!("{controller:?}").to_lowercase(),
+            args.force,
+        )?),
+        None => None,
+    };
     let progress = bar(options.runs);
     progress.set_message(format!("scenario {} {controller}", scenario.name()));
     // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
     let (result, pid) = std::thread::scope(|scope| {
         let pid = learner
             .is_some()
-            .then(|| scope.spawn(|| evaluate(scenario, None, &options, &|_| {})));
-        let result = evaluate(scenario, learner, &options, &|done| {
+            .then(|| scope.spawn(|| evaluate(scenario, None, &options, None, &|_| {})));
+        let result = evaluate(scenario, learner, &options, record, &|done| {
             progress.set_position(done as u64)
         });
         let pid = pid.map(|h| h.join().expect("the PID's evaluation does not panic"));
@@ -207,6 +248,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         "wrote runs.csv, learning_curve.png, trajectories.png to {}",
         args.out.display()
     );
+    if let (Some(path), Some(rows)) = (&args.record, result.recorded_rows) {
+        println!("recorded {rows} ticks to {}", path.display());
+    }
     if let Some(p) = pid {
         println!(
             "PID over the same runs: {:.2} mm, finished {}/{}",
@@ -222,8 +266,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
-    if args.load_model.is_some() {
-        bail!("--load-model is for one scenario and controller, not --table");
+    for (flag, given) in [
+        ("--load-model", args.load_model.is_some()),
+        ("--pretrain", !args.pretrain.is_empty()),
+        ("--record", args.record.is_some()),
+    ] {
+        if given {
+            bail!("{flag} is for one scenario and controller, not --table");
+        }
     }
     let controllers = [Controller::Pid, Controller::Lwpr2, Controller::Lwpr4];
     let jobs: Vec<(Scenario, Controller)> = Scenario::ALL
@@ -252,7 +302,7 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
                     let options = &options[k / controllers.len()];
                     let taught = options.teacher.is_some();
                     let learner = c.mapping().map(|m| fresh_learner(m, taught));
-                    let r = evaluate(s, learner, options, &|n| {
+                    let r = evaluate(s, learner, options, None, &|n| {
                         done[k].store(n, Ordering::Relaxed);
                         let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();
                         progress.set_position(total as u64);

@@ -3,6 +3,8 @@
 mod eval;
 mod levels;
 mod lwpr;
+mod recording;
+mod replay;
 mod sim;
 mod sysid;
 mod train;
@@ -43,6 +45,8 @@ pub enum Command {
     Train(train::TrainArgs),
     /// The paper's evaluation on the simulated board (scenario × controller, RMSOE).
     Eval(eval::EvalArgs),
+    /// What a recording holds (`--summary`): runs, times, falls, RMSOE.
+    Replay(replay::ReplayArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -57,6 +61,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Vision(args)) => vision::run(args),
         Some(Command::Train(args)) => train::run(args),
         Some(Command::Eval(args)) => eval::run(args),
+        Some(Command::Replay(args)) => replay::run(args),
         // The game window comes with the render issue; until then the bare command lists levels.
         None => levels::run(levels::LevelsArgs::default(), &dir),
     }

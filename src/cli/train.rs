@@ -7,7 +7,10 @@ use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::{Learner, Mapping};
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
+use labyrinth::eval::{Outcome, RunLog, RunSetup, TAUGHT_EXPLORATION, fresh_learner, runs_app};
+use labyrinth::record::{RecordPlugin, Recorder};
+
+use super::recording;
 use labyrinth::level::find_level;
 use labyrinth::sim::SensingConfig;
 
@@ -62,21 +65,44 @@ pub struct TrainArgs {
     /// Save the learner after the last run.
     #[arg(long, value_name = "FILE")]
     save_model: Option<std::path::PathBuf>,
+    /// Teach the learner from these recordings first.
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    pretrain: Vec<std::path::PathBuf>,
+    /// Use recordings of another level or loop rate for pretraining.
+    #[arg(long)]
+    pretrain_force: bool,
+    /// Record every tick of the session.
+    #[arg(long, value_name = "FILE")]
+    record: Option<std::path::PathBuf>,
+    /// Replace an existing recording.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
-    let learner = match (args.controller.mapping(), &args.load_model) {
+    let taught = !args.pretrain.is_empty();
+    let mut learner = match (args.controller.mapping(), &args.load_model) {
         (None, Some(_)) => {
             anyhow::bail!("--load-model needs a learning controller (lwpr2 or lwpr4)")
         }
         (None, None) => None,
-        (Some(m), None) => Some(Learner::new(m)),
+        (Some(m), None) => Some(fresh_learner(m, taught)),
         (Some(m), Some(path)) => Some(Learner::load(path, m)?),
     };
-    if args.save_model.is_some() && learner.is_none() {
-        anyhow::bail!("--save-model needs a learning controller (lwpr2 or lwpr4)");
+    for (flag, given) in [
+        ("--save-model", args.save_model.is_some()),
+        ("--pretrain", taught),
+    ] {
+        if given && learner.is_none() {
+            anyhow::bail!("{flag} needs a learning controller (lwpr2 or lwpr4)");
+        }
     }
     let level = find_level(&args.level)?;
+    if let Some(l) = &mut learner
+        && taught
+    {
+        recording::teach(l, &args.pretrain, &level, args.pretrain_force)?;
+    }
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
         None => EstimatorModel::default(),
@@ -88,9 +114,16 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         },
         model,
         learner,
+        exploration: if taught { TAUGHT_EXPLORATION } else { 0.0 },
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
+    if let Some(path) = &args.record {
+        let controller = format!("{:?}", args.controller).to_lowercase();
+        let writer = recording::start(path, &level, "-", "sim", &controller, args.force)?;
+        app.add_plugins(RecordPlugin::new(writer));
+        app.world_mut().resource_mut::<Recorder>().max_runs = Some(args.runs as u32);
+    }
     println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
     let mut printed = 0;
     let mut ticks = 0u64;
@@ -112,6 +145,11 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         if ticks > 50 * 3600 * 24 {
             anyhow::bail!("no run ended in a simulated day");
         }
+    }
+    if let Some(recorder) = app.world_mut().remove_resource::<Recorder>() {
+        let path = recorder.writer.path().to_path_buf();
+        let rows = recorder.writer.finish()?;
+        eprintln!("recorded {rows} ticks to {}", path.display());
     }
     if let Some(path) = &args.save_model {
         let learning = app.world().resource::<labyrinth::eval::Learning>();

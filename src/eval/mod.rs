@@ -7,7 +7,7 @@ pub mod run;
 pub mod scenario;
 
 pub use app::{RunSetup, SensingMode, runs_app};
-pub use plugin::{Learning, RunLog, RunProtocol, RunRecord, RunsPlugin};
+pub use plugin::{Learning, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns};
 pub use run::{Outcome, RunRules, RunScore, RunTracker};
 pub use scenario::{
     EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,

@@ -13,6 +13,10 @@ use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, BallState, ControlSignal, Target};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
 
+/// Scoring runs and starting the next, after Actuate (a recorder runs after it).
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ScoreRuns;
+
 /// One run that ended.
 #[derive(Debug, Clone)]
 pub struct RunRecord {
@@ -117,7 +121,10 @@ impl Plugin for RunsPlugin {
         .add_systems(FixedUpdate, plan.in_set(LoopSystems::Plan))
         .add_systems(FixedUpdate, control.in_set(LoopSystems::Control))
         .add_systems(FixedUpdate, learn.in_set(LoopSystems::Learn))
-        .add_systems(FixedUpdate, score.after(LoopSystems::Actuate));
+        .add_systems(
+            FixedUpdate,
+            score.in_set(ScoreRuns).after(LoopSystems::Actuate),
+        );
     }
 }
 

@@ -10,6 +10,7 @@ use crate::StepTicks;
 use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
 use crate::level::{Level, Perturbation, find_level};
+use crate::record::{RecordPlugin, Recorder, RecordingWriter};
 use crate::sim::{SensingConfig, SimConfig};
 
 /// The paper's scenarios.
@@ -136,6 +137,8 @@ pub struct Evaluation {
     pub level: Level,
     pub runs: Vec<RunRecord>,
     pub learner: Option<Learner>,
+    /// Rows written, when the session was recorded.
+    pub recorded_rows: Option<u64>,
 }
 
 /// Mean and SD of RMSOE over the scored runs among the last 30, and how many finished.
@@ -189,11 +192,13 @@ impl Evaluation {
 }
 
 /// Plays `options.runs` runs of `scenario` with the PID and `learner` (none: the PID alone),
-/// calling `progress` with the number of runs done after each step of the app.
+/// recording every tick into `record` if given, and calling `progress` with the number of runs
+/// done after each step of the app.
 pub fn evaluate(
     scenario: Scenario,
     learner: Option<Learner>,
     options: &EvalOptions,
+    record: Option<RecordingWriter>,
     progress: &dyn Fn(usize),
 ) -> anyhow::Result<Evaluation> {
     let (level_name, perturbation) = scenario.setup();
@@ -215,6 +220,10 @@ pub fn evaluate(
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
+    if let Some(writer) = record {
+        app.add_plugins(RecordPlugin::new(writer));
+        app.world_mut().resource_mut::<Recorder>().max_runs = Some(options.runs as u32);
+    }
     let mut ticks = 0u64;
     loop {
         let done = app.world().resource::<RunLog>().runs.len();
@@ -231,9 +240,14 @@ pub fn evaluate(
     let mut runs = std::mem::take(&mut app.world_mut().resource_mut::<RunLog>().runs);
     runs.truncate(options.runs);
     let learner = app.world_mut().resource_mut::<Learning>().learner.take();
+    let recorded_rows = match app.world_mut().remove_resource::<Recorder>() {
+        Some(r) => Some(r.writer.finish()?),
+        None => None,
+    };
     Ok(Evaluation {
         level,
         runs,
         learner,
+        recorded_rows,
     })
 }

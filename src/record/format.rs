@@ -1,0 +1,302 @@
+//! The recording format: CSV with a typed, self-describing header, one row per loop tick, each
+//! row ending in the CRC-32 of the bytes before its last comma. Any CSV reader can read it
+//! (lines starting with `#` are the header; the `crc32` column can be ignored); this reader uses
+//! the checksum to tell a cut or corrupted row from a good one, skips it with a warning naming
+//! its byte offset, and goes on. Floats are written in Rust's shortest round-trip form, so a
+//! write → read round trip is exact.
+
+use std::fmt::Write as _;
+
+use crate::eval::Outcome;
+use crate::planning::Direction;
+use crate::signals::Actor;
+
+/// Format name and version in the header's `format:` line.
+pub const FORMAT: &str = "labyrinth-recording";
+pub const VERSION: u32 = 1;
+
+/// The columns, with their types (`?`: may be empty).
+pub const COLUMNS: [(&str, &str); 24] = [
+    ("tick", "u64"),
+    ("time_s", "f64"),
+    ("run", "u32"),
+    ("direction", "forward|reverse"),
+    ("measured_x_m", "f64?"),
+    ("measured_y_m", "f64?"),
+    ("est_x_m", "f64"),
+    ("est_y_m", "f64"),
+    ("est_vx_mps", "f64"),
+    ("est_vy_mps", "f64"),
+    ("tilt_outer_rad", "f64"),
+    ("tilt_inner_rad", "f64"),
+    ("stale", "bool"),
+    ("target_x_m", "f64"),
+    ("target_y_m", "f64"),
+    ("nearest_x_m", "f64"),
+    ("nearest_y_m", "f64"),
+    ("desired_vx_mps", "f64"),
+    ("desired_vy_mps", "f64"),
+    ("u_outer_rad", "f64"),
+    ("u_inner_rad", "f64"),
+    ("actor", "nobody|human|pid|lwpr2|lwpr4|teacher"),
+    ("events", "text"),
+    ("crc32", "hex"),
+];
+
+/// The session a recording belongs to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Header {
+    pub program: String,
+    pub level: String,
+    /// CRC-32 of the level's canonical RON form (see [`level_hash`]).
+    pub level_hash: String,
+    pub loop_hz: f64,
+    pub scenario: String,
+    pub sensing: String,
+    pub controller: String,
+    /// RFC 3339, UTC.
+    pub date: String,
+}
+
+/// Something that happened at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    RunStart,
+    RunEnd {
+        outcome: Outcome,
+        rmsoe_mm: f64,
+        duration_s: f64,
+    },
+    /// The ball fell through a hole or off the board.
+    Fall,
+    /// The run reached the path's end.
+    Goal,
+}
+
+/// One loop tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    pub tick: u64,
+    pub time_s: f64,
+    /// 0-based run number within the session.
+    pub run: u32,
+    pub direction: Direction,
+    pub measured: Option<[f64; 2]>,
+    pub position: [f64; 2],
+    pub velocity: [f64; 2],
+    pub tilt: [f64; 2],
+    pub stale: bool,
+    pub target: [f64; 2],
+    pub nearest: [f64; 2],
+    pub desired_velocity: [f64; 2],
+    pub u: [f64; 2],
+    pub actor: Actor,
+    pub events: Vec<Event>,
+}
+
+/// The hash of a level that the header carries (to refuse recordings of another level).
+pub fn level_hash(level: &crate::level::Level) -> String {
+    let canonical = ron::to_string(level).expect("a level serialises");
+    format!("crc32:{:08x}", crc32fast::hash(canonical.as_bytes()))
+}
+
+fn actor_name(a: Actor) -> &'static str {
+    match a {
+        Actor::Nobody => "nobody",
+        Actor::Human => "human",
+        Actor::Pid => "pid",
+        Actor::Lwpr2 => "lwpr2",
+        Actor::Lwpr4 => "lwpr4",
+        Actor::Teacher => "teacher",
+    }
+}
+
+fn parse_actor(s: &str) -> Option<Actor> {
+    Some(match s {
+        "nobody" => Actor::Nobody,
+        "human" => Actor::Human,
+        "pid" => Actor::Pid,
+        "lwpr2" => Actor::Lwpr2,
+        "lwpr4" => Actor::Lwpr4,
+        "teacher" => Actor::Teacher,
+        _ => return None,
+    })
+}
+
+fn outcome_name(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Finished => "finished",
+        Outcome::TimedOut => "timed_out",
+        Outcome::Lost => "lost",
+        Outcome::OffPath => "off_path",
+    }
+}
+
+fn parse_outcome(s: &str) -> Option<Outcome> {
+    Some(match s {
+        "finished" => Outcome::Finished,
+        "timed_out" => Outcome::TimedOut,
+        "lost" => Outcome::Lost,
+        "off_path" => Outcome::OffPath,
+        _ => return None,
+    })
+}
+
+impl Event {
+    fn write(&self, out: &mut String) {
+        match self {
+            Event::RunStart => out.push_str("run_start"),
+            Event::RunEnd {
+                outcome,
+                rmsoe_mm,
+                duration_s,
+            } => {
+                let _ = write!(
+                    out,
+                    "run_end:{}:{rmsoe_mm}:{duration_s}",
+                    outcome_name(*outcome)
+                );
+            }
+            Event::Fall => out.push_str("fall"),
+            Event::Goal => out.push_str("goal"),
+        }
+    }
+
+    fn parse(s: &str) -> Option<Event> {
+        let mut parts = s.split(':');
+        Some(match parts.next()? {
+            "run_start" => Event::RunStart,
+            "fall" => Event::Fall,
+            "goal" => Event::Goal,
+            "run_end" => Event::RunEnd {
+                outcome: parse_outcome(parts.next()?)?,
+                rmsoe_mm: parts.next()?.parse().ok()?,
+                duration_s: parts.next()?.parse().ok()?,
+            },
+            _ => return None,
+        })
+    }
+}
+
+impl Header {
+    /// The header lines, the column line included.
+    pub fn encode(&self) -> String {
+        let mut out = String::from("# labyrinth recording: one row per loop tick; see README.md\n");
+        let _ = writeln!(out, "# format: {FORMAT} {VERSION}");
+        for (key, value) in [
+            ("program", &self.program),
+            ("level", &self.level),
+            ("level_hash", &self.level_hash),
+            ("loop_hz", &self.loop_hz.to_string()),
+            ("scenario", &self.scenario),
+            ("sensing", &self.sensing),
+            ("controller", &self.controller),
+            ("date", &self.date),
+        ] {
+            let _ = writeln!(out, "# {key}: {}", value.replace('\n', " "));
+        }
+        let typed: Vec<String> = COLUMNS.iter().map(|(n, t)| format!("{n}:{t}")).collect();
+        let _ = writeln!(out, "# columns: {}", typed.join(","));
+        let names: Vec<&str> = COLUMNS.iter().map(|c| c.0).collect();
+        let _ = writeln!(out, "{}", names.join(","));
+        out
+    }
+}
+
+/// Writes `v` (the shortest form that reads back exactly).
+fn f(out: &mut String, v: f64) {
+    let _ = write!(out, "{v},");
+}
+
+impl Record {
+    /// The row with its checksum and newline.
+    pub fn encode(&self) -> String {
+        let mut row = String::with_capacity(256);
+        let _ = write!(row, "{},", self.tick);
+        f(&mut row, self.time_s);
+        let _ = write!(
+            row,
+            "{},{},",
+            self.run,
+            match self.direction {
+                Direction::Forward => "forward",
+                Direction::Reverse => "reverse",
+            }
+        );
+        match self.measured {
+            Some(m) => {
+                f(&mut row, m[0]);
+                f(&mut row, m[1]);
+            }
+            None => row.push_str(",,"),
+        }
+        for pair in [self.position, self.velocity, self.tilt] {
+            f(&mut row, pair[0]);
+            f(&mut row, pair[1]);
+        }
+        let _ = write!(row, "{},", self.stale);
+        for pair in [self.target, self.nearest, self.desired_velocity, self.u] {
+            f(&mut row, pair[0]);
+            f(&mut row, pair[1]);
+        }
+        let _ = write!(row, "{},", actor_name(self.actor));
+        for (k, e) in self.events.iter().enumerate() {
+            if k > 0 {
+                row.push(';');
+            }
+            e.write(&mut row);
+        }
+        let crc = crc32fast::hash(row.as_bytes());
+        let _ = writeln!(row, ",{crc:08x}");
+        row
+    }
+
+    /// Reads one row (without its newline); `None` when its checksum or any field is wrong.
+    pub fn decode(line: &str) -> Option<Record> {
+        let (body, crc) = line.rsplit_once(',')?;
+        if crc.len() != 8 || u32::from_str_radix(crc, 16).ok()? != crc32fast::hash(body.as_bytes())
+        {
+            return None;
+        }
+        let fields: Vec<&str> = body.split(',').collect();
+        // Every column but the checksum.
+        if fields.len() != COLUMNS.len() - 1 {
+            return None;
+        }
+        let num = |i: usize| fields[i].parse::<f64>().ok();
+        let pair = |i: usize| Some([num(i)?, num(i + 1)?]);
+        let measured = match (fields[4], fields[5]) {
+            ("", "") => None,
+            _ => Some(pair(4)?),
+        };
+        let events = if fields[22].is_empty() {
+            Vec::new()
+        } else {
+            fields[22]
+                .split(';')
+                .map(Event::parse)
+                .collect::<Option<Vec<_>>>()?
+        };
+        Some(Record {
+            tick: fields[0].parse().ok()?,
+            time_s: num(1)?,
+            run: fields[2].parse().ok()?,
+            direction: match fields[3] {
+                "forward" => Direction::Forward,
+                "reverse" => Direction::Reverse,
+                _ => return None,
+            },
+            measured,
+            position: pair(6)?,
+            velocity: pair(8)?,
+            tilt: pair(10)?,
+            stale: fields[12].parse().ok()?,
+            target: pair(13)?,
+            nearest: pair(15)?,
+            desired_velocity: pair(17)?,
+            u: pair(19)?,
+            actor: parse_actor(fields[21])?,
+            events,
+        })
+    }
+}

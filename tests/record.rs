@@ -1,0 +1,321 @@
+//! Recordings: exact round trips, cut and corrupted files, refusal of foreign recordings.
+
+mod common;
+
+use labyrinth::eval::Outcome;
+use labyrinth::planning::Direction;
+use labyrinth::record::{
+    Event, Header, Record, RecordingWriter, check_compatible, parse_recording, read_recording,
+    transitions,
+};
+use labyrinth::signals::Actor;
+use proptest::prelude::*;
+
+fn header() -> Header {
+    Header {
+        program: "labyrinth test".into(),
+        level: "flat-sine".into(),
+        level_hash: "crc32:01234567".into(),
+        loop_hz: 50.0,
+        scenario: "2b".into(),
+        sensing: "sim".into(),
+        controller: "pid".into(),
+        date: "2026-12-13T00:00:00Z".into(),
+    }
+}
+
+fn record(tick: u64, run: u32, x: f64) -> Record {
+    Record {
+        tick,
+        time_s: tick as f64 / 50.0,
+        run,
+        direction: if run.is_multiple_of(2) {
+            Direction::Forward
+        } else {
+            Direction::Reverse
+        },
+        measured: (!tick.is_multiple_of(3)).then_some([x, 0.1 + x / 3.0]),
+        position: [x, 0.1],
+        velocity: [x * 1e-3, -0.02],
+        tilt: [0.01, -0.003],
+        stale: tick.is_multiple_of(7),
+        target: [x + 0.02, 0.1],
+        nearest: [x, 0.1],
+        desired_velocity: [0.06, 0.0],
+        u: [0.05 * x, -1e-9],
+        actor: [Actor::Pid, Actor::Lwpr4, Actor::Teacher, Actor::Human][tick as usize % 4],
+        events: match tick % 5 {
+            0 => vec![Event::RunStart],
+            1 => vec![
+                Event::Goal,
+                Event::RunEnd {
+                    outcome: Outcome::Finished,
+                    rmsoe_mm: 1.25,
+                    duration_s: 7.1,
+                },
+            ],
+            2 => vec![Event::Fall],
+            _ => vec![],
+        },
+    }
+}
+
+/// A recording's bytes: the header and `rows`.
+fn bytes(rows: &[Record]) -> Vec<u8> {
+    let mut text = header().encode();
+    for r in rows {
+        text.push_str(&r.encode());
+    }
+    text.into_bytes()
+}
+
+proptest! {
+    #[test]
+    fn a_row_reads_back_exactly(tick in 0u64..1_000_000, run in 0u32..500, x in -1.0f64..1.0,
+                                tiny in -1e-300f64..1e-300) {
+        let mut r = record(tick, run, x);
+        r.u[1] = tiny;
+        let text = r.encode();
+        prop_assert_eq!(Record::decode(text.trim_end_matches('\n')), Some(r));
+    }
+}
+
+#[test]
+fn the_writer_round_trips_a_session_exactly_and_never_overwrites() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("session.csv");
+    let rows: Vec<Record> = (0..500)
+        .map(|k| record(k, (k / 100) as u32, k as f64 * 1e-3))
+        .collect();
+    let writer = RecordingWriter::create(&path, &header(), false).unwrap();
+    for r in &rows {
+        writer.write(r);
+    }
+    assert_eq!(writer.finish().unwrap(), 500);
+    let back = read_recording(&path).unwrap();
+    assert_eq!(back.header, header());
+    assert_eq!(back.records, rows);
+    assert!(back.warnings.is_empty(), "{:?}", back.warnings);
+    let again = RecordingWriter::create(&path, &header(), false);
+    let err = again
+        .err()
+        .expect("an existing recording is not replaced")
+        .to_string();
+    assert!(
+        err.contains("already exists") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(
+        read_recording(&path).unwrap().records.len(),
+        500,
+        "untouched"
+    );
+    RecordingWriter::create(&path, &header(), true)
+        .unwrap()
+        .finish()
+        .unwrap();
+    assert!(read_recording(&path).unwrap().records.is_empty());
+}
+
+#[test]
+fn a_file_cut_anywhere_in_its_last_row_loads_every_whole_row_before_it() {
+    let rows: Vec<Record> = (0..20).map(|k| record(k, 0, k as f64 * 0.01)).collect();
+    let full = bytes(&rows);
+    let last_len = rows[19].encode().len();
+    let last_start = full.len() - last_len;
+    // Up to the row's last byte but its newline (a row whose newline alone is lost is whole).
+    for cut in last_start..full.len() - 1 {
+        let rec = parse_recording("cut.csv", &full[..cut]).unwrap();
+        assert_eq!(rec.records, rows[..19], "cut at {cut}");
+        if cut == last_start {
+            assert!(rec.warnings.is_empty());
+        } else {
+            assert_eq!(rec.warnings.len(), 1, "cut at {cut}");
+            assert!(
+                rec.warnings[0].contains(&format!("byte {last_start}"))
+                    && rec.warnings[0].contains("cut short"),
+                "{:?}",
+                rec.warnings
+            );
+        }
+    }
+    // The whole row without its newline is a whole record.
+    let rec = parse_recording("cut.csv", &full[..full.len() - 1]).unwrap();
+    assert_eq!(rec.records, rows);
+}
+
+#[test]
+fn a_corrupted_row_is_reported_with_its_offset_and_the_rest_loads() {
+    let rows: Vec<Record> = (0..10).map(|k| record(k, 0, k as f64 * 0.01)).collect();
+    let mut data = bytes(&rows);
+    let offset = data.len() - rows[4..].iter().map(|r| r.encode().len()).sum::<usize>();
+    // Flip one digit inside row 4 (the tick field).
+    data[offset] = if data[offset] == b'9' { b'8' } else { b'9' };
+    let rec = parse_recording("bad.csv", &data).unwrap();
+    let mut expected = rows.clone();
+    expected.remove(4);
+    assert_eq!(rec.records, expected);
+    assert_eq!(rec.warnings.len(), 1);
+    assert!(
+        rec.warnings[0].contains(&format!("byte {offset}"))
+            && rec.warnings[0].contains("corrupted"),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn a_file_that_is_not_a_recording_is_refused_by_name() {
+    let err = parse_recording("levels.ron", b"(name: \"x\")\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("levels.ron") && err.contains("not a labyrinth recording"),
+        "{err}"
+    );
+    let mut other = header()
+        .encode()
+        .replace("labyrinth-recording 1", "labyrinth-recording 9");
+    other.push_str(&record(1, 0, 0.0).encode());
+    let err = parse_recording("new.csv", other.as_bytes())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("labyrinth-recording 9"), "{err}");
+}
+
+#[test]
+fn another_level_or_loop_rate_is_refused_for_pretraining() {
+    let h = header();
+    assert!(check_compatible(&h, "flat-sine", "crc32:01234567", 50.0).is_ok());
+    let err = check_compatible(&h, "brio-easy", "crc32:89abcdef", 50.0).unwrap_err();
+    assert!(
+        err.contains("flat-sine") && err.contains("brio-easy"),
+        "{err}"
+    );
+    let err = check_compatible(&h, "flat-sine", "crc32:01234567", 100.0).unwrap_err();
+    assert!(err.contains("50 Hz") && err.contains("100 Hz"), "{err}");
+    // Same name, edited level: refused too.
+    assert!(check_compatible(&h, "flat-sine", "crc32:deadbeef", 50.0).is_err());
+}
+
+#[test]
+fn transitions_stay_within_a_run_and_skip_stale_ticks() {
+    let mut rows: Vec<Record> = (0..40)
+        .map(|k| {
+            let mut r = record(k, if k < 20 { 0 } else { 1 }, k as f64 * 0.01);
+            r.stale = false;
+            r
+        })
+        .collect();
+    rows[30].stale = true;
+    let t = transitions(&rows, 8);
+    // Run 0: ticks 0..=11 start a transition; run 1: 20..=31, minus those whose window holds 30.
+    let starts: Vec<f64> = t.iter().map(|t| (t.position[0] * 100.0).round()).collect();
+    let expected: Vec<f64> = (0..=11).chain([20, 21, 31]).map(|k| k as f64).collect();
+    assert_eq!(starts, expected);
+    assert_eq!(t[0].next_velocity, rows[8].velocity);
+}
+
+#[test]
+fn train_records_and_replay_summarises_and_eval_refuses_a_foreign_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("easy.csv");
+    let rec_s = rec.to_str().unwrap();
+    common::labyrinth_ok([
+        "train",
+        "--level",
+        "flat-maze-path",
+        "--runs",
+        "1",
+        "--record",
+        rec_s,
+    ]);
+    let summary = common::labyrinth_ok(["replay", rec_s, "--summary"]);
+    assert!(summary.contains("pid on flat-maze-path"), "{summary}");
+    assert!(
+        summary.contains("\n1,Forward,") && summary.contains(",Finished,"),
+        "{summary}"
+    );
+    assert!(
+        summary.trim_end().ends_with("1 runs, 1 finished, 0 falls"),
+        "{summary}"
+    );
+    // Recording again over it is refused, and the file is kept.
+    let again = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args([
+            "train",
+            "--level",
+            "flat-maze-path",
+            "--runs",
+            "1",
+            "--record",
+            rec_s,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    let out_dir = dir.path().join("out");
+    let foreign = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args([
+            "eval",
+            "--scenario",
+            "1",
+            "--controller",
+            "lwpr4",
+            "--runs",
+            "1",
+        ])
+        .args(["--pretrain", rec_s, "--out", out_dir.to_str().unwrap()])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(!foreign.status.success());
+    let err = String::from_utf8_lossy(&foreign.stderr);
+    assert!(
+        err.contains("easy.csv") && err.contains("flat-maze-path") && err.contains("flat-sine"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
+    use labyrinth::control::Mapping;
+    use labyrinth::control::learner::HORIZON_TICKS;
+    use labyrinth::eval::{EvalOptions, Scenario, evaluate, fresh_learner};
+    use labyrinth::record::{level_hash, pretrain};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("teacher.csv");
+    let level = labyrinth::level::find_level("flat-sine").unwrap();
+    let h = Header {
+        level_hash: level_hash(&level),
+        ..header()
+    };
+    // 40 runs of the reversal-aware teacher, recorded.
+    let teach = EvalOptions::for_scenario(Scenario::S2b, 40, 1);
+    let writer = RecordingWriter::create(&path, &h, false).unwrap();
+    let taught = evaluate(Scenario::S2b, None, &teach, Some(writer), &|_| {}).unwrap();
+    assert!(taught.recorded_rows.unwrap() > 40 * 300);
+    let rec = read_recording(&path).unwrap();
+    assert!(check_compatible(&rec.header, "flat-sine", &level_hash(&level), 50.0).is_ok());
+    // LWPR-4 taught from the file alone, then 30 runs of 2b with nobody else teaching.
+    let mut learner = fresh_learner(Mapping::Lwpr4, true);
+    let n = pretrain(&mut learner, std::slice::from_ref(&rec), HORIZON_TICKS);
+    assert!(n > 40 * 250, "{n} transitions");
+    let play = EvalOptions {
+        teacher: None,
+        ..EvalOptions::for_scenario(Scenario::S2b, 30, 2)
+    };
+    let result = evaluate(Scenario::S2b, Some(learner), &play, None, &|_| {}).unwrap();
+    let finished = result
+        .runs
+        .iter()
+        .filter(|r| r.score.outcome == Outcome::Finished)
+        .count();
+    assert!(
+        finished >= 24,
+        "{finished}/30 finished: {:?}",
+        result.summary()
+    );
+}
