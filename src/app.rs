@@ -15,8 +15,13 @@ pub fn headless_app(config: LoopConfig) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin, LoopPlugin { config }))
         .insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
-    // The loop's systems run one after another anyway; a single-threaded executor saves the
-    // cost of waking worker threads every tick and keeps runs deterministic.
+    single_threaded_fixed_schedules(&mut app);
+    app
+}
+
+/// The loop's systems run one after another anyway; a single-threaded executor for the fixed
+/// schedules saves the cost of waking worker threads every tick and keeps runs deterministic.
+pub fn single_threaded_fixed_schedules(app: &mut App) {
     for label in [
         FixedFirst.intern(),
         FixedPreUpdate.intern(),
@@ -28,7 +33,6 @@ pub fn headless_app(config: LoopConfig) -> App {
             schedule.set_executor(SingleThreadedExecutor::new());
         });
     }
-    app
 }
 
 /// Runs the fixed loop a given number of ticks.

@@ -12,6 +12,8 @@ pub mod camera;
 pub mod control;
 pub mod estimation;
 pub mod eval;
+#[cfg(feature = "render")]
+pub mod game;
 pub mod learning;
 pub mod level;
 pub mod planning;

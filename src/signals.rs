@@ -60,3 +60,20 @@ pub struct ControlSignal {
     pub u: [f64; 2],
     pub actor: Actor,
 }
+
+/// Who is to play: read by Control each tick (the learners learn from whoever it is).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlayMode {
+    /// The person at the keyboard, mouse or gamepad (`WhoPlays::human_u`).
+    Human,
+    Pid,
+    /// A learner of this mapping, with the PID where it is not confident.
+    Learner(crate::control::Mapping),
+}
+
+/// The choice of who plays, and the person's current command, radians per axis.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct WhoPlays {
+    pub mode: PlayMode,
+    pub human_u: [f64; 2],
+}

@@ -3,6 +3,7 @@
 mod eval;
 mod levels;
 mod lwpr;
+mod play;
 mod recording;
 mod replay;
 mod sim;
@@ -31,6 +32,8 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Open the game window: play, or watch the learners (the default command).
+    Play(play::PlayArgs),
     /// List the levels, or check level files.
     Levels(levels::LevelsArgs),
     /// Locally weighted projection regression on your own data.
@@ -62,7 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Train(args)) => train::run(args),
         Some(Command::Eval(args)) => eval::run(args),
         Some(Command::Replay(args)) => replay::run(args),
-        // The game window comes with the render issue; until then the bare command lists levels.
-        None => levels::run(levels::LevelsArgs::default(), &dir),
+        Some(Command::Play(args)) => play::run(args),
+        None => play::run(play::PlayArgs::default()),
     }
 }

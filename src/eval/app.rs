@@ -46,8 +46,15 @@ pub struct RunSetup {
 
 /// A headless app that plays runs on `level`; step it with `StepTicks` and read `RunLog`.
 pub fn runs_app(level: &Level, setup: RunSetup) -> Result<App, SimError> {
-    let board = BoardSim::new(level, setup.sim)?;
     let mut app = headless_app(LoopConfig::default());
+    add_run_plugins(&mut app, level, setup)?;
+    Ok(app)
+}
+
+/// Adds the simulated board, sensing, the Estimate stage and the run protocol to an app that
+/// has the loop's stages (headless or windowed).
+pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<(), SimError> {
+    let board = BoardSim::new(level, setup.sim)?;
     match setup.sensing_mode {
         SensingMode::Sim => {
             app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(setup.sensing))));
@@ -72,5 +79,5 @@ pub fn runs_app(level: &Level, setup: RunSetup) -> Result<App, SimError> {
             teacher: setup.teacher,
             exploration: setup.exploration,
         });
-    Ok(app)
+    Ok(())
 }

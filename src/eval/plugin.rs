@@ -10,7 +10,9 @@ use crate::control::{Exploration, Learner, Mapping, Pid, PidGains, Teacher};
 use crate::estimation::plugin::Estimator;
 use crate::planning::{Direction, PathFollower, PlannerConfig};
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{Actor, BallMeasurement, BallState, ControlSignal, Target};
+use crate::signals::{
+    Actor, BallMeasurement, BallState, ControlSignal, PlayMode, Target, WhoPlays,
+};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
 
 /// Scoring runs and starting the next, after Actuate (a recorder runs after it).
@@ -39,7 +41,11 @@ pub struct RunLog {
 /// Who controls and who learns (for the UI and the logs).
 #[derive(Resource)]
 pub struct Learning {
+    /// The learner that acts (where confident) when a learner plays.
     pub learner: Option<Learner>,
+    /// Learners that learn from every tick too, without acting (the game keeps one per mapping
+    /// so that any can be handed the board).
+    pub others: Vec<Learner>,
     /// Velocity, position and command of the last ticks, to learn from once their result is seen.
     previous: std::collections::VecDeque<([f64; 2], [f64; 2], [f64; 2])>,
     /// Axis-ticks of this run, and how many of them the learner commanded.
@@ -68,6 +74,10 @@ pub struct RunProtocol {
     pid: [Pid; 2],
     pub gains: PidGains,
     pub teacher: Option<Teacher>,
+    /// Alternate forward and reverse runs (the paper's protocol); otherwise always forward.
+    pub alternate: bool,
+    /// Set to end the current run unscored and start it again.
+    pub restart: bool,
     /// Depth (y) of the playing surface, for the teacher.
     depth: f64,
     exploration: Exploration,
@@ -105,6 +115,8 @@ impl Plugin for RunsPlugin {
             pid: [Pid::default(); 2],
             gains: self.gains,
             teacher: self.teacher,
+            alternate: true,
+            restart: false,
             depth,
             exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
             trajectory: Vec::new(),
@@ -112,6 +124,7 @@ impl Plugin for RunsPlugin {
         .init_resource::<RunLog>()
         .insert_resource(Learning {
             learner: self.learner.clone(),
+            others: Vec::new(),
             previous: std::collections::VecDeque::new(),
             axis_ticks: 0,
             learner_ticks: 0,
@@ -143,6 +156,7 @@ fn plan(protocol: Res<RunProtocol>, state: Res<BallState>, mut target: ResMut<Ta
     };
 }
 
+#[allow(clippy::too_many_arguments)]
 fn control(
     mut protocol: ResMut<RunProtocol>,
     mut learning: ResMut<Learning>,
@@ -150,6 +164,7 @@ fn control(
     state: Res<BallState>,
     target: Res<Target>,
     config: Res<LoopConfig>,
+    who: Option<Res<WhoPlays>>,
     mut signal: ResMut<ControlSignal>,
 ) {
     let dt = config.period_s();
@@ -177,6 +192,23 @@ fn control(
         };
         return;
     }
+    match who.map(|w| (w.mode, w.human_u)) {
+        Some((PlayMode::Human, u)) => {
+            *signal = ControlSignal {
+                u: u.map(|v| v.clamp(-gains.limit, gains.limit)),
+                actor: Actor::Human,
+            };
+            return;
+        }
+        Some((PlayMode::Pid, _)) => {
+            *signal = ControlSignal {
+                u: pid_u,
+                actor: Actor::Pid,
+            };
+            return;
+        }
+        Some((PlayMode::Learner(_), _)) | None => {}
+    }
     let dither = protocol.exploration.offsets();
     let u = [0, 1].map(|i| {
         learned[i].map_or(pid_u[i], |v| {
@@ -196,9 +228,9 @@ fn control(
 /// Trains the learner on the state and command of `HORIZON_TICKS` ago and the velocity now.
 fn learn(mut learning: ResMut<Learning>, state: Res<BallState>, signal: Res<ControlSignal>) {
     let learning = &mut *learning;
-    let Some(learner) = learning.learner.as_mut() else {
+    if learning.learner.is_none() && learning.others.is_empty() {
         return;
-    };
+    }
     let horizon = HORIZON_TICKS;
     if state.stale {
         learning.previous.clear();
@@ -207,8 +239,10 @@ fn learn(mut learning: ResMut<Learning>, state: Res<BallState>, signal: Res<Cont
     if learning.previous.len() >= horizon
         && let Some(&(v, p, u)) = learning.previous.front()
     {
-        // LWPR checks its inputs: a non-finite estimate is refused, never learned.
-        let _ = learner.learn(v, p, u, state.velocity);
+        for learner in learning.learner.iter_mut().chain(&mut learning.others) {
+            // LWPR checks its inputs: a non-finite estimate is refused, never learned.
+            let _ = learner.learn(v, p, u, state.velocity);
+        }
     }
     learning
         .previous
@@ -237,10 +271,14 @@ fn score(
         .map(|p| protocol.follower.plan(p, protocol.direction).deviation);
     let lost = board.0.status() == RunStatus::Lost;
     protocol.trajectory.push([truth[0] as f32, truth[1] as f32]);
-    if let Some(score) = protocol
+    let restart = std::mem::take(&mut protocol.restart);
+    let score = protocol
         .tracker
-        .tick(config.period_s(), deviation, plan.progress, lost)
-    {
+        .tick(config.period_s(), deviation, plan.progress, lost);
+    if score.is_none() && !restart {
+        return;
+    }
+    if let Some(score) = score {
         log.runs.push(RunRecord {
             direction: protocol.direction,
             score,
@@ -251,25 +289,44 @@ fn score(
                 .map_or(0, |l| l.receptive_fields()),
             trajectory: std::mem::take(&mut protocol.trajectory),
         });
-        learning.previous.clear();
-        learning.axis_ticks = 0;
-        learning.learner_ticks = 0;
-        protocol.direction = match protocol.direction {
-            Direction::Forward => Direction::Reverse,
-            Direction::Reverse => Direction::Forward,
-        };
-        protocol.tracker = RunTracker::new(
-            protocol.rules,
-            protocol.follower.length(),
-            protocol.follower.config.speed,
-        );
-        protocol.pid = [Pid::default(); 2];
-        let start = protocol.follower.start(protocol.direction);
-        board.0.reset();
-        board.0.place_ball(start, [0.0, 0.0]);
-        estimator.reset();
-        if let Some(mut s) = sensing {
-            s.0.clear();
+        if protocol.alternate {
+            protocol.direction = match protocol.direction {
+                Direction::Forward => Direction::Reverse,
+                Direction::Reverse => Direction::Forward,
+            };
         }
+    }
+    protocol.trajectory.clear();
+    learning.previous.clear();
+    learning.axis_ticks = 0;
+    learning.learner_ticks = 0;
+    protocol.tracker = RunTracker::new(
+        protocol.rules,
+        protocol.follower.length(),
+        protocol.follower.config.speed,
+    );
+    protocol.pid = [Pid::default(); 2];
+    let start = protocol.follower.start(protocol.direction);
+    board.0.reset();
+    board.0.place_ball(start, [0.0, 0.0]);
+    estimator.reset();
+    if let Some(mut s) = sensing {
+        s.0.clear();
+    }
+}
+
+impl RunProtocol {
+    /// Follows a new path (another level): the current run ends unscored and the next starts
+    /// forward at the new path's start.
+    pub fn set_path(&mut self, path: &[[f64; 2]], depth: f64) {
+        self.follower = PathFollower::new(path, self.follower.config);
+        self.depth = depth;
+        self.direction = Direction::Forward;
+        self.restart = true;
+    }
+
+    /// Seconds into the current run.
+    pub fn elapsed_s(&self) -> f64 {
+        self.tracker.elapsed_s()
     }
 }

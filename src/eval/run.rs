@@ -56,6 +56,11 @@ pub struct RunTracker {
 }
 
 impl RunTracker {
+    /// Seconds since the run started.
+    pub fn elapsed_s(&self) -> f64 {
+        self.elapsed
+    }
+
     pub fn new(rules: RunRules, path_length: f64, speed: f64) -> RunTracker {
         RunTracker {
             rules,

@@ -1,0 +1,116 @@
+//! `labyrinth play`: the game window (and `labyrinth` with no command).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, ValueEnum};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Player {
+    /// You, with keyboard, mouse or gamepad.
+    Human,
+    Pid,
+    Lwpr2,
+    Lwpr4,
+}
+
+#[derive(Args, Debug)]
+pub struct PlayArgs {
+    #[arg(long, default_value = "brio-easy")]
+    level: String,
+    /// Who plays first (switch any time with 1–4 or the panel).
+    #[arg(long, value_enum, default_value_t = Player::Human)]
+    controller: Player,
+    /// Simulated seconds per second (0.25 to 64; `inf`: as fast as the machine allows).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Save a screenshot (PNG) after `--frames` frames and exit.
+    #[arg(long, value_name = "FILE.png")]
+    screenshot: Option<PathBuf>,
+    #[arg(long, default_value_t = 120)]
+    frames: u32,
+    /// Window size in pixels.
+    #[arg(long, default_value = "1280x800")]
+    size: String,
+    /// Record every tick of the session.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+    /// Replace an existing recording.
+    #[arg(long)]
+    force: bool,
+}
+
+impl Default for PlayArgs {
+    fn default() -> Self {
+        PlayArgs {
+            level: "brio-easy".into(),
+            controller: Player::Human,
+            speed: 1.0,
+            screenshot: None,
+            frames: 120,
+            size: "1280x800".into(),
+            record: None,
+            force: false,
+        }
+    }
+}
+
+fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| anyhow::anyhow!("--size: expected WIDTHxHEIGHT, got {s:?}"))?;
+    let (w, h): (u32, u32) = (w.trim().parse()?, h.trim().parse()?);
+    if !(200..=8000).contains(&w) || !(200..=8000).contains(&h) {
+        anyhow::bail!("--size: {w}x{h} is outside 200..8000 pixels");
+    }
+    Ok((w, h))
+}
+
+#[cfg(feature = "render")]
+pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
+    use labyrinth::control::Mapping;
+    use labyrinth::signals::PlayMode;
+    let level = labyrinth::level::find_level(&args.level)?;
+    let size = parse_size(&args.size)?;
+    if args.speed.is_nan() || args.speed <= 0.0 {
+        anyhow::bail!("--speed must be positive");
+    }
+    let record = match &args.record {
+        Some(path) => {
+            let controller = format!("{:?}", args.controller).to_lowercase();
+            Some(super::recording::start(
+                path,
+                &level,
+                "-",
+                "sim",
+                &controller,
+                args.force,
+            )?)
+        }
+        None => None,
+    };
+    let mode = match args.controller {
+        Player::Human => PlayMode::Human,
+        Player::Pid => PlayMode::Pid,
+        Player::Lwpr2 => PlayMode::Learner(Mapping::Lwpr2),
+        Player::Lwpr4 => PlayMode::Learner(Mapping::Lwpr4),
+    };
+    labyrinth::game::run(labyrinth::game::GameOptions {
+        level,
+        mode,
+        speed: args.speed,
+        screenshot: args.screenshot.map(|p| (p, args.frames)),
+        record,
+        size,
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "render"))]
+pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
+    parse_size(&args.size)?;
+    anyhow::bail!(
+        "this labyrinth was built without the `render` feature, so it has no window; \
+         build it with default features to play"
+    )
+}

@@ -1,0 +1,161 @@
+//! The game (feature `render`): the simulated board in a window, to play yourself or to watch
+//! the learners improve live. The loop is the same as headless (`eval::add_run_plugins`); this
+//! module adds the scene (`scene`, `meshes`), the camera, the person's input, the speed
+//! control, the panels and the overlay, each a small plugin.
+
+mod camera;
+mod input;
+pub mod meshes;
+mod overlay;
+mod panel;
+pub mod scene;
+mod session;
+mod speed;
+
+use std::path::PathBuf;
+
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::WindowResolution;
+use bevy_egui::EguiPlugin;
+
+use crate::app::single_threaded_fixed_schedules;
+use crate::control::{Learner, Mapping};
+use crate::eval::{Learning, RunProtocol, RunSetup, add_run_plugins};
+use crate::level::Level;
+use crate::record::{RecordPlugin, RecordingWriter};
+use crate::schedule::{LoopConfig, LoopPlugin};
+use crate::signals::{PlayMode, WhoPlays};
+
+pub use session::BestTimes;
+pub use speed::{STEPS, Speed};
+
+/// How the window opens.
+pub struct GameOptions {
+    pub level: Level,
+    pub mode: PlayMode,
+    /// Simulated seconds per wall-clock second (infinite: as fast as possible).
+    pub speed: f64,
+    /// Save a screenshot after this many frames and exit.
+    pub screenshot: Option<(PathBuf, u32)>,
+    pub record: Option<RecordingWriter>,
+    pub size: (u32, u32),
+}
+
+/// What became of `--screenshot`.
+#[derive(Resource, Default, Clone)]
+struct ScreenshotPlan {
+    path: Option<PathBuf>,
+    after_frames: u32,
+    frames: u32,
+    outcome: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+}
+
+/// Opens the window and runs until it is closed (or the screenshot is taken).
+pub fn run(options: GameOptions) -> anyhow::Result<()> {
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: format!("labyrinth — {}", options.level.name),
+            resolution: WindowResolution::new(options.size.0, options.size.1),
+            ..default()
+        }),
+        ..default()
+    }))
+    .add_plugins(LoopPlugin {
+        config: LoopConfig::default(),
+    })
+    .add_plugins(EguiPlugin::default());
+    single_threaded_fixed_schedules(&mut app);
+    // Both learners learn from every tick, whoever plays; the acting one is handed the board.
+    let setup = RunSetup {
+        learner: Some(Learner::new(Mapping::Lwpr4)),
+        ..RunSetup::default()
+    };
+    add_run_plugins(&mut app, &options.level, setup)?;
+    app.world_mut()
+        .resource_mut::<Learning>()
+        .others
+        .push(Learner::new(Mapping::Lwpr2));
+    let mut who = WhoPlays {
+        mode: PlayMode::Human,
+        human_u: [0.0; 2],
+    };
+    {
+        let world = app.world_mut();
+        let mut learning = world.remove_resource::<Learning>().expect("added above");
+        let mut protocol = world.remove_resource::<RunProtocol>().expect("added above");
+        input::set_mode(options.mode, &mut who, &mut learning, &mut protocol);
+        world.insert_resource(learning);
+        world.insert_resource(protocol);
+    }
+    app.insert_resource(who)
+        .insert_resource(Speed::from_factor(options.speed))
+        .add_plugins((
+            scene::plugin,
+            camera::plugin,
+            input::plugin,
+            speed::plugin,
+            panel::plugin,
+            session::plugin,
+            overlay::plugin,
+        ));
+    if let Some(writer) = options.record {
+        app.add_plugins(RecordPlugin::new(writer));
+    }
+    let plan = ScreenshotPlan {
+        path: options.screenshot.as_ref().map(|s| s.0.clone()),
+        after_frames: options.screenshot.as_ref().map_or(0, |s| s.1),
+        ..default()
+    };
+    let outcome = plan.outcome.clone();
+    app.insert_resource(plan)
+        .add_systems(Update, take_screenshot);
+    let exit = app.run();
+    if let Some(result) = outcome.lock().ok().and_then(|o| o.clone()) {
+        result.map_err(|e| anyhow::anyhow!(e))?;
+    }
+    match exit {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => anyhow::bail!("the game ended with error {code}"),
+    }
+}
+
+fn take_screenshot(
+    mut commands: Commands,
+    mut plan: ResMut<ScreenshotPlan>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let Some(path) = plan.path.clone() else {
+        return;
+    };
+    plan.frames += 1;
+    if plan.frames == plan.after_frames.max(1) {
+        let outcome = plan.outcome.clone();
+        commands.spawn(Screenshot::primary_window()).observe(
+            move |captured: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
+                let saved = captured
+                    .image
+                    .clone()
+                    .try_into_dynamic()
+                    .map_err(|e| format!("the screenshot is not an image: {e}"))
+                    .and_then(|img| {
+                        img.to_rgb8()
+                            .save(&path)
+                            .map_err(|e| format!("{}: {e}", path.display()))
+                    });
+                if let Ok(mut o) = outcome.lock() {
+                    *o = Some(saved);
+                }
+                exit.write(AppExit::Success);
+            },
+        );
+    }
+    // A screenshot that never comes (a renderer that cannot read back) must not hang a test.
+    if plan.frames > plan.after_frames + 600 {
+        if let Ok(mut o) = plan.outcome.lock() {
+            *o = Some(Err("no screenshot after 600 more frames".into()));
+        }
+        exit.write(AppExit::error());
+    }
+}

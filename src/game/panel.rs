@@ -1,0 +1,231 @@
+//! The panels: who plays, the level, the speed, and how the learner is doing — the learning
+//! curve (RMSOE per run, the PID's level as a line), the learner's share per run, its receptive
+//! fields — plus a status line of what the loop sees.
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points};
+
+use super::input::set_mode;
+use super::session::Session;
+use super::speed::Speed;
+use crate::control::Mapping;
+use crate::eval::{Learning, RunLog, RunProtocol};
+use crate::level::level_files;
+use crate::signals::{Actor, BallState, ControlSignal, PlayMode, WhoPlays};
+use crate::sim::SimBoard;
+
+/// Whether the pointer is over a panel (so drags and wheel there do not tilt or zoom).
+#[derive(Resource, Default)]
+pub struct PointerOverUi(pub bool);
+
+/// The level names offered by the picker.
+#[derive(Resource, Default)]
+pub struct LevelNames(pub Vec<String>);
+
+pub fn plugin(app: &mut App) {
+    let names = level_files(&crate::level::default_levels_dir())
+        .map(|files| {
+            files
+                .iter()
+                .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .collect()
+        })
+        .unwrap_or_default();
+    app.init_resource::<PointerOverUi>()
+        .insert_resource(LevelNames(names))
+        .add_systems(EguiPrimaryContextPass, panels);
+}
+
+fn actor_colour(actor: Actor) -> egui::Color32 {
+    match actor {
+        Actor::Human => egui::Color32::from_rgb(230, 160, 20),
+        Actor::Pid => egui::Color32::from_rgb(120, 120, 120),
+        Actor::Lwpr2 => egui::Color32::from_rgb(40, 170, 90),
+        Actor::Lwpr4 => egui::Color32::from_rgb(40, 110, 230),
+        Actor::Teacher => egui::Color32::from_rgb(170, 60, 170),
+        Actor::Nobody => egui::Color32::WHITE,
+    }
+}
+
+fn mode_name(mode: PlayMode) -> &'static str {
+    match mode {
+        PlayMode::Human => "You",
+        PlayMode::Pid => "PID",
+        PlayMode::Learner(Mapping::Lwpr2) => "LWPR-2",
+        PlayMode::Learner(Mapping::Lwpr4) => "LWPR-4",
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn panels(
+    mut contexts: EguiContexts,
+    mut over_ui: ResMut<PointerOverUi>,
+    mut who: ResMut<WhoPlays>,
+    mut learning: ResMut<Learning>,
+    mut protocol: ResMut<RunProtocol>,
+    mut speed: ResMut<Speed>,
+    mut session: ResMut<Session>,
+    levels: Res<LevelNames>,
+    log: Res<RunLog>,
+    board: Res<SimBoard>,
+    state: Res<BallState>,
+    signal: Res<ControlSignal>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?.clone();
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "labyrinth".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
+    let level_name = board.0.level().name.clone();
+    egui::Panel::bottom("status").show(&mut root, |ui| {
+        let estimate = if state.stale { "stale" } else { "fresh" };
+        ui.label(format!(
+            "sensing: simulated · estimate: {estimate} · acting: {:?} · speed {}{} · level {level_name}",
+            signal.actor,
+            speed.label(),
+            if speed.paused { " (paused)" } else { "" },
+        ));
+    });
+    egui::Panel::right("learning")
+        .default_size(330.0)
+        .show(&mut root, |ui| {
+            ui.heading("labyrinth");
+            let mut chosen = level_name.clone();
+            egui::ComboBox::from_label("level")
+                .selected_text(&chosen)
+                .show_ui(ui, |ui| {
+                    for name in &levels.0 {
+                        ui.selectable_value(&mut chosen, name.clone(), name);
+                    }
+                });
+            if chosen != level_name {
+                session.pending_level = Some(chosen);
+            }
+            if let Some(e) = &session.level_error {
+                ui.colored_label(egui::Color32::RED, e);
+            }
+            ui.separator();
+            ui.label("Who plays (1–4, Tab):");
+            ui.horizontal(|ui| {
+                for mode in [
+                    PlayMode::Human,
+                    PlayMode::Pid,
+                    PlayMode::Learner(Mapping::Lwpr2),
+                    PlayMode::Learner(Mapping::Lwpr4),
+                ] {
+                    if ui
+                        .selectable_label(who.mode == mode, mode_name(mode))
+                        .clicked()
+                    {
+                        set_mode(mode, &mut who, &mut learning, &mut protocol);
+                    }
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.label("Speed (+/−):");
+                if ui.button("−").clicked() {
+                    speed.slower();
+                }
+                ui.label(speed.label());
+                if ui.button("+").clicked() {
+                    speed.faster();
+                }
+                let pause = if speed.paused { "resume" } else { "pause" };
+                if ui.button(pause).clicked() {
+                    speed.paused = !speed.paused;
+                }
+            });
+            ui.separator();
+            let best = session
+                .best
+                .0
+                .get(&level_name)
+                .map_or("none yet".to_string(), |b| format!("{b:.2} s"));
+            ui.label(format!(
+                "Run {} ({:?}), {:.1} s · falls {} · your best {best}",
+                log.runs.len() + 1,
+                protocol.direction,
+                protocol.elapsed_s(),
+                session.falls
+            ));
+            if ui.button("Restart run (R)").clicked() {
+                protocol.restart = true;
+            }
+            ui.separator();
+            ui.label("RMSOE per run (mm), coloured by who played:");
+            let pid_level = session.pid_level.lock().ok().and_then(|l| *l);
+            Plot::new("learning_curve")
+                .height(190.0)
+                .legend(Legend::default())
+                .include_y(0.0)
+                .show(ui, |plot| {
+                    for actor in [
+                        Actor::Human,
+                        Actor::Pid,
+                        Actor::Lwpr2,
+                        Actor::Lwpr4,
+                        Actor::Teacher,
+                    ] {
+                        let points: Vec<[f64; 2]> = log
+                            .runs
+                            .iter()
+                            .zip(&session.run_actors)
+                            .enumerate()
+                            .filter(|(_, (_, a))| **a == actor)
+                            .map(|(k, (r, _))| [(k + 1) as f64, r.score.rmsoe_mm.min(20.0)])
+                            .collect();
+                        if !points.is_empty() {
+                            plot.points(
+                                Points::new(format!("{actor:?}"), PlotPoints::from(points))
+                                    .radius(2.5)
+                                    .color(actor_colour(actor)),
+                            );
+                        }
+                    }
+                    if let Some(level) = pid_level {
+                        plot.hline(
+                            HLine::new(format!("PID {level:.2} mm"), level)
+                                .color(actor_colour(Actor::Pid)),
+                        );
+                    }
+                });
+            ui.label("Learner's share of the commands per run:");
+            Plot::new("share")
+                .height(110.0)
+                .include_y(0.0)
+                .include_y(1.0)
+                .show(ui, |plot| {
+                    let points: Vec<[f64; 2]> = log
+                        .runs
+                        .iter()
+                        .enumerate()
+                        .map(|(k, r)| [(k + 1) as f64, r.learner_share])
+                        .collect();
+                    plot.line(Line::new("share", PlotPoints::from(points)));
+                });
+            if let Some(l) = &learning.learner {
+                let others: Vec<String> = learning
+                    .others
+                    .iter()
+                    .map(|o| format!("{:?} {}", o.mapping, o.receptive_fields()))
+                    .collect();
+                ui.label(format!(
+                    "Receptive fields: {:?} {} (also learning: {})",
+                    l.mapping,
+                    l.receptive_fields(),
+                    others.join(", ")
+                ));
+            }
+            ui.separator();
+            ui.small(
+                "Tilt: arrows/WASD, left-drag, gamepad stick · orbit: right-drag · zoom: wheel · \
+                 view: C · restart: R · pause: Space",
+            );
+        });
+    over_ui.0 = ctx.is_pointer_over_egui() || ctx.egui_wants_pointer_input();
+    Ok(())
+}

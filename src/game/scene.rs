@@ -1,0 +1,369 @@
+//! The 3D board from the level: a stationary box, the tilting plate (surface with open holes,
+//! rim, walls, painted route, markers) and the steel ball. The plate and ball follow the
+//! simulation, interpolated between loop ticks so nothing jitters at any frame rate.
+
+use bevy::light::CascadeShadowConfigBuilder;
+use bevy::prelude::*;
+
+use super::meshes;
+use crate::eval::ScoreRuns;
+use crate::level::Level;
+use crate::level::validate::FRAME_WIDTH;
+use crate::schedule::LoopSystems;
+use crate::sim::SimBoard;
+
+/// Everything spawned for the current level (despawned when the level changes).
+#[derive(Component)]
+pub struct LevelScene;
+
+/// The plate, on its gimbal.
+#[derive(Component)]
+pub struct Plate;
+
+#[derive(Component)]
+pub struct Ball;
+
+/// The board's pose at the last two loop ticks.
+#[derive(Resource, Default, Clone, Copy)]
+pub struct Poses {
+    previous: Pose,
+    current: Pose,
+}
+
+#[derive(Default, Clone, Copy, PartialEq)]
+struct Pose {
+    tilt: [f32; 2],
+    /// Ball centre in the plate's frame: x, y on the surface, height above it.
+    ball: [f32; 3],
+}
+
+impl Pose {
+    fn lerp(a: Pose, b: Pose, t: f32) -> Pose {
+        let l = |x: f32, y: f32| x + (y - x) * t;
+        Pose {
+            tilt: [l(a.tilt[0], b.tilt[0]), l(a.tilt[1], b.tilt[1])],
+            ball: [
+                l(a.ball[0], b.ball[0]),
+                l(a.ball[1], b.ball[1]),
+                l(a.ball[2], b.ball[2]),
+            ],
+        }
+    }
+}
+
+/// The board frame (x right, y away from the player, z up) as Bevy's (y up, z toward the
+/// viewer): a quarter turn about x.
+pub fn board_to_bevy() -> Quat {
+    Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2)
+}
+
+/// The plate's rotation in the board frame for a tilt, as the simulation turns it.
+fn plate_rotation(tilt: [f32; 2]) -> Quat {
+    Quat::from_rotation_y(tilt[0]) * Quat::from_rotation_x(-tilt[1])
+}
+
+/// The plate's pose in the world this frame (the overlay draws with it, not with the previous
+/// frame's propagated `GlobalTransform`, which lags a tilting plate at low frame rates).
+#[derive(Resource, Default, Clone, Copy)]
+pub struct PlateInWorld(pub Transform);
+
+/// Placing the plate and ball each frame (the overlay runs after it).
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct PlaceBoard;
+
+pub fn plugin(app: &mut App) {
+    app.init_resource::<Poses>()
+        .init_resource::<PlateInWorld>()
+        .add_systems(Startup, (spawn_lights, spawn_level))
+        .add_systems(
+            FixedUpdate,
+            capture_pose.after(ScoreRuns).after(LoopSystems::Actuate),
+        )
+        .add_systems(Update, place_plate_and_ball.in_set(PlaceBoard));
+}
+
+fn spawn_lights(mut commands: Commands) {
+    commands.insert_resource(GlobalAmbientLight {
+        color: Color::srgb(0.95, 0.93, 0.9),
+        brightness: 120.0,
+        ..default()
+    });
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 12_000.0,
+            shadow_maps_enabled: true,
+            // The defaults suit metre-sized scenes; walls here are 6 mm high.
+            shadow_depth_bias: 0.0004,
+            shadow_normal_bias: 0.6,
+            ..default()
+        },
+        // A small scene: one cascade over a metre keeps the shadow map sharp.
+        CascadeShadowConfigBuilder {
+            num_cascades: 1,
+            minimum_distance: 0.05,
+            maximum_distance: 1.5,
+            ..default()
+        }
+        .build(),
+        Transform::from_xyz(-0.3, 0.8, 0.4).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    // A point light above the player's shoulder gives the steel ball its highlight.
+    commands.spawn((
+        PointLight {
+            intensity: 60_000.0,
+            range: 3.0,
+            shadow_maps_enabled: false,
+            ..default()
+        },
+        Transform::from_xyz(0.15, 0.45, 0.35),
+    ));
+}
+
+/// Spawns the scene of the level the simulation runs.
+pub fn spawn_level(
+    mut commands: Commands,
+    board: Res<SimBoard>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let sim = &board.0;
+    spawn_board(
+        &mut commands,
+        sim.level(),
+        sim.config().ball_radius as f32,
+        sim.config().rim_height as f32,
+        &mut meshes,
+        &mut materials,
+    );
+}
+
+fn spawn_board(
+    commands: &mut Commands,
+    level: &Level,
+    ball_radius: f32,
+    rim_height: f32,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<StandardMaterial>,
+) {
+    let [w, d] = [level.surface[0] as f32, level.surface[1] as f32];
+    let pivot = Vec3::new(w / 2.0, d / 2.0, 0.0);
+    let wood = |m: &mut Assets<StandardMaterial>, r: f32, g: f32, b: f32| {
+        m.add(StandardMaterial {
+            base_color: Color::srgb(r, g, b),
+            perceptual_roughness: 0.75,
+            ..default()
+        })
+    };
+    let plate_wood = wood(materials, 0.78, 0.55, 0.32);
+    let frame_wood = wood(materials, 0.50, 0.30, 0.15);
+    let wall_wood = wood(materials, 0.66, 0.44, 0.24);
+    let dark = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.05, 0.04, 0.03),
+        perceptual_roughness: 1.0,
+        ..default()
+    });
+    let paint = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.15, 0.10, 0.06),
+        perceptual_roughness: 0.9,
+        ..default()
+    });
+    let steel = materials.add(StandardMaterial {
+        base_color: Color::srgb(0.82, 0.83, 0.86),
+        metallic: 0.85,
+        perceptual_roughness: 0.18,
+        reflectance: 0.8,
+        ..default()
+    });
+    let fw = FRAME_WIDTH as f32;
+    let root = commands
+        .spawn((
+            LevelScene,
+            Transform::from_rotation(board_to_bevy()),
+            Visibility::default(),
+        ))
+        .id();
+    // The stationary box: a dark floor under the plate (seen through the holes) and its walls.
+    let gap = 0.012;
+    let (bw, bd) = (w + 2.0 * (fw + gap), d + 2.0 * (fw + gap));
+    let box_wall = 0.015;
+    let mut cuboid = |size: Vec3, centre: Vec3, material: Handle<StandardMaterial>| {
+        (
+            Mesh3d(meshes.add(Cuboid::from_size(size))),
+            MeshMaterial3d(material),
+            Transform::from_translation(centre - pivot),
+        )
+    };
+    let floor_z = -0.04;
+    commands.entity(root).with_children(|c| {
+        c.spawn(cuboid(
+            Vec3::new(bw + 2.0 * box_wall, bd + 2.0 * box_wall, 0.01),
+            Vec3::new(w / 2.0, d / 2.0, floor_z - 0.005),
+            dark.clone(),
+        ));
+        let h = 0.06;
+        let z = floor_z + h / 2.0;
+        for (size, centre) in [
+            (
+                Vec3::new(box_wall, bd + 2.0 * box_wall, h),
+                Vec3::new(-fw - gap - box_wall / 2.0, d / 2.0, z),
+            ),
+            (
+                Vec3::new(box_wall, bd + 2.0 * box_wall, h),
+                Vec3::new(w + fw + gap + box_wall / 2.0, d / 2.0, z),
+            ),
+            (
+                Vec3::new(bw, box_wall, h),
+                Vec3::new(w / 2.0, -fw - gap - box_wall / 2.0, z),
+            ),
+            (
+                Vec3::new(bw, box_wall, h),
+                Vec3::new(w / 2.0, d + fw + gap + box_wall / 2.0, z),
+            ),
+        ] {
+            c.spawn(cuboid(size, centre, frame_wood.clone()));
+        }
+    });
+    // The plate, pivoting about the surface's centre.
+    let plate = commands
+        .spawn((Plate, Transform::default(), Visibility::default()))
+        .id();
+    commands.entity(root).add_child(plate);
+    let t = meshes::PLATE_THICKNESS;
+    let rim_z = rim_height.min(0.012);
+    commands.entity(plate).with_children(|c| {
+        c.spawn((
+            Mesh3d(meshes.add(meshes::surface(level))),
+            MeshMaterial3d(plate_wood.clone()),
+            Transform::default(),
+        ));
+        // An empty mesh upsets the renderer's allocator: a board without holes has no shafts.
+        if !level.holes.is_empty() {
+            c.spawn((
+                Mesh3d(meshes.add(meshes::hole_shafts(level))),
+                MeshMaterial3d(dark.clone()),
+                Transform::default(),
+            ));
+        }
+        c.spawn((
+            Mesh3d(meshes.add(meshes::painted_route(&level.path, 0.003))),
+            MeshMaterial3d(paint.clone()),
+            Transform::default(),
+        ));
+        // The rim: the plate's border, raised, where the markers sit.
+        let rim_h = rim_z + t;
+        let zc = (rim_z - t) / 2.0;
+        for (size, centre) in [
+            (
+                Vec3::new(fw, d + 2.0 * fw, rim_h),
+                Vec3::new(-fw / 2.0, d / 2.0, zc),
+            ),
+            (
+                Vec3::new(fw, d + 2.0 * fw, rim_h),
+                Vec3::new(w + fw / 2.0, d / 2.0, zc),
+            ),
+            (Vec3::new(w, fw, rim_h), Vec3::new(w / 2.0, -fw / 2.0, zc)),
+            (
+                Vec3::new(w, fw, rim_h),
+                Vec3::new(w / 2.0, d + fw / 2.0, zc),
+            ),
+        ] {
+            c.spawn((
+                Mesh3d(meshes.add(Cuboid::from_size(size))),
+                MeshMaterial3d(frame_wood.clone()),
+                Transform::from_translation(centre),
+            ));
+        }
+        for wall in &level.walls {
+            let (a, b) = (
+                Vec2::new(wall.from[0] as f32, wall.from[1] as f32),
+                Vec2::new(wall.to[0] as f32, wall.to[1] as f32),
+            );
+            let len = (b - a).length() + wall.thickness as f32;
+            let mid = (a + b) / 2.0;
+            let angle = (b - a).y.atan2((b - a).x);
+            let h = wall.height as f32;
+            c.spawn((
+                Mesh3d(meshes.add(Cuboid::new(len, wall.thickness as f32, h))),
+                MeshMaterial3d(wall_wood.clone()),
+                Transform::from_xyz(mid.x, mid.y, h / 2.0)
+                    .with_rotation(Quat::from_rotation_z(angle)),
+            ));
+        }
+        let colours = [
+            Color::srgb(0.85, 0.1, 0.1),
+            Color::srgb(0.1, 0.7, 0.15),
+            Color::srgb(0.1, 0.25, 0.9),
+            Color::srgb(0.95, 0.85, 0.1),
+        ];
+        for (m, colour) in level.markers.iter().zip(colours) {
+            let on_rim =
+                m[0] < 0.0 || m[1] < 0.0 || m[0] > level.surface[0] || m[1] > level.surface[1];
+            let z = if on_rim { rim_z } else { 0.0 } + 0.0006;
+            c.spawn((
+                Mesh3d(meshes.add(Cylinder::new(0.006, 0.001))),
+                MeshMaterial3d(materials.add(StandardMaterial {
+                    base_color: colour,
+                    perceptual_roughness: 0.6,
+                    ..default()
+                })),
+                // Cylinders stand along y; the board's up is z.
+                Transform::from_xyz(m[0] as f32, m[1] as f32, z)
+                    .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+            ));
+        }
+        c.spawn((
+            Ball,
+            Mesh3d(meshes.add(Sphere::new(ball_radius).mesh().uv(48, 24))),
+            MeshMaterial3d(steel.clone()),
+            Transform::from_xyz(level.start[0] as f32, level.start[1] as f32, ball_radius),
+        ));
+    });
+}
+
+fn capture_pose(board: Res<SimBoard>, mut poses: ResMut<Poses>) {
+    let sim = &board.0;
+    let tilt = sim.tilt();
+    let ball = sim.ball();
+    let now = Pose {
+        tilt: [tilt[0] as f32, tilt[1] as f32],
+        ball: [
+            ball.position[0] as f32,
+            ball.position[1] as f32,
+            ball.height as f32,
+        ],
+    };
+    // A ball put back at the start of a run jumps: do not draw it sweeping across the board.
+    let jump = Vec3::from(now.ball).distance(Vec3::from(poses.current.ball)) > 0.02;
+    poses.previous = if jump { now } else { poses.current };
+    poses.current = now;
+}
+
+fn place_plate_and_ball(
+    poses: Res<Poses>,
+    fixed: Res<Time<Fixed>>,
+    board: Res<SimBoard>,
+    mut plate: Query<&mut Transform, (With<Plate>, Without<Ball>)>,
+    mut ball: Query<&mut Transform, (With<Ball>, Without<Plate>)>,
+    mut in_world: ResMut<PlateInWorld>,
+) {
+    let pose = Pose::lerp(poses.previous, poses.current, fixed.overstep_fraction());
+    let level = board.0.level();
+    let pivot = Vec3::new(
+        level.surface[0] as f32 / 2.0,
+        level.surface[1] as f32 / 2.0,
+        0.0,
+    );
+    let rot = plate_rotation(pose.tilt);
+    let local = Transform {
+        translation: -(rot * pivot),
+        rotation: rot,
+        scale: Vec3::ONE,
+    };
+    for mut t in &mut plate {
+        *t = local;
+    }
+    in_world.0 = Transform::from_rotation(board_to_bevy()) * local;
+    for mut t in &mut ball {
+        t.translation = Vec3::from(pose.ball);
+    }
+}
