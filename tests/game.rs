@@ -1,37 +1,32 @@
-//! The game window, rendered under Xvfb on Mesa's software Vulkan: a screenshot must show the
-//! board. (Needs `xvfb-run`; `.ci/run` installs it.)
+//! The game window, rendered under Xvfb on Mesa's software Vulkan: screenshots must show the
+//! board, and a session recorded in the window must replay in it. (Needs `xvfb-run`;
+//! `.ci/run` installs it.)
 #![cfg(feature = "render")]
 
+use std::path::Path;
 use std::process::Command;
 
-#[test]
-fn a_screenshot_of_brio_easy_shows_the_board() {
-    let dir = tempfile::tempdir().unwrap();
-    let shot = dir.path().join("out.png");
+fn under_xvfb(args: &[&str], shot: &Path) {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "play",
-            "--level",
-            "brio-easy",
-            "--frames",
-            "120",
-            "--size",
-            "800x500",
-        ])
+        .args(args)
         .arg("--screenshot")
-        .arg(&shot)
+        .arg(shot)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("xvfb-run runs (install xvfb)");
     assert!(
         out.status.success(),
-        "labyrinth play failed: {}",
+        "labyrinth {args:?} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let img = image::open(&shot).unwrap().to_rgb8();
-    assert_eq!(img.dimensions(), (800, 500));
+}
+
+/// Checks that a screenshot shows the board: much light wood, some black holes, contrast.
+fn assert_shows_the_board(shot: &Path, size: (u32, u32)) {
+    let img = image::open(shot).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), size);
     let n = (img.width() * img.height()) as f64;
     // The plate's light wood: red well above blue, not dark.
     let wood = img
@@ -51,13 +46,58 @@ fn a_screenshot_of_brio_easy_shows_the_board() {
         / n;
     assert!(
         wood / n > 0.12,
-        "wood covers {:.1} % of the image",
+        "{}: wood covers {:.1} % of the image",
+        shot.display(),
         100.0 * wood / n
     );
-    assert!(dark > 200, "{dark} dark pixels");
+    assert!(dark > 200, "{}: {dark} dark pixels", shot.display());
     assert!(
         var.sqrt() > 20.0,
-        "the image is nearly uniform (σ {:.1})",
+        "{}: nearly uniform (σ {:.1})",
+        shot.display(),
         var.sqrt()
     );
+}
+
+#[test]
+fn a_screenshot_of_brio_easy_shows_the_board_and_its_recording_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("out.png");
+    let rec = dir.path().join("session.csv");
+    under_xvfb(
+        &[
+            "play",
+            "--level",
+            "brio-easy",
+            "--frames",
+            "120",
+            "--size",
+            "800x500",
+            "--controller",
+            "pid",
+            "--record",
+            rec.to_str().unwrap(),
+        ],
+        &shot,
+    );
+    assert_shows_the_board(&shot, (800, 500));
+    let recording = labyrinth::record::read_recording(&rec).unwrap();
+    assert_eq!(recording.header.level, "brio-easy");
+    assert!(
+        recording.records.len() > 20,
+        "{} ticks",
+        recording.records.len()
+    );
+    assert!(
+        recording
+            .records
+            .iter()
+            .all(|r| r.actor == labyrinth::signals::Actor::Pid)
+    );
+    let replayed = dir.path().join("replay.png");
+    under_xvfb(
+        &["replay", rec.to_str().unwrap(), "--frames", "30"],
+        &replayed,
+    );
+    assert_shows_the_board(&replayed, (1280, 800));
 }

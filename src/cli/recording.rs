@@ -20,16 +20,7 @@ pub fn start(
     controller: &str,
     force: bool,
 ) -> anyhow::Result<RecordingWriter> {
-    let header = Header {
-        program: format!("labyrinth {}", env!("CARGO_PKG_VERSION")),
-        level: level.name.clone(),
-        level_hash: level_hash(level),
-        loop_hz: LoopConfig::default().rate_hz,
-        scenario: scenario.to_string(),
-        sensing: sensing.to_string(),
-        controller: controller.to_string(),
-        date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
-    };
+    let header = Header::for_session(level, scenario, sensing, controller);
     RecordingWriter::create(path, &header, force)
 }
 

@@ -1,4 +1,5 @@
-//! `labyrinth replay FILE --summary`: what a recording holds, run by run.
+//! `labyrinth replay FILE…`: a recording in the window (further files as ghosts), or with
+//! `--summary` what it holds, run by run.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,17 +12,22 @@ pub struct ReplayArgs {
     /// Recordings written by `--record`.
     #[arg(required = true)]
     files: Vec<PathBuf>,
-    /// Print the runs, their times, falls and RMSOE.
+    /// Print the runs, their times, falls and RMSOE instead of opening the window.
     #[arg(long)]
     summary: bool,
+    /// Start this many seconds into the recording.
+    #[arg(long, default_value_t = 0.0)]
+    at: f64,
+    /// Save a screenshot (PNG) after `--frames` frames and exit.
+    #[arg(long, value_name = "FILE.png")]
+    screenshot: Option<PathBuf>,
+    #[arg(long, default_value_t = 120)]
+    frames: u32,
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
     if !args.summary {
-        anyhow::bail!(
-            "replaying in a window needs the game window, which this build does not have yet; \
-             --summary prints the runs"
-        );
+        return window(args);
     }
     for path in &args.files {
         let rec = read_recording(path)?;
@@ -70,4 +76,50 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         println!("{} runs, {finished} finished, {falls} falls", runs.len());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(feature = "render")]
+fn window(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    let mut recordings = Vec::new();
+    for path in &args.files {
+        let rec = read_recording(path)?;
+        for w in &rec.warnings {
+            eprintln!("warning: {}: {w}", path.display());
+        }
+        recordings.push(rec);
+    }
+    let first = &recordings[0].header;
+    let level = labyrinth::level::find_level(&first.level)?;
+    if labyrinth::record::level_hash(&level) != first.level_hash {
+        eprintln!(
+            "warning: the level {} has changed since it was recorded; showing it as it is now",
+            first.level
+        );
+    }
+    for (path, rec) in args.files.iter().zip(&recordings).skip(1) {
+        if rec.header.level != first.level {
+            anyhow::bail!(
+                "{}: recorded on {}, not on {} like the first recording",
+                path.display(),
+                rec.header.level,
+                first.level
+            );
+        }
+    }
+    labyrinth::game::replay::run(labyrinth::game::replay::ReplayOptions {
+        level,
+        recordings,
+        size: (1280, 800),
+        screenshot: args.screenshot.map(|p| (p, args.frames)),
+        start_s: args.at.max(0.0),
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "render"))]
+fn window(_: ReplayArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!(
+        "this labyrinth was built without the `render` feature, so it has no window; \
+         --summary prints the runs"
+    )
 }

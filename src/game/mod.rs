@@ -8,6 +8,8 @@ mod input;
 pub mod meshes;
 mod overlay;
 mod panel;
+mod recording;
+pub mod replay;
 pub mod scene;
 mod session;
 mod speed;
@@ -100,24 +102,36 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
             session::plugin,
             overlay::plugin,
         ));
-    if let Some(writer) = options.record {
-        app.add_plugins(RecordPlugin::new(writer));
-    }
+    app.add_plugins(recording::plugin);
+    match options.record {
+        Some(writer) => app.add_plugins(RecordPlugin::new(writer)),
+        None => app.add_plugins(recording::without_initial_recording),
+    };
+    add_screenshot(&mut app, options.screenshot);
+    finish(app)
+}
+
+/// With `Some((path, n))`: save a screenshot after n frames and exit.
+fn add_screenshot(app: &mut App, screenshot: Option<(PathBuf, u32)>) {
     let plan = ScreenshotPlan {
-        path: options.screenshot.as_ref().map(|s| s.0.clone()),
-        after_frames: options.screenshot.as_ref().map_or(0, |s| s.1),
+        path: screenshot.as_ref().map(|s| s.0.clone()),
+        after_frames: screenshot.as_ref().map_or(0, |s| s.1),
         ..default()
     };
-    let outcome = plan.outcome.clone();
     app.insert_resource(plan)
         .add_systems(Update, take_screenshot);
+}
+
+/// Runs the app to its end; a failed screenshot or an error exit is an error.
+fn finish(mut app: App) -> anyhow::Result<()> {
+    let outcome = app.world().resource::<ScreenshotPlan>().outcome.clone();
     let exit = app.run();
     if let Some(result) = outcome.lock().ok().and_then(|o| o.clone()) {
         result.map_err(|e| anyhow::anyhow!(e))?;
     }
     match exit {
         AppExit::Success => Ok(()),
-        AppExit::Error(code) => anyhow::bail!("the game ended with error {code}"),
+        AppExit::Error(code) => anyhow::bail!("the window ended with error {code}"),
     }
 }
 

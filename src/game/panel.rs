@@ -71,6 +71,7 @@ fn panels(
     board: Res<SimBoard>,
     state: Res<BallState>,
     signal: Res<ControlSignal>,
+    record: Res<super::recording::RecordStatus>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
     let mut root = egui::Ui::new(
@@ -220,10 +221,13 @@ fn panels(
                     others.join(", ")
                 ));
             }
+            if !record.0.is_empty() {
+                ui.label(&record.0);
+            }
             ui.separator();
             ui.small(
                 "Tilt: arrows/WASD, left-drag, gamepad stick · orbit: right-drag · zoom: wheel · \
-                 view: C · restart: R · pause: Space",
+                 view: C · restart: R · pause: Space · record: F9",
             );
         });
     over_ui.0 = ctx.is_pointer_over_egui() || ctx.egui_wants_pointer_input();

@@ -23,6 +23,22 @@ pub struct Plate;
 #[derive(Component)]
 pub struct Ball;
 
+/// Builds the steel material (replays draw their ghosts with a see-through copy).
+pub fn steel(materials: &mut Assets<StandardMaterial>, alpha: f32) -> Handle<StandardMaterial> {
+    materials.add(StandardMaterial {
+        base_color: Color::srgba(0.82, 0.83, 0.86, alpha),
+        metallic: 0.85,
+        perceptual_roughness: 0.18,
+        reflectance: 0.8,
+        alpha_mode: if alpha < 1.0 {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
+        },
+        ..default()
+    })
+}
+
 /// The board's pose at the last two loop ticks.
 #[derive(Resource, Default, Clone, Copy)]
 pub struct Poses {
@@ -71,15 +87,29 @@ pub struct PlateInWorld(pub Transform);
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct PlaceBoard;
 
+/// The scene, following the simulation.
 pub fn plugin(app: &mut App) {
+    app.add_plugins(drawn_board).add_systems(
+        FixedUpdate,
+        capture_pose.after(ScoreRuns).after(LoopSystems::Actuate),
+    );
+}
+
+/// The scene, drawn from whatever sets [`Poses`] (the simulation, or a replay).
+pub fn drawn_board(app: &mut App) {
     app.init_resource::<Poses>()
         .init_resource::<PlateInWorld>()
         .add_systems(Startup, (spawn_lights, spawn_level))
-        .add_systems(
-            FixedUpdate,
-            capture_pose.after(ScoreRuns).after(LoopSystems::Actuate),
-        )
         .add_systems(Update, place_plate_and_ball.in_set(PlaceBoard));
+}
+
+impl Poses {
+    /// Holds one pose (a replay sets it every frame; nothing to interpolate).
+    pub fn hold(&mut self, tilt: [f32; 2], ball: [f32; 3]) {
+        let pose = Pose { tilt, ball };
+        self.previous = pose;
+        self.current = pose;
+    }
 }
 
 fn spawn_lights(mut commands: Commands) {
@@ -167,13 +197,7 @@ fn spawn_board(
         perceptual_roughness: 0.9,
         ..default()
     });
-    let steel = materials.add(StandardMaterial {
-        base_color: Color::srgb(0.82, 0.83, 0.86),
-        metallic: 0.85,
-        perceptual_roughness: 0.18,
-        reflectance: 0.8,
-        ..default()
-    });
+    let steel = steel(materials, 1.0);
     let fw = FRAME_WIDTH as f32;
     let root = commands
         .spawn((

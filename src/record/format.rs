@@ -94,6 +94,27 @@ pub struct Record {
     pub events: Vec<Event>,
 }
 
+impl Header {
+    /// The header of a session recorded now on `level` at the default loop rate.
+    pub fn for_session(
+        level: &crate::level::Level,
+        scenario: &str,
+        sensing: &str,
+        controller: &str,
+    ) -> Header {
+        Header {
+            program: format!("labyrinth {}", env!("CARGO_PKG_VERSION")),
+            level: level.name.clone(),
+            level_hash: level_hash(level),
+            loop_hz: crate::schedule::LoopConfig::default().rate_hz,
+            scenario: scenario.to_string(),
+            sensing: sensing.to_string(),
+            controller: controller.to_string(),
+            date: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+        }
+    }
+}
+
 /// The hash of a level that the header carries (to refuse recordings of another level).
 pub fn level_hash(level: &crate::level::Level) -> String {
     let canonical = ron::to_string(level).expect("a level serialises");

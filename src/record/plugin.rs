@@ -22,6 +22,14 @@ pub struct Recorder {
 }
 
 impl Recorder {
+    /// Records from the next tick on; `first_run` is the run in progress.
+    pub fn starting_at(writer: RecordingWriter, first_run: u32) -> Recorder {
+        Recorder {
+            run: first_run,
+            ..Recorder::new(writer)
+        }
+    }
+
     pub fn new(writer: RecordingWriter) -> Recorder {
         Recorder {
             writer,
@@ -54,11 +62,21 @@ impl Plugin for RecordPlugin {
             .ok()
             .and_then(|mut w| w.take())
             .expect("a RecordPlugin is added once");
-        app.insert_resource(Recorder::new(writer)).add_systems(
-            FixedUpdate,
-            record.after(ScoreRuns).after(LoopSystems::Actuate),
-        );
+        app.insert_resource(Recorder::new(writer));
+        add_recorder_system(app);
     }
+}
+
+/// The recording system alone: it records while a [`Recorder`] resource exists (the game
+/// inserts and removes one to start and stop recording).
+pub fn add_recorder_system(app: &mut App) {
+    app.add_systems(
+        FixedUpdate,
+        record
+            .run_if(resource_exists::<Recorder>)
+            .after(ScoreRuns)
+            .after(LoopSystems::Actuate),
+    );
 }
 
 #[allow(clippy::too_many_arguments)]
