@@ -19,6 +19,7 @@ pub mod level;
 pub mod planning;
 pub mod record;
 pub mod rng;
+pub mod ron_file;
 pub mod schedule;
 pub mod signals;
 pub mod sim;

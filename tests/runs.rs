@@ -162,3 +162,45 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
     assert!(lwpr4.runs[..40].iter().all(|r| r.learner_share == 0.0));
     assert!(lwpr4.runs[40..].iter().all(|r| r.learner_share > 0.95));
 }
+
+#[test]
+fn a_session_moves_to_another_level_and_plays_its_path() {
+    use labyrinth::control::{Learner, Mapping};
+    use labyrinth::eval::{Learning, switch_level};
+    use labyrinth::sim::SimBoard;
+    let mut app = runs_app(
+        &find_level("flat-sine").unwrap(),
+        RunSetup {
+            learner: Some(Learner::new(Mapping::Lwpr4)),
+            ..RunSetup::default()
+        },
+    )
+    .unwrap();
+    app.step_ticks(2 * 8 * 50);
+    assert!(!app.world().resource::<RunLog>().runs.is_empty());
+    let maze = find_level("flat-maze-path").unwrap();
+    switch_level(app.world_mut(), &maze).unwrap();
+    assert_eq!(
+        app.world().resource::<SimBoard>().0.level().name,
+        "flat-maze-path"
+    );
+    assert!(app.world().resource::<RunLog>().runs.is_empty());
+    let learner = app.world().resource::<Learning>().learner.as_ref().unwrap();
+    assert_eq!(learner.models()[0].n_data(), 0, "the learner starts afresh");
+    // The next run starts at the maze path's start and finishes along it.
+    app.step_ticks(2);
+    let ball = app.world().resource::<SimBoard>().0.ball().position;
+    let d = (ball[0] - maze.start[0]).hypot(ball[1] - maze.start[1]);
+    assert!(d < 0.01, "the ball is {d} m from the maze's start");
+    app.step_ticks(30 * 50);
+    let runs = &app.world().resource::<RunLog>().runs;
+    assert!(!runs.is_empty());
+    assert_eq!(
+        runs[0].score.outcome,
+        Outcome::Finished,
+        "{:?}",
+        runs[0].score
+    );
+    // The maze's route takes about 22 s; the sine path's 7 s would mean the old path.
+    assert!(runs[0].score.duration_s > 15.0, "{:?}", runs[0].score);
+}

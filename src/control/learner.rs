@@ -241,17 +241,7 @@ impl Learner {
 
     /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
     pub fn load(path: &Path, mapping: Mapping) -> anyhow::Result<Learner> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        let file: LearnerFile = ron::from_str(&text).map_err(|e| {
-            anyhow::anyhow!(
-                "{}:{}:{}: {}",
-                path.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        })?;
+        let file: LearnerFile = crate::ron_file::read_ron(path)?;
         if file.format != LEARNER_FORMAT || file.version != 1 {
             anyhow::bail!(
                 "{}: not a learner of version 1 (format {:?}, version {})",

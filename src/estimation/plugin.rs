@@ -52,17 +52,7 @@ impl EstimatorModel {
     }
 
     pub fn load(path: &Path) -> anyhow::Result<EstimatorModel> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        let model: EstimatorModel = ron::from_str(&text).map_err(|e| {
-            anyhow::anyhow!(
-                "{}:{}:{}: {}",
-                path.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        })?;
+        let model: EstimatorModel = crate::ron_file::read_ron(path)?;
         if model.format != FORMAT || model.version != 1 {
             anyhow::bail!(
                 "{}: not an estimator model of version 1 (format {:?}, version {})",

@@ -4,16 +4,19 @@
 
 use bevy::prelude::*;
 
-use super::plugin::RunsPlugin;
+use super::plugin::{Learning, RunLog, RunProtocol, RunsPlugin};
 use super::run::RunRules;
 use crate::app::headless_app;
 use crate::camera::SyntheticConfig;
 use crate::control::{Learner, PidGains, Teacher};
+use crate::estimation::plugin::Estimator;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
 use crate::level::Level;
 use crate::planning::PlannerConfig;
 use crate::schedule::LoopConfig;
-use crate::sim::{BoardSim, SensingConfig, SimConfig, SimError, SimPlugin, SimSensor};
+use crate::sim::{
+    BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensing, SimSensor,
+};
 use crate::vision::{VisionConfig, VisionPlugin};
 
 /// Where the loop's ball measurements come from.
@@ -79,5 +82,32 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
             teacher: setup.teacher,
             exploration: setup.exploration,
         });
+    Ok(())
+}
+
+/// Moves a running session to another level: a new simulated board (same settings), the new
+/// path from its start, a fresh estimate and run log, and the learners started afresh (their
+/// position fields belong to the old board). The current run ends unscored.
+pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
+    let config = world.resource::<SimBoard>().0.config().clone();
+    let sim = BoardSim::new(level, config)?;
+    world.resource_mut::<SimBoard>().0 = sim;
+    world
+        .resource_mut::<RunProtocol>()
+        .set_path(&level.path, level.surface[1]);
+    world.resource_mut::<Estimator>().reset();
+    world.resource_mut::<RunLog>().runs.clear();
+    if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {
+        sensing.0.clear();
+    }
+    let mut learning = world.resource_mut::<Learning>();
+    let learning = &mut *learning;
+    for l in learning
+        .learner
+        .iter_mut()
+        .chain(learning.others.iter_mut())
+    {
+        *l = Learner::with_config(l.mapping, l.config);
+    }
     Ok(())
 }

@@ -6,7 +6,7 @@ pub mod plugin;
 pub mod run;
 pub mod scenario;
 
-pub use app::{RunSetup, SensingMode, add_run_plugins, runs_app};
+pub use app::{RunSetup, SensingMode, add_run_plugins, runs_app, switch_level};
 pub use plugin::{Learning, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns};
 pub use run::{Outcome, RunRules, RunScore, RunTracker};
 pub use scenario::{

@@ -55,19 +55,10 @@ struct ScreenshotPlan {
 
 /// Opens the window and runs until it is closed (or the screenshot is taken).
 pub fn run(options: GameOptions) -> anyhow::Result<()> {
-    let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: format!("labyrinth — {}", options.level.name),
-            resolution: WindowResolution::new(options.size.0, options.size.1),
-            ..default()
-        }),
-        ..default()
-    }))
-    .add_plugins(LoopPlugin {
+    let mut app = window_app(format!("labyrinth — {}", options.level.name), options.size);
+    app.add_plugins(LoopPlugin {
         config: LoopConfig::default(),
-    })
-    .add_plugins(EguiPlugin::default());
+    });
     single_threaded_fixed_schedules(&mut app);
     // Both learners learn from every tick, whoever plays; the acting one is handed the board.
     let setup = RunSetup {
@@ -109,6 +100,33 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
     };
     add_screenshot(&mut app, options.screenshot);
     finish(app)
+}
+
+/// An app with Bevy's default plugins, one window and egui.
+fn window_app(title: String, size: (u32, u32)) -> App {
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title,
+            resolution: WindowResolution::new(size.0, size.1),
+            ..default()
+        }),
+        ..default()
+    }))
+    .add_plugins(EguiPlugin::default());
+    app
+}
+
+/// A `Ui` over the whole window, for the panels to attach to its edges.
+fn root_ui(ctx: &bevy_egui::egui::Context, id: &'static str) -> bevy_egui::egui::Ui {
+    use bevy_egui::egui;
+    egui::Ui::new(
+        ctx.clone(),
+        id.into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    )
 }
 
 /// With `Some((path, n))`: save a screenshot after n frames and exit.

@@ -74,13 +74,7 @@ fn panels(
     record: Res<super::recording::RecordStatus>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
-    let mut root = egui::Ui::new(
-        ctx.clone(),
-        "labyrinth".into(),
-        egui::UiBuilder::new()
-            .layer_id(egui::LayerId::background())
-            .max_rect(ctx.viewport_rect()),
-    );
+    let mut root = super::root_ui(&ctx, "labyrinth");
     let level_name = board.0.level().name.clone();
     egui::Panel::bottom("status").show(&mut root, |ui| {
         let estimate = if state.stale { "stale" } else { "fresh" };

@@ -2,8 +2,7 @@
 //! speed; further recordings ride along as see-through ghost balls (a player racing a best run).
 
 use bevy::prelude::*;
-use bevy::window::WindowResolution;
-use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
+use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 
 use super::scene::{self, Plate, Poses};
 use crate::level::Level;
@@ -56,32 +55,26 @@ pub fn run(options: ReplayOptions) -> anyhow::Result<()> {
         .iter()
         .filter_map(|r| r.records.last().map(|l| l.time_s))
         .fold(0.0, f64::max);
-    let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: format!("labyrinth replay — {}", options.level.name),
-            resolution: WindowResolution::new(options.size.0, options.size.1),
-            ..default()
-        }),
-        ..default()
-    }))
-    .add_plugins(EguiPlugin::default())
-    .insert_resource(SimBoard(board))
-    .insert_resource(Playback {
-        recordings: options.recordings,
-        time_s: options.start_s,
-        speed: 1.0,
-        paused: false,
-        duration_s,
-    })
-    .add_plugins((scene::drawn_board, super::camera::plugin))
-    .init_resource::<super::panel::PointerOverUi>()
-    .add_systems(Startup, spawn_ghosts.after(scene::spawn_level))
-    .add_systems(
-        Update,
-        (keys, advance, show).chain().before(scene::PlaceBoard),
-    )
-    .add_systems(EguiPrimaryContextPass, panel);
+    let mut app = super::window_app(
+        format!("labyrinth replay — {}", options.level.name),
+        options.size,
+    );
+    app.insert_resource(SimBoard(board))
+        .insert_resource(Playback {
+            recordings: options.recordings,
+            time_s: options.start_s,
+            speed: 1.0,
+            paused: false,
+            duration_s,
+        })
+        .add_plugins((scene::drawn_board, super::camera::plugin))
+        .init_resource::<super::panel::PointerOverUi>()
+        .add_systems(Startup, spawn_ghosts.after(scene::spawn_level))
+        .add_systems(
+            Update,
+            (keys, advance, show).chain().before(scene::PlaceBoard),
+        )
+        .add_systems(EguiPrimaryContextPass, panel);
     super::add_screenshot(&mut app, options.screenshot);
     super::finish(app)
 }
@@ -163,14 +156,7 @@ fn show(
 }
 
 fn panel(mut contexts: EguiContexts, mut playback: ResMut<Playback>) -> Result {
-    let ctx = contexts.ctx_mut()?.clone();
-    let mut root = egui::Ui::new(
-        ctx.clone(),
-        "replay".into(),
-        egui::UiBuilder::new()
-            .layer_id(egui::LayerId::background())
-            .max_rect(ctx.viewport_rect()),
-    );
+    let mut root = super::root_ui(contexts.ctx_mut()?, "replay");
     let playback = &mut *playback;
     egui::Panel::right("replay").default_size(330.0).show(&mut root, |ui| {
         ui.heading("replay");

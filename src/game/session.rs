@@ -9,13 +9,11 @@ use std::sync::{Arc, Mutex};
 use bevy::prelude::*;
 
 use crate::StepTicks;
-use crate::control::Learner;
-use crate::estimation::plugin::Estimator;
-use crate::eval::{Learning, Outcome, RunLog, RunProtocol, RunSetup, ScoreRuns, runs_app};
+use crate::eval::{Outcome, RunLog, RunSetup, ScoreRuns, runs_app};
 use crate::level::{Level, find_level};
 use crate::schedule::LoopSystems;
 use crate::signals::{Actor, ControlSignal};
-use crate::sim::{BoardSim, SimBoard};
+use crate::sim::SimBoard;
 
 /// Runs the background measurement of the PID plays.
 const PID_REFERENCE_RUNS: usize = 10;
@@ -163,18 +161,8 @@ fn measure_pid_level(board: Res<SimBoard>, session: Res<Session>) {
     measure(board.0.level().clone(), session.pid_level.clone());
 }
 
-/// Applies a requested level change: a new board, path, estimate, log and fresh learners.
-#[allow(clippy::too_many_arguments)]
-fn switch_level(
-    mut commands: Commands,
-    mut session: ResMut<Session>,
-    mut board: ResMut<SimBoard>,
-    mut protocol: ResMut<RunProtocol>,
-    mut estimator: ResMut<Estimator>,
-    mut log: ResMut<RunLog>,
-    mut learning: ResMut<Learning>,
-    scene: Query<Entity, With<super::scene::LevelScene>>,
-) {
+/// Applies a requested level change: the loop's side (`eval::switch_level`), then the scene.
+fn switch_level(mut commands: Commands, mut session: ResMut<Session>) {
     let Some(name) = session.pending_level.take() else {
         return;
     };
@@ -185,34 +173,24 @@ fn switch_level(
             return;
         }
     };
-    let config = board.0.config().clone();
-    let sim = match BoardSim::new(&level, config) {
-        Ok(s) => s,
-        Err(e) => {
-            session.level_error = Some(format!("{}: {e}", level.name));
+    commands.queue(move |world: &mut World| {
+        if let Err(e) = crate::eval::switch_level(world, &level) {
+            world.resource_mut::<Session>().level_error = Some(format!("{}: {e}", level.name));
             return;
         }
-    };
-    session.level_error = None;
-    for e in &scene {
-        commands.entity(e).despawn();
-    }
-    protocol.set_path(&level.path, level.surface[1]);
-    board.0 = sim;
-    estimator.reset();
-    log.runs.clear();
-    let learning = &mut *learning;
-    for l in learning
-        .learner
-        .iter_mut()
-        .chain(learning.others.iter_mut())
-    {
-        *l = Learner::with_config(l.mapping, l.config);
-    }
-    session.run_actors.clear();
-    session.ticks_by_actor.clear();
-    session.falls = 0;
-    session.pid_level = Arc::new(Mutex::new(None));
-    measure(level, session.pid_level.clone());
-    commands.run_system_cached(super::scene::spawn_level);
+        let mut scene = world.query_filtered::<Entity, With<super::scene::LevelScene>>();
+        let old: Vec<Entity> = scene.iter(world).collect();
+        for e in old {
+            world.despawn(e);
+        }
+        let mut session = world.resource_mut::<Session>();
+        session.level_error = None;
+        session.run_actors.clear();
+        session.ticks_by_actor.clear();
+        session.falls = 0;
+        session.pid_level = Arc::new(Mutex::new(None));
+        let slot = session.pid_level.clone();
+        measure(level, slot);
+        let _ = world.run_system_cached(super::scene::spawn_level);
+    });
 }
