@@ -14,6 +14,8 @@ pub mod estimation;
 pub mod eval;
 #[cfg(feature = "render")]
 pub mod game;
+#[cfg(feature = "servo")]
+pub mod hardware;
 pub mod learning;
 pub mod level;
 pub mod planning;
