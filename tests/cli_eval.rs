@@ -89,21 +89,16 @@ fn a_saved_learner_is_loaded_by_train_and_refused_for_another_mapping() {
         .parse()
         .unwrap();
     assert!(share > 0.3, "{text}");
-    let wrong = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "train",
-            "--controller",
-            "lwpr4",
-            "--runs",
-            "1",
-            "--load-model",
-            model,
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(!wrong.status.success());
-    let err = String::from_utf8_lossy(&wrong.stderr);
+    let wrong = common::labyrinth_fails([
+        "train",
+        "--controller",
+        "lwpr4",
+        "--runs",
+        "1",
+        "--load-model",
+        model,
+    ]);
+    let err = wrong;
     assert!(err.contains("Lwpr2") && err.contains("lwpr2.ron"), "{err}");
 }
 

@@ -241,38 +241,31 @@ fn train_records_and_replay_summarises_and_eval_refuses_a_foreign_recording() {
         "{summary}"
     );
     // Recording again over it is refused, and the file is kept.
-    let again = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "train",
-            "--level",
-            "flat-maze-path",
-            "--runs",
-            "1",
-            "--record",
-            rec_s,
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(!again.status.success());
-    assert!(String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    let again = common::labyrinth_fails([
+        "train",
+        "--level",
+        "flat-maze-path",
+        "--runs",
+        "1",
+        "--record",
+        rec_s,
+    ]);
+    assert!(again.contains("already exists"), "{again}");
     let out_dir = dir.path().join("out");
-    let foreign = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args([
-            "eval",
-            "--scenario",
-            "1",
-            "--controller",
-            "lwpr4",
-            "--runs",
-            "1",
-        ])
-        .args(["--pretrain", rec_s, "--out", out_dir.to_str().unwrap()])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(!foreign.status.success());
-    let err = String::from_utf8_lossy(&foreign.stderr);
+    let foreign = common::labyrinth_fails([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "lwpr4",
+        "--runs",
+        "1",
+        "--pretrain",
+        rec_s,
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let err = foreign;
     assert!(
         err.contains("easy.csv") && err.contains("flat-maze-path") && err.contains("flat-sine"),
         "{err}"

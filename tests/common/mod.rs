@@ -3,6 +3,25 @@
 use std::ffi::OsStr;
 use std::process::Command;
 
+/// Runs `labyrinth ARGS…` in the project folder, requires it to fail, and returns stderr.
+#[allow(dead_code)] // not every test binary that shares this module refuses something
+pub fn labyrinth_fails<I, S>(args: I) -> String
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    assert!(
+        !out.status.success(),
+        "labyrinth succeeded where it should refuse"
+    );
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// Runs `labyrinth ARGS…` in the project folder, requires it to succeed, and returns stdout.
 pub fn labyrinth_ok<I, S>(args: I) -> String
 where
