@@ -75,6 +75,10 @@ fn ssc32_and_arduino_lines_over_a_pty() {
         (Protocol::Arduino, &b"S 0 1500\nS 1 1500\n"[..]),
     ] {
         let (mut board, port) = pair();
+        if protocol == Protocol::Arduino {
+            // The sketch greets after its reset, with some boot noise before.
+            board.write_all(b"\x00garbage\r\nREADY\r\n").unwrap();
+        }
         let mut servos = Servos::open(port, protocol, Calibration::default()).unwrap();
         assert_eq!(read_n(&mut board, neutral.len()), neutral, "{protocol:?}");
         servos.command([0.0, -0.1], 0.02).unwrap();
@@ -102,4 +106,13 @@ fn a_line_that_goes_away_is_an_error_not_a_panic() {
         }
     }
     assert!(failures >= 8, "{failures} of 10 calls failed");
+}
+
+#[test]
+fn an_arduino_that_never_says_ready_is_an_error() {
+    let (_board, port) = pair();
+    let err = Servos::open(port, Protocol::Arduino, Calibration::default())
+        .err()
+        .expect("no READY, no servos");
+    assert!(err.to_string().contains("READY"), "{err}");
 }

@@ -74,8 +74,16 @@ pub struct Servos<T: Read + Write> {
 }
 
 impl<T: Read + Write> Servos<T> {
-    /// Takes the port and commands neutral at once.
-    pub fn open(port: T, protocol: Protocol, calibration: Calibration) -> std::io::Result<Self> {
+    /// Takes the port and commands neutral at once. An Arduino resets when its port is opened:
+    /// its `READY` line is awaited first (within the port's read timeout).
+    pub fn open(
+        mut port: T,
+        protocol: Protocol,
+        calibration: Calibration,
+    ) -> std::io::Result<Self> {
+        if protocol == Protocol::Arduino {
+            wait_for_ready(&mut port)?;
+        }
         let neutral = [calibration.outer.neutral_us, calibration.inner.neutral_us];
         let mut servos = Servos {
             port,
@@ -129,6 +137,33 @@ impl<T: Read + Write> Servos<T> {
     pub fn last_pulses(&self) -> [f64; 2] {
         self.last_us
     }
+}
+
+/// Reads until a line `READY` (the sketch's greeting after reset), skipping boot noise.
+fn wait_for_ready(port: &mut impl Read) -> std::io::Result<()> {
+    let mut line = Vec::new();
+    let mut byte = [0u8; 1];
+    for _ in 0..256 {
+        port.read_exact(&mut byte).map_err(|e| {
+            std::io::Error::new(
+                e.kind(),
+                format!("waiting for the Arduino's READY line: {e}"),
+            )
+        })?;
+        match byte[0] {
+            b'\n' => {
+                if line.trim_ascii() == b"READY" {
+                    return Ok(());
+                }
+                line.clear();
+            }
+            b => line.push(b),
+        }
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::InvalidData,
+        "the Arduino sent 256 bytes without a READY line (is the sketch from assets/firmware/ on it?)",
+    ))
 }
 
 #[cfg(test)]
