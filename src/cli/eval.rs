@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use labyrinth::control::{Learner, Teacher, TeacherKind};
+use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::plots;
 use labyrinth::eval::{
     EvalOptions, Evaluation, Scenario, SensingMode, TAUGHT_EXPLORATION, evaluate, fresh_learner,
@@ -188,26 +188,18 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     );
     let options = args.options(scenario)?;
     let taught = options.teacher.is_some() || !args.pretrain.is_empty();
-    let mut learner = match (controller.mapping(), &args.load_model) {
-        (None, Some(_)) => bail!("--load-model needs a learning controller (lwpr2 or lwpr4)"),
-        (None, None) => None,
-        (Some(m), None) => Some(fresh_learner(m, taught)),
-        (Some(m), Some(path)) => Some(Learner::load(path, m)?),
-    };
-    for (flag, given) in [
-        ("--save-model", args.save_model.is_some()),
-        ("--pretrain", !args.pretrain.is_empty()),
-    ] {
-        if given && learner.is_none() {
-            bail!("{flag} needs a learning controller (lwpr2 or lwpr4)");
-        }
-    }
     let level = find_level(scenario.setup().0)?;
-    if let Some(l) = &mut learner
-        && !args.pretrain.is_empty()
-    {
-        recording::teach(l, &args.pretrain, &level, args.pretrain_force)?;
-    }
+    let learner = recording::learner_from_flags(
+        recording::LearnerFlags {
+            mapping: controller.mapping(),
+            load_model: args.load_model.as_deref(),
+            save_model: args.save_model.is_some(),
+            pretrain: &args.pretrain,
+            pretrain_force: args.pretrain_force,
+            taught,
+        },
+        &level,
+    )?;
     let record = match &args.record {
         Some(path) => Some(recording::start(
             path,

@@ -1,11 +1,12 @@
-//! What `train`, `eval` and `replay` share about recordings: the header of a new one, and
-//! reading recordings to teach a learner from.
+//! What `train`, `eval` and `play` share about learners and recordings: the learner the flags
+//! ask for, the header of a new recording, and reading recordings to teach a learner from.
 
 use std::path::{Path, PathBuf};
 
 use labyrinth::LoopConfig;
-use labyrinth::control::Learner;
 use labyrinth::control::learner::HORIZON_TICKS;
+use labyrinth::control::{Learner, Mapping};
+use labyrinth::eval::fresh_learner;
 use labyrinth::level::Level;
 use labyrinth::record::{
     Header, Recording, RecordingWriter, check_compatible, level_hash, pretrain, read_recording,
@@ -57,4 +58,41 @@ pub fn teach(
         recordings.len()
     );
     Ok(n)
+}
+
+/// The learner flags of `train` and `eval`.
+pub struct LearnerFlags<'a> {
+    /// The controller's mapping; `None` for the PID alone.
+    pub mapping: Option<Mapping>,
+    pub load_model: Option<&'a Path>,
+    pub save_model: bool,
+    pub pretrain: &'a [PathBuf],
+    pub pretrain_force: bool,
+    /// Set the learner up as taught first (a teacher plays, or it is pretrained).
+    pub taught: bool,
+}
+
+/// The learner a command starts with: none for the PID alone (flags that need a learner are
+/// refused), else loaded or fresh, then taught from the `--pretrain` recordings.
+pub fn learner_from_flags(flags: LearnerFlags, level: &Level) -> anyhow::Result<Option<Learner>> {
+    let Some(mapping) = flags.mapping else {
+        for (flag, given) in [
+            ("--load-model", flags.load_model.is_some()),
+            ("--save-model", flags.save_model),
+            ("--pretrain", !flags.pretrain.is_empty()),
+        ] {
+            if given {
+                anyhow::bail!("{flag} needs a learning controller (lwpr2 or lwpr4)");
+            }
+        }
+        return Ok(None);
+    };
+    let mut learner = match flags.load_model {
+        Some(path) => Learner::load(path, mapping)?,
+        None => fresh_learner(mapping, flags.taught),
+    };
+    if !flags.pretrain.is_empty() {
+        teach(&mut learner, flags.pretrain, level, flags.pretrain_force)?;
+    }
+    Ok(Some(learner))
 }

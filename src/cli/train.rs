@@ -5,9 +5,9 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
-use labyrinth::control::{Learner, Mapping};
+use labyrinth::control::Mapping;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::eval::{Outcome, RunLog, RunSetup, TAUGHT_EXPLORATION, fresh_learner, runs_app};
+use labyrinth::eval::{Outcome, RunLog, RunSetup, TAUGHT_EXPLORATION, runs_app};
 use labyrinth::record::{RecordPlugin, Recorder};
 
 use super::recording;
@@ -81,28 +81,18 @@ pub struct TrainArgs {
 
 pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
     let taught = !args.pretrain.is_empty();
-    let mut learner = match (args.controller.mapping(), &args.load_model) {
-        (None, Some(_)) => {
-            anyhow::bail!("--load-model needs a learning controller (lwpr2 or lwpr4)")
-        }
-        (None, None) => None,
-        (Some(m), None) => Some(fresh_learner(m, taught)),
-        (Some(m), Some(path)) => Some(Learner::load(path, m)?),
-    };
-    for (flag, given) in [
-        ("--save-model", args.save_model.is_some()),
-        ("--pretrain", taught),
-    ] {
-        if given && learner.is_none() {
-            anyhow::bail!("{flag} needs a learning controller (lwpr2 or lwpr4)");
-        }
-    }
     let level = find_level(&args.level)?;
-    if let Some(l) = &mut learner
-        && taught
-    {
-        recording::teach(l, &args.pretrain, &level, args.pretrain_force)?;
-    }
+    let learner = recording::learner_from_flags(
+        recording::LearnerFlags {
+            mapping: args.controller.mapping(),
+            load_model: args.load_model.as_deref(),
+            save_model: args.save_model.is_some(),
+            pretrain: &args.pretrain,
+            pretrain_force: args.pretrain_force,
+            taught,
+        },
+        &level,
+    )?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
         None => EstimatorModel::default(),

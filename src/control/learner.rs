@@ -18,6 +18,16 @@ pub enum Mapping {
     Lwpr4,
 }
 
+impl Mapping {
+    /// Inputs of each axis's model.
+    pub fn inputs(self) -> usize {
+        match self {
+            Mapping::Lwpr2 => 2,
+            Mapping::Lwpr4 => 4,
+        }
+    }
+}
+
 /// Scales that bring inputs and output to about unit size for LWPR's metric.
 const VELOCITY_SCALE: f64 = 0.1;
 const CONTROL_SCALE: f64 = 0.05;
@@ -96,10 +106,7 @@ impl Learner {
     }
 
     pub fn with_config(mapping: Mapping, config: LearnerConfig) -> Learner {
-        let n_in = match mapping {
-            Mapping::Lwpr2 => 2,
-            Mapping::Lwpr4 => 4,
-        };
+        let n_in = mapping.inputs();
         let make = || {
             let mut m = Lwpr::new(n_in, 1).expect("valid sizes");
             let p = m.params_mut();
@@ -257,12 +264,11 @@ impl Learner {
                 file.mapping
             );
         }
-        let fresh = Learner::with_config(mapping, file.config);
         let mut models = Vec::new();
         for (name, doc) in [("outer", file.outer), ("inner", file.inner)] {
             let m = Lwpr::from_document(doc)
                 .map_err(|e| anyhow::anyhow!("{}: {name} axis: {e}", path.display()))?;
-            if m.params().n_in != fresh.models[0].params().n_in || m.params().n_out != 1 {
+            if m.params().n_in != mapping.inputs() || m.params().n_out != 1 {
                 anyhow::bail!("{}: {name} axis has the wrong input size", path.display());
             }
             models.push(m);

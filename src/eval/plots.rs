@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use anyhow::Context;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::plugin::RunRecord;
@@ -22,7 +23,19 @@ fn register_font() {
     });
 }
 
-fn save(path: &Path, buffer: Vec<u8>) -> anyhow::Result<()> {
+/// Draws a white `SIZE` picture with `draw` and writes it to `path` as PNG.
+fn png(
+    path: &Path,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    register_font();
+    let mut buffer = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        draw(&root)?;
+        root.present().map_err(plot_error)?;
+    }
     image::RgbImage::from_raw(SIZE.0, SIZE.1, buffer)
         .context("plot buffer has the image's size")?
         .save(path)
@@ -41,11 +54,7 @@ pub fn learning_curve(
     runs: &[RunRecord],
     reference: Option<(&str, f64)>,
 ) -> anyhow::Result<()> {
-    register_font();
-    let mut buffer = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_error)?;
+    png(path, |root| {
         // The scale follows the bulk of the runs; a few failed ones are drawn at the top edge.
         let mut values: Vec<f64> = runs
             .iter()
@@ -61,7 +70,7 @@ pub fn learning_curve(
             bulk * 1.5
         };
         let top = top.max(reference.map_or(0.0, |r| r.1 * 1.5)).max(1.0);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 22))
             .margin(12)
             .x_label_area_size(40)
@@ -125,9 +134,8 @@ pub fn learning_curve(
             .label_font(("sans-serif", 15))
             .draw()
             .map_err(plot_error)?;
-        root.present().map_err(plot_error)?;
-    }
-    save(path, buffer)
+        Ok(())
+    })
 }
 
 /// The desired path, and the ball's trajectory in `early` and `late` runs (1-based run
@@ -141,11 +149,7 @@ pub fn trajectories(
     early: std::ops::RangeInclusive<usize>,
     late: std::ops::RangeInclusive<usize>,
 ) -> anyhow::Result<()> {
-    register_font();
-    let mut buffer = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_error)?;
+    png(path, |root| {
         let panels = root.split_evenly((1, 2));
         for (panel, (name, range)) in panels.iter().zip([("early", early), ("late", late)]) {
             let mut chart = ChartBuilder::on(panel)
@@ -210,7 +214,6 @@ pub fn trajectories(
                 .draw()
                 .map_err(plot_error)?;
         }
-        root.present().map_err(plot_error)?;
-    }
-    save(path, buffer)
+        Ok(())
+    })
 }

@@ -22,7 +22,7 @@ const PID_REFERENCE_RUNS: usize = 10;
 pub struct Session {
     /// Who gave most of the commands in each run of the log.
     pub run_actors: Vec<Actor>,
-    ticks_by_actor: BTreeMap<u8, (Actor, u32)>,
+    ticks_by_actor: std::collections::HashMap<Actor, u32>,
     pub falls: usize,
     pub best: BestTimes,
     /// Mean RMSOE of the PID's finished runs on this level, once measured.
@@ -98,25 +98,19 @@ pub fn plugin(app: &mut App) {
 }
 
 fn count_actor(signal: Res<ControlSignal>, mut session: ResMut<Session>) {
-    let key = signal.actor as u8;
-    session
-        .ticks_by_actor
-        .entry(key)
-        .or_insert((signal.actor, 0))
-        .1 += 1;
+    *session.ticks_by_actor.entry(signal.actor).or_default() += 1;
 }
 
 fn close_runs(log: Res<RunLog>, board: Res<SimBoard>, mut session: ResMut<Session>) {
     let session = &mut *session;
     while session.run_actors.len() < log.runs.len() {
         let run = &log.runs[session.run_actors.len()];
-        let total: u32 = session.ticks_by_actor.values().map(|v| v.1).sum();
+        let total: u32 = session.ticks_by_actor.values().sum();
         let (actor, most) = session
             .ticks_by_actor
-            .values()
-            .max_by_key(|v| v.1)
-            .copied()
-            .unwrap_or((Actor::Nobody, 0));
+            .iter()
+            .max_by_key(|(_, n)| **n)
+            .map_or((Actor::Nobody, 0), |(a, n)| (*a, *n));
         session.ticks_by_actor.clear();
         session.run_actors.push(actor);
         if run.score.outcome == Outcome::Lost {

@@ -1,20 +1,29 @@
 //! Shared by the command-line tests: running the `labyrinth` binary as a user would.
 
 use std::ffi::OsStr;
-use std::process::Command;
+use std::process::{Command, Output};
 
-/// Runs `labyrinth ARGS…` in the project folder, requires it to fail, and returns stderr.
+/// Runs `labyrinth ARGS…` in the project folder.
+fn labyrinth<I, S>(args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs `labyrinth ARGS…`, requires it to fail, and returns stderr.
 #[allow(dead_code)] // not every test binary that shares this module refuses something
 pub fn labyrinth_fails<I, S>(args: I) -> String
 where
     I: IntoIterator<Item = S>,
     S: AsRef<OsStr>,
 {
-    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
+    let out = labyrinth(args);
     assert!(
         !out.status.success(),
         "labyrinth succeeded where it should refuse"
@@ -22,17 +31,13 @@ where
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// Runs `labyrinth ARGS…` in the project folder, requires it to succeed, and returns stdout.
+/// Runs `labyrinth ARGS…`, requires it to succeed, and returns stdout.
 pub fn labyrinth_ok<I, S>(args: I) -> String
 where
     I: IntoIterator<Item = S>,
     S: AsRef<OsStr>,
 {
-    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
+    let out = labyrinth(args);
     assert!(
         out.status.success(),
         "labyrinth failed: {}",
