@@ -22,6 +22,7 @@ pub mod planning;
 pub mod record;
 pub mod rng;
 pub mod ron_file;
+pub mod runs;
 pub mod schedule;
 pub mod signals;
 pub mod sim;

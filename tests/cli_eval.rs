@@ -28,7 +28,8 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!(mean > 0.0 && mean < 3.0, "{last}");
+    // The README: the PID follows flat-sine at about 1.6 mm.
+    assert!(mean > 1.0 && mean < 2.0, "{last}");
     let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
     assert!(csv.starts_with(

@@ -52,7 +52,7 @@ fn render_then_run_scores_the_detections() {
     assert!(value("# detection rate: ") >= 99.0, "{text}");
     assert!(value("# RMS error: ") < 0.5, "{text}");
     assert_eq!(value("# false detections: "), 0.0);
-    assert!(value("# pipeline: ") > 0.0);
+    // The time per frame is printed for information; `cargo bench --bench vision` measures it.
 }
 
 #[test]

@@ -48,19 +48,26 @@ fn run(
         if let Some(m) = measured.as_mut()
             && rng.u01() < outliers
         {
-            m[0] += 0.05 * (rng.u01() - 0.5).signum();
+            m[0] += 0.025 * (rng.u01() - 0.5).signum();
         }
-        let filters = filters.get_or_insert_with(|| {
-            [
-                AxisFilter::new(model, tuning, b.position[0], 2),
-                AxisFilter::new(model, tuning, b.position[1], 2),
-            ]
-        });
-        for (i, f) in filters.iter_mut().enumerate() {
-            if let Some(m) = measured {
+        // The filters start at the first measurement, as the Estimate stage's do: they are
+        // never told where the ball truly is.
+        if filters.is_none()
+            && let Some(m) = measured
+        {
+            filters = Some([
+                AxisFilter::new(model, tuning, m[0], 2),
+                AxisFilter::new(model, tuning, m[1], 2),
+            ]);
+        } else if let (Some(filters), Some(m)) = (filters.as_mut(), measured) {
+            for (i, f) in filters.iter_mut().enumerate() {
                 f.update(m[i], f.tick());
             }
         }
+        let Some(filters) = filters.as_mut() else {
+            sim.advance([0.0, 0.0], T);
+            continue;
+        };
         estimates.push([*filters[0].state(), *filters[1].state()]);
         ticks.push(Tick {
             truth_p: b.position,
@@ -86,7 +93,7 @@ fn run(
 }
 
 #[test]
-fn velocity_is_five_times_better_than_differencing() {
+fn velocity_is_fifteen_times_better_than_differencing() {
     let (ticks, est) = run(60.0, 0.0005, 0.0, 0.0, 1);
     let (mut kf, mut diff, mut n) = (0.0, 0.0, 0);
     for k in 50..ticks.len() {
@@ -106,17 +113,18 @@ fn velocity_is_five_times_better_than_differencing() {
         kf * 1e3,
         diff * 1e3
     );
-    assert!(kf * 5.0 < diff, "Kalman {kf} vs difference {diff}");
+    // The README reports 18× (2.0 against 35.7 mm/s).
+    assert!(kf * 15.0 < diff, "Kalman {kf} vs difference {diff}");
 }
 
 #[test]
-fn dropouts_and_outliers_keep_the_position_within_two_millimetres() {
+fn dropouts_and_outliers_keep_the_position_within_a_third_of_a_millimetre() {
     let (ticks, est) = run(60.0, 0.0005, 0.3, 0.01, 2);
     let outliers = ticks
         .iter()
         .filter(|t| {
             t.measured
-                .is_some_and(|m| (m[0] - t.truth_p[0]).abs() > 0.01)
+                .is_some_and(|m| (m[0] - t.truth_p[0]).abs() > 0.02)
         })
         .count();
     assert!(outliers > 10, "the run must contain outliers ({outliers})");
@@ -129,7 +137,8 @@ fn dropouts_and_outliers_keep_the_position_within_two_millimetres() {
         "position RMS with 30 % dropouts and 1 % outliers: {:.3} mm",
         rms * 1e3
     );
-    assert!(rms < 0.002, "{rms}");
+    // The README reports 0.28 mm.
+    assert!(rms < 0.00033, "{rms}");
 }
 
 #[test]

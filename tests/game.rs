@@ -94,12 +94,104 @@ fn a_screenshot_of_brio_easy_shows_the_board_and_its_recording_replays() {
             .iter()
             .all(|r| r.actor == labyrinth::signals::Actor::Pid)
     );
+    // A moment where the ball was seen and had moved in the second before: the replay, paused
+    // there, must draw it where the recording says it was then, not where it was a second off.
+    let records = &recording.records;
+    let at = |t: f64| {
+        let k = records.partition_point(|r| r.time_s <= t);
+        let r = &records[k.saturating_sub(1)];
+        r.measured.unwrap_or(r.position)
+    };
+    let moment = records[records.len() / 3..]
+        .iter()
+        .find(|r| {
+            let (p, q) = (at(r.time_s), at(r.time_s - 1.0));
+            r.measured.is_some() && (p[0] - q[0]).hypot(p[1] - q[1]) > 0.03
+        })
+        .expect("the ball moved during the recording");
     let replayed = dir.path().join("replay.png");
+    let t = format!("{}", moment.time_s);
     under_xvfb(
-        &["replay", rec.to_str().unwrap(), "--frames", "30"],
+        &[
+            "replay",
+            rec.to_str().unwrap(),
+            "--at",
+            &t,
+            "--paused",
+            "--frames",
+            "30",
+        ],
         &replayed,
     );
     assert_shows_the_board(&replayed, (1280, 800));
+    let level = labyrinth::level::find_level("brio-easy").unwrap();
+    let drawn = ball_on_board(&replayed, &level.markers);
+    let err = |p: [f64; 2]| 1e3 * (drawn[0] - p[0]).hypot(drawn[1] - p[1]);
+    let (now, before) = (at(moment.time_s), at(moment.time_s - 1.0));
+    eprintln!(
+        "replay at {t} s: ball drawn at ({:.4}, {:.4}) m, recorded ({:.4}, {:.4}): {:.1} mm off",
+        drawn[0],
+        drawn[1],
+        now[0],
+        now[1],
+        err(now)
+    );
+    assert!(err(now) < 6.0, "{:.1} mm from the recorded ball", err(now));
+    assert!(err(before) > 20.0, "as near where it was a second earlier");
+}
+
+/// Centroid of the pixels that pass `keep`, within `area` (x0, y0, x1, y1).
+fn centroid(
+    img: &image::RgbImage,
+    area: (u32, u32, u32, u32),
+    keep: impl Fn([i32; 3]) -> bool,
+) -> Option<[f64; 2]> {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in area.1..area.3 {
+        for x in area.0..area.2 {
+            if keep(img.get_pixel(x, y).0.map(i32::from)) {
+                sx += x as f64;
+                sy += y as f64;
+                n += 1.0;
+            }
+        }
+    }
+    (n >= 10.0).then(|| [sx / n, sy / n])
+}
+
+/// Where on the board (metres) a screenshot shows the steel ball: the four coloured markers
+/// give the homography from the board to the image, the ball is the bright grey blob within
+/// them.
+fn ball_on_board(shot: &Path, markers: &[[f64; 2]]) -> [f64; 2] {
+    let img = image::open(shot).unwrap().to_rgb8();
+    let whole = (0, 0, img.width(), img.height());
+    // Red, green, blue, yellow, as the level lists them; none of them is the wood's orange.
+    let tests: [&dyn Fn([i32; 3]) -> bool; 4] = [
+        &|[r, g, b]| r > 200 && r - g > 85 && (g - b).abs() < 35,
+        &|[r, g, b]| g > 170 && g - r > 50 && g - b > 50,
+        &|[r, g, b]| b > 190 && b - r > 80 && b - g > 40,
+        &|[r, g, b]| r > 200 && g > 190 && (r - g).abs() < 20 && g - b > 55,
+    ];
+    let image_markers: Vec<[f64; 2]> = tests
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            centroid(&img, whole, t).unwrap_or_else(|| panic!("marker {k} not in the screenshot"))
+        })
+        .collect();
+    let h = labyrinth::vision::Homography::from_points(markers, &image_markers).unwrap();
+    let (xs, ys): (Vec<f64>, Vec<f64>) = image_markers.iter().map(|p| (p[0], p[1])).unzip();
+    let area = (
+        xs.iter().cloned().fold(f64::MAX, f64::min) as u32,
+        ys.iter().cloned().fold(f64::MAX, f64::min) as u32,
+        xs.iter().cloned().fold(0.0, f64::max) as u32,
+        ys.iter().cloned().fold(0.0, f64::max) as u32,
+    );
+    let ball = centroid(&img, area, |[r, g, b]| {
+        r.min(g).min(b) > 140 && r.max(g).max(b) - r.min(g).min(b) < 18
+    })
+    .expect("the ball in the screenshot");
+    h.inverse().unwrap().apply(ball)
 }
 
 /// Share of light-wood pixels (the plate in a camera image) and of mid-grey ones (the

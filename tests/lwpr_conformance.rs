@@ -9,7 +9,7 @@ const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/lwpr");
 
 struct TraceRow {
     index: i64,
-    x: [f64; 2],
+    x: Vec<f64>,
     prediction: f64,
     n_rfs: usize,
 }
@@ -20,12 +20,14 @@ fn read_trace(task: &str) -> Vec<TraceRow> {
         .lines()
         .map(|line| {
             let line = line.unwrap();
+            // update#, epoch, index, the inputs, the prediction, the number of fields
             let f: Vec<&str> = line.split(',').collect();
+            let n = f.len();
             TraceRow {
                 index: f[2].parse().unwrap(),
-                x: [f[3].parse().unwrap(), f[4].parse().unwrap()],
-                prediction: f[5].parse().unwrap(),
-                n_rfs: f[6].parse().unwrap(),
+                x: f[3..n - 2].iter().map(|v| v.parse().unwrap()).collect(),
+                prediction: f[n - 2].parse().unwrap(),
+                n_rfs: f[n - 1].parse().unwrap(),
             }
         })
         .collect()
@@ -44,17 +46,17 @@ fn close(a: f64, b: f64) -> bool {
 }
 
 /// Runs the trace against the model; returns the worst deviation seen.
-fn follow_trace(
+fn follow_trace<const N: usize>(
     model: &mut labyrinth::learning::lwpr::Lwpr,
-    samples: &[([f64; 2], f64)],
+    samples: &[([f64; N], f64)],
     trace: &[TraceRow],
 ) -> f64 {
     assert_eq!(samples.len(), trace.len());
     let mut worst: f64 = 0.0;
     for (k, ((x, y), row)) in samples.iter().zip(trace).enumerate() {
         assert_eq!(
-            *x,
-            row.x,
+            x[..],
+            row.x[..],
             "update {}: inputs differ from the reference's",
             k + 1
         );
@@ -112,19 +114,21 @@ fn random_stream_matches_the_reference() {
     assert_eq!(rng.next_u64(), 0xf893a2eefb32555e);
 }
 
-#[test]
-fn cross_matches_the_reference() {
+/// The `cross` training set and its 20 shuffled epochs, checked against the reference's
+/// training set (when `check_train`) and the trace's permutations.
+fn cross_epochs(trace: &[TraceRow], check_train: bool) -> Vec<([f64; 2], f64)> {
     let mut rng = SplitMix64::new(1);
-    let train: Vec<([f64; 2], f64)> = (0..500).map(|_| tasks::cross_sample(&mut rng)).collect();
-    let reference_train = read_csv(&format!("{DATA}/cross/train.csv"));
-    for (k, ((x, y), row)) in train.iter().zip(&reference_train).enumerate() {
-        assert_eq!(
-            [x[0], x[1], *y],
-            [row[1], row[2], row[3]],
-            "training row {k}"
-        );
+    let train = tasks::cross_training_set(&mut rng);
+    if check_train {
+        let reference_train = read_csv(&format!("{DATA}/cross/train.csv"));
+        for (k, ((x, y), row)) in train.iter().zip(&reference_train).enumerate() {
+            assert_eq!(
+                [x[0], x[1], *y],
+                [row[1], row[2], row[3]],
+                "training row {k}"
+            );
+        }
     }
-    let trace = read_trace("cross");
     let mut samples = Vec::new();
     for epoch in 0..20 {
         let perm = rng.permutation(500);
@@ -137,12 +141,98 @@ fn cross_matches_the_reference() {
             samples.push(train[i]);
         }
     }
+    samples
+}
+
+/// Predictions and confidence bounds on the test grid (x1, x2, y_true, y_pred, conf; cutoff
+/// 0.001) against the reference's.
+fn check_conf_grid(model: &labyrinth::learning::lwpr::Lwpr, task: &str) {
+    let reference = read_csv(&format!("{DATA}/{task}/test_pred.csv"));
+    let grid = tasks::test_grid();
+    assert_eq!(reference.len(), grid.len());
+    for (x, row) in grid.iter().zip(&reference) {
+        assert_eq!((x[0], x[1]), (row[0], row[1]));
+        let p = model.predict_conf(x, 0.001).unwrap();
+        assert!(
+            close(p.y[0], row[3]),
+            "{task} at {x:?}: {} vs {}",
+            p.y[0],
+            row[3]
+        );
+        assert!(
+            close(p.conf[0], row[4]),
+            "{task} at {x:?}: bound {} vs {}",
+            p.conf[0],
+            row[4]
+        );
+    }
+}
+
+#[test]
+fn cross_matches_the_reference() {
+    let trace = read_trace("cross");
+    let samples = cross_epochs(&trace, true);
     let mut model = tasks::cross_model();
     let worst = follow_trace(&mut model, &samples, &trace);
     eprintln!("cross: worst deviation from the reference trace {worst:e}");
     assert_eq!(model.num_rfs(), vec![40]);
     assert_eq!(model.sub_models()[0].n_pruned, 0);
     check_test_grid(&model, "cross", 0.0303195);
+}
+
+#[test]
+fn bisquare_kernel_matches_the_reference() {
+    let trace = read_trace("bisquare");
+    let samples = cross_epochs(&trace, false);
+    let mut model = tasks::bisquare_model();
+    let worst = follow_trace(&mut model, &samples, &trace);
+    eprintln!("bisquare: worst deviation from the reference trace {worst:e}");
+    assert_eq!(model.num_rfs(), vec![38]);
+    check_conf_grid(&model, "bisquare");
+}
+
+#[test]
+fn pruning_matches_the_reference() {
+    let trace = read_trace("prune");
+    let samples = cross_epochs(&trace, false);
+    let mut model = tasks::prune_model();
+    let worst = follow_trace(&mut model, &samples, &trace);
+    eprintln!("prune: worst deviation from the reference trace {worst:e}");
+    assert_eq!(model.num_rfs(), vec![44]);
+    assert_eq!(model.sub_models()[0].n_pruned, 155);
+    check_conf_grid(&model, "prune");
+}
+
+#[test]
+fn four_normalised_inputs_match_the_reference() {
+    let mut rng = SplitMix64::new(1);
+    let samples: Vec<([f64; 4], f64)> = (0..6000).map(|_| tasks::lwpr4n_sample(&mut rng)).collect();
+    let trace = read_trace("lwpr4n");
+    let mut model = tasks::lwpr4n_model();
+    let worst = follow_trace(&mut model, &samples, &trace);
+    eprintln!("lwpr4n: worst deviation from the reference trace {worst:e}");
+    assert_eq!(model.num_rfs(), vec![62]);
+    // x1..x4, cutoff, y_true, y_pred, conf, max_w: queries drawn after training from the same
+    // stream, at the learner's cutoff (0.2) and the library's usual one (0.001) in turn.
+    let reference = read_csv(&format!("{DATA}/lwpr4n/test_pred.csv"));
+    assert_eq!(reference.len(), 500);
+    for (k, row) in reference.iter().enumerate() {
+        let x = tasks::lwpr4n_input(&mut rng);
+        assert_eq!(x[..], row[..4], "query {k}");
+        let cutoff = if k % 2 == 1 { 0.2 } else { 0.001 };
+        assert_eq!(cutoff, row[4]);
+        assert_eq!(tasks::lwpr4n_target(&x), row[5]);
+        let p = model.predict_conf(&x, cutoff).unwrap();
+        assert!(close(p.y[0], row[6]), "query {k}: {} vs {}", p.y[0], row[6]);
+        assert!(
+            close(p.conf[0], row[7]),
+            "query {k}: bound {} vs {}",
+            p.conf[0],
+            row[7]
+        );
+        let w = model.max_activation(&x).unwrap()[0];
+        assert!(close(w, row[8]), "query {k}: activation {w} vs {}", row[8]);
+    }
 }
 
 #[test]

@@ -2,12 +2,12 @@
 
 mod common;
 
-use labyrinth::eval::Outcome;
 use labyrinth::planning::Direction;
 use labyrinth::record::{
     Event, Header, Record, RecordingWriter, check_compatible, parse_recording, read_recording,
     transitions,
 };
+use labyrinth::runs::Outcome;
 use labyrinth::signals::Actor;
 use proptest::prelude::*;
 

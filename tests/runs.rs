@@ -3,9 +3,9 @@
 mod common;
 
 use labyrinth::StepTicks;
-use labyrinth::eval::{Outcome, RunLog, RunSetup, runs_app};
 use labyrinth::level::find_level;
 use labyrinth::planning::Direction;
+use labyrinth::runs::{Outcome, RunLog, RunSetup, runs_app};
 
 #[test]
 fn the_pid_follows_the_sine_path_both_ways() {
@@ -25,7 +25,8 @@ fn the_pid_follows_the_sine_path_both_ways() {
             }
         );
         assert_eq!(score.outcome, Outcome::Finished, "run {k}: {score:?}");
-        assert!(score.rmsoe_mm < 3.0, "run {k}: {score:?}");
+        // The README: about 1.6 mm.
+        assert!(score.rmsoe_mm < 2.0, "run {k}: {score:?}");
         // At the planner's speed: the nominal 7 s, not much faster or slower.
         assert!((6.0..9.0).contains(&score.duration_s), "run {k}: {score:?}");
     }
@@ -56,8 +57,9 @@ fn train_prints_a_line_per_run() {
 
 #[test]
 fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
+    use labyrinth::control::Controllers;
     use labyrinth::control::{Learner, Mapping};
-    use labyrinth::eval::Learning;
+    use labyrinth::learning::Learning;
     let level = find_level("flat-sine").unwrap();
     let mut app = runs_app(
         &level,
@@ -69,7 +71,7 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
     .unwrap();
     // Before any data the PID acts alone.
     app.step_ticks(1);
-    assert_eq!(app.world().resource::<Learning>().learner_share(), 0.0);
+    assert_eq!(app.world().resource::<Controllers>().learner_share(), 0.0);
     app.step_ticks(3 * 12 * 50);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 3, "{} runs", log.runs.len());
@@ -134,7 +136,7 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
         ..EvalOptions::for_scenario(Scenario::S2b, 46, 1)
     };
     assert_eq!(options.teacher.map(|t| t.runs), Some(40));
-    let finished_after_teacher = |runs: &[labyrinth::eval::RunRecord]| {
+    let finished_after_teacher = |runs: &[labyrinth::runs::RunRecord]| {
         runs[40..]
             .iter()
             .filter(|r| r.score.outcome == Outcome::Finished)
@@ -166,7 +168,8 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
 #[test]
 fn a_session_moves_to_another_level_and_plays_its_path() {
     use labyrinth::control::{Learner, Mapping};
-    use labyrinth::eval::{Learning, switch_level};
+    use labyrinth::learning::Learning;
+    use labyrinth::runs::switch_level;
     use labyrinth::sim::SimBoard;
     let mut app = runs_app(
         &find_level("flat-sine").unwrap(),
@@ -203,4 +206,117 @@ fn a_session_moves_to_another_level_and_plays_its_path() {
     );
     // The maze's route takes about 22 s; the sine path's 7 s would mean the old path.
     assert!(runs[0].score.duration_s > 15.0, "{:?}", runs[0].score);
+}
+
+#[test]
+fn runs_are_scored_on_the_measured_positions() {
+    use labyrinth::planning::{PathFollower, PlannerConfig};
+    use labyrinth::record::{Header, RecordPlugin, Recorder, RecordingWriter, read_recording};
+    use labyrinth::sim::SensingConfig;
+    let level = find_level("flat-sine").unwrap();
+    // 2 mm of sensing noise: the PID (through the Kalman filter) still follows the path, but
+    // the measured positions scatter about the true ones.
+    let mut app = runs_app(
+        &level,
+        RunSetup {
+            sensing: SensingConfig {
+                noise_sigma: 0.002,
+                ..SensingConfig::default()
+            },
+            // The filter is told the noise, as `sysid` would have found it.
+            model: {
+                let mut model = labyrinth::estimation::EstimatorModel::default();
+                model.tuning.measurement_sigma = 0.002;
+                model
+            },
+            ..RunSetup::default()
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.csv");
+    let header = Header::for_session(&level, "1", "sim", "pid");
+    app.add_plugins(RecordPlugin::new(
+        RecordingWriter::create(&path, &header, false).unwrap(),
+    ));
+    app.step_ticks(2 * 8 * 50);
+    let run = app.world().resource::<RunLog>().runs[0].clone();
+    assert_eq!(run.score.outcome, Outcome::Finished, "{:?}", run.score);
+    let recorder = app.world_mut().remove_resource::<Recorder>().unwrap();
+    recorder.writer.finish().unwrap();
+    let rec = read_recording(&path).unwrap();
+
+    let follower = PathFollower::new(&level.path, PlannerConfig::default());
+    let rmsoe_mm = |points: &mut dyn Iterator<Item = [f64; 2]>| {
+        let (mut sq, mut n) = (0.0, 0.0);
+        for p in points {
+            sq += follower.plan(p, run.direction).deviation.powi(2);
+            n += 1.0;
+        }
+        1e3 * (sq / n).sqrt()
+    };
+    let measured = rmsoe_mm(
+        &mut rec
+            .records
+            .iter()
+            .filter(|r| r.run == 0)
+            .filter_map(|r| r.measured),
+    );
+    let truth = rmsoe_mm(&mut run.trajectory.iter().map(|p| [p[0] as f64, p[1] as f64]));
+    eprintln!(
+        "RMSOE scored {:.3} mm; of the recorded measurements {measured:.3} mm; of the true \
+         positions {truth:.3} mm",
+        run.score.rmsoe_mm
+    );
+    assert!(
+        (run.score.rmsoe_mm - measured).abs() < 1e-9,
+        "scored {} vs measured {measured}",
+        run.score.rmsoe_mm
+    );
+    assert!(
+        (run.score.rmsoe_mm - truth).abs() > 0.2,
+        "the true positions score differently"
+    );
+}
+
+/// RMSOE of runs `late` for the PID and for LWPR-4 in `scenario` on a shortened protocol, and
+/// how many of them each finished.
+fn pid_and_lwpr4(
+    scenario: labyrinth::eval::Scenario,
+    runs: usize,
+    late: std::ops::Range<usize>,
+) -> [(f64, usize); 2] {
+    use labyrinth::eval::{EvalOptions, evaluate, fresh_learner};
+    let options = EvalOptions::for_scenario(scenario, runs, 1);
+    let score = |learner| {
+        let e = evaluate(scenario, learner, &options, None, &|_| {}).unwrap();
+        let late = &e.runs[late.clone()];
+        let finished = late
+            .iter()
+            .filter(|r| r.score.outcome == Outcome::Finished)
+            .count();
+        let mean = late.iter().map(|r| r.score.rmsoe_mm).sum::<f64>() / late.len() as f64;
+        (mean, finished)
+    };
+    let pid = score(None);
+    let lwpr4 = score(Some(fresh_learner(
+        labyrinth::control::Mapping::Lwpr4,
+        false,
+    )));
+    eprintln!("{scenario:?}: PID {pid:?}, LWPR-4 {lwpr4:?} (RMSOE mm, finished)");
+    [pid, lwpr4]
+}
+
+#[test]
+fn in_2a_lwpr4_learns_the_offset_past_the_pid() {
+    let [pid, lwpr4] = pid_and_lwpr4(labyrinth::eval::Scenario::S2a, 40, 30..40);
+    assert_eq!(lwpr4.1, 10, "LWPR-4 finishes the late runs");
+    assert!(lwpr4.0 < pid.0, "LWPR-4 {} vs PID {}", lwpr4.0, pid.0);
+}
+
+#[test]
+fn in_3_lwpr4_follows_the_maze_route_past_the_pid() {
+    let [pid, lwpr4] = pid_and_lwpr4(labyrinth::eval::Scenario::S3, 12, 8..12);
+    assert_eq!(lwpr4.1, 4, "LWPR-4 finishes the late runs");
+    assert!(lwpr4.0 < pid.0, "LWPR-4 {} vs PID {}", lwpr4.0, pid.0);
 }

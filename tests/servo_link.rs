@@ -328,7 +328,7 @@ fn the_board_is_held_level_while_the_ball_is_hidden_or_the_camera_gone_then_play
     }
     let run_time = |app: &bevy::app::App| {
         app.world()
-            .resource::<labyrinth::eval::RunProtocol>()
+            .resource::<labyrinth::runs::RunProtocol>()
             .elapsed_s()
     };
     assert!(run_time(&app) > 0.0, "a run is under way");

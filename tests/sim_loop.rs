@@ -87,13 +87,33 @@ fn a_fall_ends_the_run_with_a_message_and_a_reset_starts_again() {
 }
 
 #[test]
-fn sim_bench_prints_its_realtime_factor_last() {
+fn sim_bench_runs_the_simulated_time_asked_for_and_reports_its_speed() {
     let text = common::labyrinth_ok(["sim", "bench", "--level", "brio-easy", "--seconds", "2"]);
-    let last = text.lines().last().unwrap();
-    let factor: f64 = last
-        .strip_prefix("realtime factor: ")
-        .expect(last)
-        .parse()
-        .unwrap();
-    assert!(factor > 0.0);
+    // The loop really ran 2 s of simulated time (100 ticks at 50 Hz), and the factor is that
+    // time over the wall time it reports (its value is measured by `cargo bench --bench sim`).
+    assert!(
+        text.contains("simulated: 2.000 s in 100 loop ticks"),
+        "{text}"
+    );
+    let value = |key: &str| -> f64 {
+        let line = text.lines().find(|l| l.starts_with(key)).expect(key);
+        line[key.len()..].trim_end_matches(" s").parse().unwrap()
+    };
+    let wall = value("wall time: ");
+    let factor = value("realtime factor: ");
+    // Both are rounded (the wall time to 1 ms, the factor to 0.1).
+    let (low, high) = (
+        2.0 / (wall + 0.0005) - 0.05,
+        2.0 / (wall - 0.0005).max(1e-6) + 0.05,
+    );
+    assert!(
+        (low..=high).contains(&factor),
+        "factor {factor}, 2 s / {wall} s"
+    );
+    assert!(
+        text.lines()
+            .last()
+            .unwrap()
+            .starts_with("realtime factor: ")
+    );
 }

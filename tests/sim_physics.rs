@@ -2,7 +2,7 @@
 //! resistance, walls that hold, real holes, servo dynamics, the paper's reversal, determinism.
 
 use labyrinth::level::{Hole, Level, Perturbation, Wall, find_level};
-use labyrinth::sim::{BoardSim, RunStatus, Servo, SimConfig};
+use labyrinth::sim::{BoardSim, RunStatus, SimConfig};
 
 fn flat() -> Level {
     find_level("flat-sine").unwrap()
@@ -32,8 +32,9 @@ fn rolls_at_five_sevenths_g_sin_theta() {
         "a = {a}, 5/7 g sin θ = {expected}"
     );
     assert!(
-        sim.ball().position[1].abs() - 0.115 < 1e-3,
-        "no sideways drift"
+        (sim.ball().position[1] - 0.115).abs() < 1e-3,
+        "no sideways drift: y = {}",
+        sim.ball().position[1]
     );
 }
 
@@ -128,7 +129,6 @@ fn servo_step_matches_the_model_integrated_alone() {
         assert!((tilt[1] + angle).abs() < 2e-4 * u.max(angle.abs()) + 1e-6);
     }
     assert!((angle - u).abs() < 0.02 * u, "settled near K₂u");
-    let _ = Servo::default();
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! System identification on simulated data with known parameters, and the Estimate stage.
 
+use bevy::prelude::*;
 use labyrinth::estimation::excitation::excitation_run;
 use labyrinth::estimation::{
     AxisModel, EstimatePlugin, EstimatorModel, FilterTuning, identify_axis,
@@ -7,7 +8,7 @@ use labyrinth::estimation::{
 use labyrinth::level::find_level;
 use labyrinth::signals::BallState;
 use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
-use labyrinth::{LoopConfig, StepTicks, headless_app};
+use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
 #[test]
 fn identification_recovers_the_servo_parameters_within_ten_percent() {
@@ -43,22 +44,27 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
             "identified {m:?}, RMS prediction error {:.3} mm",
             id.rms_prediction_error * 1e3
         );
-        assert!(
-            (m.k2 - truth.servo.k2).abs() < 0.05 * truth.servo.k2,
-            "K₂ {}",
-            m.k2
-        );
-        assert!(
-            (m.a / m.bk - tau).abs() < 0.12 * tau,
-            "lag {} vs {tau}",
-            m.a / m.bk
-        );
+        let bk = truth.servo.b * truth.servo.k;
+        for (name, found, true_value) in [
+            ("a", m.a, truth.servo.a),
+            ("bK", m.bk, bk),
+            ("K₂", m.k2, truth.servo.k2),
+            ("lag a/bK", m.a / m.bk, tau),
+        ] {
+            assert!(
+                (found - true_value).abs() < 0.1 * true_value,
+                "{name}: identified {found}, true {true_value}"
+            );
+        }
         assert!(
             id.rms_prediction_error < 0.0007,
             "predicts to the noise level"
         );
     }
 }
+
+#[derive(Resource, Default)]
+struct TruthAtEstimate(Option<labyrinth::sim::BallTruth>);
 
 #[test]
 fn the_estimate_stage_publishes_the_ball_state_and_goes_stale_without_measurements() {
@@ -71,22 +77,37 @@ fn the_estimate_stage_publishes_the_ball_state_and_goes_stale_without_measuremen
     ))
     .add_plugins(EstimatePlugin {
         model: EstimatorModel::default(),
-    });
+    })
+    // The true ball at the instant the estimate is of: after Estimate, before Actuate moves
+    // the board on by a tick (3 mm at this speed).
+    .init_resource::<TruthAtEstimate>()
+    .add_systems(
+        FixedUpdate,
+        (|board: Res<labyrinth::sim::SimBoard>, mut t: ResMut<TruthAtEstimate>| {
+            t.0 = Some(board.0.ball());
+        })
+        .in_set(LoopSystems::Plan),
+    );
     app.world_mut()
         .resource_mut::<labyrinth::signals::ControlSignal>()
         .u = [0.03, 0.0];
     app.step_ticks(40);
     let state = *app.world().resource::<BallState>();
-    let truth = app.world().resource::<labyrinth::sim::SimBoard>().0.ball();
+    let truth = app.world().resource::<TruthAtEstimate>().0.unwrap();
     assert!(!state.stale);
-    assert!(
-        (state.position[0] - truth.position[0]).abs() < 0.003,
-        "{state:?} vs {truth:?}"
+    let errors = (
+        (state.position[0] - truth.position[0]).abs(),
+        (state.velocity[0] - truth.velocity[0]).abs(),
     );
-    assert!(
-        (state.velocity[0] - truth.velocity[0]).abs() < 0.03,
-        "{state:?} vs {truth:?}"
+    eprintln!(
+        "after 0.8 s: position off by {:.3} mm, velocity by {:.2} mm/s",
+        errors.0 * 1e3,
+        errors.1 * 1e3
     );
+    // Measurements have σ = 0.5 mm: the filter is within two of them, and its velocity
+    // within the 2 mm/s RMS the README reports, with room for one unlucky moment.
+    assert!(errors.0 < 0.001, "{state:?} vs {truth:?}");
+    assert!(errors.1 < 0.008, "{state:?} vs {truth:?}");
     assert!(state.velocity[0] > 0.05, "the ball rolls toward +x");
     // Without sensing the filter keeps predicting and reports the estimate as stale.
     app.world_mut()

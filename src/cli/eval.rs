@@ -13,8 +13,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::plots;
 use labyrinth::eval::{
-    EvalOptions, Evaluation, Scenario, SensingMode, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+    EvalOptions, Evaluation, Scenario, TAUGHT_EXPLORATION, evaluate, fresh_learner,
 };
+use labyrinth::runs::SensingMode;
 
 use super::recording;
 use super::train::Controller;
@@ -126,7 +127,7 @@ fn write_runs(path: &Path, result: &Evaluation) -> anyhow::Result<()> {
             k + 1,
             r.direction,
             r.score.rmsoe_mm,
-            r.score.outcome == labyrinth::eval::Outcome::Finished,
+            r.score.outcome == labyrinth::runs::Outcome::Finished,
             r.score.duration_s,
             r.learner_share,
             r.receptive_fields

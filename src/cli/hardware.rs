@@ -9,12 +9,12 @@ use bevy::prelude::*;
 use clap::Args;
 use labyrinth::LoopTick;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::eval::{Outcome, RunLog};
 use labyrinth::hardware::{
     CameraInput, HardwareConfig, HardwareSetup, HardwareStatus, Hold, ServoOutput, safety,
 };
 use labyrinth::level::find_level;
 use labyrinth::record::{RecordPlugin, Recorder};
+use labyrinth::runs::{Outcome, RunLog};
 
 use super::devices::{CameraArgs, ServoArgs};
 use super::recording;
@@ -241,7 +241,7 @@ fn finish(world: &mut World, save_model: Option<&std::path::Path>) -> anyhow::Re
         eprintln!("recorded {rows} ticks to {}", path.display());
     }
     if let Some(path) = save_model
-        && let Some(learner) = &world.resource::<labyrinth::eval::Learning>().learner
+        && let Some(learner) = &world.resource::<labyrinth::learning::Learning>().learner
     {
         learner.save(path)?;
         eprintln!("saved the learner to {}", path.display());

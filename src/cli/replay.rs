@@ -18,6 +18,9 @@ pub struct ReplayArgs {
     /// Start this many seconds into the recording.
     #[arg(long, default_value_t = 0.0)]
     at: f64,
+    /// Open paused at `--at` (Space plays).
+    #[arg(long)]
+    paused: bool,
     /// Save a screenshot (PNG) after `--frames` frames and exit.
     #[arg(long, value_name = "FILE.png")]
     screenshot: Option<PathBuf>,
@@ -70,7 +73,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         }
         let finished = runs
             .iter()
-            .filter(|r| matches!(r.end, Some((labyrinth::eval::Outcome::Finished, _, _))))
+            .filter(|r| matches!(r.end, Some((labyrinth::runs::Outcome::Finished, _, _))))
             .count();
         let falls: usize = runs.iter().map(|r| r.falls).sum();
         println!("{} runs, {finished} finished, {falls} falls", runs.len());
@@ -112,6 +115,7 @@ fn window(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         size: (1280, 800),
         screenshot: args.screenshot.map(|p| (p, args.frames)),
         start_s: args.at.max(0.0),
+        paused: args.paused,
     })?;
     Ok(ExitCode::SUCCESS)
 }

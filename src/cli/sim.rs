@@ -100,6 +100,11 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         level.name
     );
     println!("runs ended: {} falls, {} goals", tally.falls, tally.goals);
+    let loop_ticks = app.world().resource::<labyrinth::LoopTick>().0;
+    println!(
+        "simulated: {:.3} s in {loop_ticks} loop ticks",
+        loop_ticks as f64 / loop_hz
+    );
     println!("wall time: {elapsed:.3} s");
     println!("realtime factor: {:.1}", seconds / elapsed);
     Ok(ExitCode::SUCCESS)

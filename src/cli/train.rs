@@ -7,8 +7,9 @@ use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::Mapping;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::eval::{Outcome, RunLog, RunSetup, TAUGHT_EXPLORATION, runs_app};
+use labyrinth::eval::TAUGHT_EXPLORATION;
 use labyrinth::record::{RecordPlugin, Recorder};
+use labyrinth::runs::{Outcome, RunLog, RunSetup, runs_app};
 
 use super::recording;
 use labyrinth::level::find_level;
@@ -122,7 +123,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         eprintln!("recorded {rows} ticks to {}", path.display());
     }
     if let Some(path) = &args.learner.save_model {
-        let learning = app.world().resource::<labyrinth::eval::Learning>();
+        let learning = app.world().resource::<labyrinth::learning::Learning>();
         if let Some(learner) = &learning.learner {
             learner.save(path)?;
             eprintln!("saved the learner to {}", path.display());

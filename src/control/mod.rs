@@ -1,12 +1,15 @@
 //! Control: the controllers of the Control stage. `pid` is the paper's dual PID; the learning
-//! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID.
+//! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID;
+//! `plugin` is the stage that picks who acts.
 
 pub mod exploration;
 pub mod learner;
 pub mod pid;
+pub mod plugin;
 pub mod teacher;
 
 pub use exploration::Exploration;
 pub use learner::{Learner, LearnerConfig, Mapping, Support};
 pub use pid::{Pid, PidGains};
+pub use plugin::{ChooseControl, ControlPlugin, Controllers};
 pub use teacher::{Teacher, TeacherKind};

@@ -1,16 +1,9 @@
-//! Evaluation: scoring runs (`run`, plain Rust) and the run protocol in the loop (`plugin`).
+//! Evaluation: the paper's scenarios and protocol (`scenario`), the table, and the figures
+//! (`plots`). It plays runs with `runs` and adds nothing to the loop.
 
-pub mod app;
 pub mod plots;
-pub mod plugin;
-pub mod run;
 pub mod scenario;
 
-pub use app::{RunSetup, SensingMode, add_run_plugins, runs_app, switch_level};
-pub use plugin::{
-    BallPresence, ChooseControl, Learning, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns,
-};
-pub use run::{Outcome, RunRules, RunScore, RunTracker};
 pub use scenario::{
     EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
 };

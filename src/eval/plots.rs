@@ -9,8 +9,8 @@ use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plugin::RunRecord;
 use crate::planning::Direction;
+use crate::runs::RunRecord;
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 const SIZE: (u32, u32) = (900, 560);
@@ -90,7 +90,7 @@ pub fn learning_curve(
         let finished = runs
             .iter()
             .enumerate()
-            .filter(|(_, r)| r.score.outcome == super::run::Outcome::Finished);
+            .filter(|(_, r)| r.score.outcome == crate::runs::Outcome::Finished);
         chart
             .draw_series(finished.map(|(k, r)| Circle::new(point(k, r), 3, BLUE.filled())))
             .map_err(plot_error)?
@@ -99,7 +99,7 @@ pub fn learning_curve(
         let failed: Vec<_> = runs
             .iter()
             .enumerate()
-            .filter(|(_, r)| r.score.outcome != super::run::Outcome::Finished)
+            .filter(|(_, r)| r.score.outcome != crate::runs::Outcome::Finished)
             .filter(|(_, r)| r.score.rmsoe_mm.is_finite())
             .collect();
         if !failed.is_empty() {

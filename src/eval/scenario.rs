@@ -3,14 +3,13 @@
 
 use anyhow::{Context, bail};
 
-use super::app::{RunSetup, SensingMode, runs_app};
-use super::plugin::{Learning, RunLog, RunRecord};
-use super::run::Outcome;
 use crate::StepTicks;
 use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
+use crate::learning::Learning;
 use crate::level::{Level, Perturbation, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
+use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
 use crate::sim::{SensingConfig, SimConfig};
 
 /// The paper's scenarios.

@@ -13,10 +13,13 @@ use super::panel::learning_plots;
 use super::panel::mode_name;
 use super::session::ActorTally;
 use crate::app::single_threaded_fixed_schedules;
+use crate::control::Controllers;
 use crate::control::{Learner, Mapping};
-use crate::eval::{Learning, RunLog, RunProtocol, ScoreRuns};
 use crate::hardware::{HardwareSetup, HardwareStatus, Paused, add_hardware_plugins};
+use crate::learning::Learning;
 use crate::level::{ActiveLevel, Level};
+use crate::planning::Planner;
+use crate::runs::{RunLog, RunProtocol, ScoreRuns};
 use crate::schedule::{LoopConfig, LoopPlugin, LoopSystems};
 use crate::signals::{
     Actor, BallMeasurement, BallState, ControlSignal, PlayMode, Target, WhoPlays,
@@ -112,11 +115,11 @@ fn pause_key(
 fn human_command(
     keys: Res<ButtonInput<KeyCode>>,
     gamepads: Query<&Gamepad>,
-    protocol: Res<RunProtocol>,
+    controllers: Res<Controllers>,
     mut who: ResMut<WhoPlays>,
 ) {
     let c = keys_and_sticks(&keys, &gamepads).clamp_length_max(1.0);
-    let limit = protocol.gains.limit;
+    let limit = controllers.gains.limit;
     who.human_u = [c.x as f64 * limit, c.y as f64 * limit];
 }
 
@@ -131,7 +134,7 @@ fn panels(
     status: Res<HardwareStatus>,
     mut paused: ResMut<Paused>,
     mut protocol: ResMut<RunProtocol>,
-    (log, actors): (Res<RunLog>, Res<RunActors>),
+    (log, actors, planner): (Res<RunLog>, Res<RunActors>, Res<Planner>),
     (mut learning, mut who): (ResMut<Learning>, ResMut<WhoPlays>),
     (state, target, signal): (Res<BallState>, Res<Target>, Res<ControlSignal>),
 ) -> Result {
@@ -212,7 +215,7 @@ fn panels(
             ui.label(format!(
                 "Run {} ({:?}), {:.1} s",
                 log.runs.len() + 1,
-                protocol.direction,
+                planner.direction,
                 protocol.elapsed_s()
             ));
             // Coloured by who played most of each run.

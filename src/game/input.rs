@@ -8,8 +8,10 @@ use bevy::prelude::*;
 
 use super::panel::PointerOverUi;
 use super::speed::Speed;
+use crate::control::Controllers;
 use crate::control::Mapping;
-use crate::eval::{Learning, RunProtocol};
+use crate::learning::Learning;
+use crate::runs::RunProtocol;
 use crate::signals::{PlayMode, WhoPlays};
 
 /// Share of the command limit a held key asks for.
@@ -44,11 +46,11 @@ fn human_command(
     motion: Res<AccumulatedMouseMotion>,
     over_ui: Res<PointerOverUi>,
     gamepads: Query<&Gamepad>,
-    protocol: Res<RunProtocol>,
+    controllers: Res<Controllers>,
     mut drag: ResMut<Drag>,
     mut who: ResMut<WhoPlays>,
 ) {
-    let limit = protocol.gains.limit;
+    let limit = controllers.gains.limit;
     let mut command = keys_and_sticks(&keys, &gamepads);
     if buttons.just_pressed(MouseButton::Left) && !over_ui.0 {
         drag.0 = Some(Vec2::ZERO);

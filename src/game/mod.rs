@@ -1,5 +1,5 @@
 //! The game (feature `render`): the simulated board in a window, to play yourself or to watch
-//! the learners improve live. The loop is the same as headless (`eval::add_run_plugins`); this
+//! the learners improve live. The loop is the same as headless (`runs::add_run_plugins`); this
 //! module adds the scene (`scene`, `meshes`), the camera, the person's input, the speed
 //! control, the panels and the overlay, each a small plugin.
 
@@ -28,12 +28,13 @@ use bevy_egui::EguiPlugin;
 
 use crate::app::single_threaded_fixed_schedules;
 use crate::control::{Learner, Mapping};
-use crate::eval::{RunSetup, add_run_plugins};
 use crate::level::Level;
 use crate::record::{RecordPlugin, RecordingWriter};
+use crate::runs::{RunSetup, add_run_plugins};
 use crate::schedule::{LoopConfig, LoopPlugin};
 use crate::signals::PlayMode;
 
+pub use input::stick_command;
 pub use session::BestTimes;
 pub use speed::{STEPS, Speed};
 
@@ -71,12 +72,11 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
         ..RunSetup::default()
     };
     add_run_plugins(&mut app, &options.level, setup)?;
-    input::start_session(app.world_mut(), options.mode);
+    add_player_input(&mut app, options.mode);
     app.insert_resource(Speed::from_factor(options.speed))
         .add_plugins((
             scene::plugin,
             camera::plugin,
-            input::plugin,
             speed::plugin,
             panel::plugin,
             session::plugin,
@@ -89,6 +89,17 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
     };
     add_screenshot(&mut app, options.screenshot);
     finish(app)
+}
+
+/// The person at the board, on an app with the run plugins and Bevy's input: both learners for
+/// the session, the board handed to `mode`, the keys, the mouse and the gamepads (a gamepad's
+/// left stick tilts the board while you play), and the game's keys (who plays, restart, pause,
+/// speed). The window adds it; so can a headless test.
+pub fn add_player_input(app: &mut App, mode: PlayMode) {
+    input::start_session(app.world_mut(), mode);
+    app.init_resource::<panel::PointerOverUi>()
+        .init_resource::<Speed>()
+        .add_plugins(input::plugin);
 }
 
 /// An app with Bevy's default plugins, one window and egui.

@@ -6,12 +6,15 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points};
 
+use super::camera::ViewArea;
 use super::input::set_mode;
 use super::session::Session;
 use super::speed::Speed;
 use crate::control::Mapping;
-use crate::eval::{Learning, RunLog, RunProtocol};
+use crate::learning::Learning;
 use crate::level::level_files;
+use crate::planning::Planner;
+use crate::runs::{RunLog, RunProtocol};
 use crate::signals::{Actor, BallState, ControlSignal, PlayMode, WhoPlays};
 use crate::sim::SimBoard;
 
@@ -60,14 +63,14 @@ pub(super) fn mode_name(mode: PlayMode) -> &'static str {
 #[allow(clippy::too_many_arguments)]
 fn panels(
     mut contexts: EguiContexts,
-    mut over_ui: ResMut<PointerOverUi>,
+    (mut over_ui, mut view_area): (ResMut<PointerOverUi>, ResMut<ViewArea>),
     mut who: ResMut<WhoPlays>,
     mut learning: ResMut<Learning>,
     mut protocol: ResMut<RunProtocol>,
     mut speed: ResMut<Speed>,
     mut session: ResMut<Session>,
     levels: Res<LevelNames>,
-    log: Res<RunLog>,
+    (log, planner): (Res<RunLog>, Res<Planner>),
     board: Res<SimBoard>,
     state: Res<BallState>,
     signal: Res<ControlSignal>,
@@ -143,7 +146,7 @@ fn panels(
             ui.label(format!(
                 "Run {} ({:?}), {:.1} s · falls {} · your best {best}",
                 log.runs.len() + 1,
-                protocol.direction,
+                planner.direction,
                 protocol.elapsed_s(),
                 session.falls
             ));
@@ -176,7 +179,14 @@ fn panels(
             );
         });
     over_ui.0 = ctx.is_pointer_over_egui() || ctx.egui_wants_pointer_input();
+    view_area.0 = Some(free_rect(&root));
     Ok(())
+}
+
+/// What the panels attached to `root` leave of the window, for the 3D view.
+pub fn free_rect(root: &egui::Ui) -> Rect {
+    let r = root.available_rect_before_wrap();
+    Rect::new(r.min.x, r.min.y, r.max.x, r.max.y)
 }
 
 /// The learning curve (RMSOE per run, coloured by who played, the PID's level as a line) and the

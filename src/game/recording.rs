@@ -3,8 +3,8 @@
 
 use bevy::prelude::*;
 
-use crate::eval::RunLog;
 use crate::record::{Header, Recorder, RecordingWriter, add_recorder_system};
+use crate::runs::RunLog;
 use crate::signals::WhoPlays;
 use crate::sim::SimBoard;
 

@@ -19,6 +19,8 @@ pub struct ReplayOptions {
     pub screenshot: Option<(std::path::PathBuf, u32)>,
     /// Start this many seconds in.
     pub start_s: f64,
+    /// Open paused (at `start_s`).
+    pub paused: bool,
 }
 
 #[derive(Resource)]
@@ -64,7 +66,7 @@ pub fn run(options: ReplayOptions) -> anyhow::Result<()> {
             recordings: options.recordings,
             time_s: options.start_s,
             speed: 1.0,
-            paused: false,
+            paused: options.paused,
             duration_s,
         })
         .add_plugins((scene::drawn_board, super::camera::plugin))
@@ -155,7 +157,11 @@ fn show(
     }
 }
 
-fn panel(mut contexts: EguiContexts, mut playback: ResMut<Playback>) -> Result {
+fn panel(
+    mut contexts: EguiContexts,
+    mut playback: ResMut<Playback>,
+    mut view_area: ResMut<super::camera::ViewArea>,
+) -> Result {
     let mut root = super::root_ui(contexts.ctx_mut()?, "replay");
     let playback = &mut *playback;
     egui::Panel::right("replay").default_size(330.0).show(&mut root, |ui| {
@@ -206,5 +212,6 @@ fn panel(mut contexts: EguiContexts, mut playback: ResMut<Playback>) -> Result {
         ui.separator();
         ui.small("Space: pause · Left/Right: seek 2 s · +/-: speed · Home: start · right-drag: orbit");
     });
+    view_area.0 = Some(super::panel::free_rect(&root));
     Ok(())
 }

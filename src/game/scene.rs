@@ -6,9 +6,9 @@ use bevy::light::CascadeShadowConfigBuilder;
 use bevy::prelude::*;
 
 use super::meshes;
-use crate::eval::ScoreRuns;
 use crate::level::Level;
 use crate::level::validate::FRAME_WIDTH;
+use crate::runs::ScoreRuns;
 use crate::schedule::LoopSystems;
 use crate::sim::SimBoard;
 
@@ -65,6 +65,31 @@ impl Pose {
             ],
         }
     }
+}
+
+/// The stationary box around the plate: the gap between plate frame and box, the box's wall
+/// thickness, its floor's height under the surface and its walls' height, metres.
+const BOX_GAP: f32 = 0.012;
+const BOX_WALL: f32 = 0.015;
+const BOX_FLOOR_Z: f32 = -0.04;
+const BOX_WALL_HEIGHT: f32 = 0.06;
+
+/// The corners of the box that holds the board, in the world (for the camera to frame it).
+pub fn box_corners(level: &Level) -> [Vec3; 8] {
+    let margin = FRAME_WIDTH as f32 + BOX_GAP + BOX_WALL;
+    let [w, d] = [level.surface[0] as f32, level.surface[1] as f32];
+    let (hx, hy) = (w / 2.0 + margin, d / 2.0 + margin);
+    let (z0, z1) = (BOX_FLOOR_Z - 0.01, BOX_FLOOR_Z + BOX_WALL_HEIGHT);
+    let mut corners = [Vec3::ZERO; 8];
+    for (k, c) in corners.iter_mut().enumerate() {
+        let board = Vec3::new(
+            if k & 1 == 0 { -hx } else { hx },
+            if k & 2 == 0 { -hy } else { hy },
+            if k & 4 == 0 { z0 } else { z1 },
+        );
+        *c = board_to_bevy() * board;
+    }
+    corners
 }
 
 /// The board frame (x right, y away from the player, z up) as Bevy's (y up, z toward the
@@ -207,9 +232,8 @@ fn spawn_board(
         ))
         .id();
     // The stationary box: a dark floor under the plate (seen through the holes) and its walls.
-    let gap = 0.012;
+    let (gap, box_wall, floor_z, h) = (BOX_GAP, BOX_WALL, BOX_FLOOR_Z, BOX_WALL_HEIGHT);
     let (bw, bd) = (w + 2.0 * (fw + gap), d + 2.0 * (fw + gap));
-    let box_wall = 0.015;
     let mut cuboid = |size: Vec3, centre: Vec3, material: Handle<StandardMaterial>| {
         (
             Mesh3d(meshes.add(Cuboid::from_size(size))),
@@ -217,14 +241,12 @@ fn spawn_board(
             Transform::from_translation(centre - pivot),
         )
     };
-    let floor_z = -0.04;
     commands.entity(root).with_children(|c| {
         c.spawn(cuboid(
             Vec3::new(bw + 2.0 * box_wall, bd + 2.0 * box_wall, 0.01),
             Vec3::new(w / 2.0, d / 2.0, floor_z - 0.005),
             dark.clone(),
         ));
-        let h = 0.06;
         let z = floor_z + h / 2.0;
         for (size, centre) in [
             (

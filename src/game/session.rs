@@ -9,8 +9,8 @@ use std::sync::{Arc, Mutex};
 use bevy::prelude::*;
 
 use crate::StepTicks;
-use crate::eval::{Outcome, RunLog, RunSetup, ScoreRuns, runs_app};
 use crate::level::{Level, find_level};
+use crate::runs::{Outcome, RunLog, RunSetup, ScoreRuns, runs_app};
 use crate::schedule::LoopSystems;
 use crate::signals::{Actor, ControlSignal};
 use crate::sim::SimBoard;
@@ -175,7 +175,7 @@ fn measure_pid_level(board: Res<SimBoard>, session: Res<Session>) {
     measure(board.0.level().clone(), session.pid_level.clone());
 }
 
-/// Applies a requested level change: the loop's side (`eval::switch_level`), then the scene.
+/// Applies a requested level change: the loop's side (`runs::switch_level`), then the scene.
 fn switch_level(mut commands: Commands, mut session: ResMut<Session>) {
     let Some(name) = session.pending_level.take() else {
         return;
@@ -188,7 +188,7 @@ fn switch_level(mut commands: Commands, mut session: ResMut<Session>) {
         }
     };
     commands.queue(move |world: &mut World| {
-        if let Err(e) = crate::eval::switch_level(world, &level) {
+        if let Err(e) = crate::runs::switch_level(world, &level) {
             world.resource_mut::<Session>().level_error = Some(format!("{}: {e}", level.name));
             return;
         }

@@ -13,9 +13,9 @@ use crate::app::single_threaded_fixed_schedules;
 use crate::camera::Capture;
 use crate::control::{Learner, PidGains};
 use crate::estimation::{EstimatePlugin, EstimatorModel};
-use crate::eval::{RunRules, RunsPlugin};
 use crate::level::{ActiveLevel, Level};
 use crate::planning::PlannerConfig;
+use crate::runs::{PlayPlugins, RunRules};
 use crate::schedule::{LoopConfig, LoopPlugin};
 use crate::vision::PerceivePlugin;
 
@@ -63,7 +63,7 @@ pub fn add_hardware_plugins(app: &mut App, level: &Level, setup: HardwareSetup) 
             markers: level.markers.clone(),
         })
         .add_plugins(EstimatePlugin { model: setup.model })
-        .add_plugins(RunsPlugin {
+        .add_plugins(PlayPlugins {
             planner: setup.planner,
             gains: setup.gains,
             rules: setup.rules,

@@ -14,8 +14,9 @@ use bevy::prelude::*;
 use super::config::HardwareConfig;
 use super::link::{LinkStatus, ServoLink, Wanted};
 use crate::camera::{Capture, CaptureStatus};
+use crate::control::ChooseControl;
 use crate::estimation::plugin::Estimator;
-use crate::eval::{BallPresence, ChooseControl, RunProtocol};
+use crate::runs::{BallPresence, RunProtocol};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, ControlSignal};
 use crate::vision::LatestFrame;
@@ -70,7 +71,7 @@ struct Watch {
     unseen_s: f64,
 }
 
-/// Sense and Actuate for the real board (add the PerceivePlugin, EstimatePlugin and RunsPlugin
+/// Sense and Actuate for the real board (add the PerceivePlugin, EstimatePlugin and PlayPlugins
 /// beside it).
 pub struct HardwarePlugin {
     parts: Mutex<Option<(Capture, Option<ServoLink>)>>,

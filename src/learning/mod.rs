@@ -1,3 +1,7 @@
-//! Learning: the LWPR regression library and the learners built on it.
+//! Learning: the LWPR regression library (`lwpr`, no Bevy types) and the Learn stage that
+//! trains the learners on every tick (`plugin`).
 
 pub mod lwpr;
+pub mod plugin;
+
+pub use plugin::{Learning, LearningPlugin};

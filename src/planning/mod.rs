@@ -1,5 +1,8 @@
-//! Planning: the desired point and velocity on the level's path (`path`, plain Rust).
+//! Planning: the desired point and velocity on the level's path (`path`, plain Rust) and the
+//! Plan stage that runs it (`plugin`).
 
 pub mod path;
+pub mod plugin;
 
 pub use path::{Direction, PathFollower, Plan, PlannerConfig};
+pub use plugin::{Planner, PlanningPlugin};

@@ -7,8 +7,8 @@
 
 use std::fmt::Write as _;
 
-use crate::eval::Outcome;
 use crate::planning::Direction;
+use crate::runs::Outcome;
 use crate::signals::Actor;
 
 /// Format name and version in the header's `format:` line.

@@ -5,8 +5,9 @@ use bevy::prelude::*;
 
 use super::format::{Event, Record};
 use super::write::RecordingWriter;
-use crate::eval::{Outcome, RunLog, RunProtocol, ScoreRuns};
 use crate::planning::Direction;
+use crate::planning::Planner;
+use crate::runs::{Outcome, RunLog, ScoreRuns};
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal, Target};
 
@@ -89,7 +90,7 @@ fn record(
     target: Res<Target>,
     signal: Res<ControlSignal>,
     log: Option<Res<RunLog>>,
-    protocol: Option<Res<RunProtocol>>,
+    planner: Option<Res<Planner>>,
 ) {
     if recorder.max_runs.is_some_and(|m| recorder.run >= m) {
         return;
@@ -98,11 +99,11 @@ fn record(
     if recorder.starting {
         events.push(Event::RunStart);
         recorder.starting = false;
-        if let Some(p) = &protocol {
+        if let Some(p) = &planner {
             recorder.direction = p.direction;
         }
     }
-    let ended: &[crate::eval::RunRecord] = log
+    let ended: &[crate::runs::RunRecord] = log
         .as_ref()
         .map_or(&[], |l| l.runs.get(recorder.run as usize..).unwrap_or(&[]));
     for r in ended {

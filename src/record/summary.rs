@@ -1,8 +1,8 @@
 //! What a recording holds, run by run, from its events.
 
 use super::format::{Event, Record};
-use crate::eval::Outcome;
 use crate::planning::Direction;
+use crate::runs::Outcome;
 
 /// One run of a recording.
 #[derive(Debug, Clone, PartialEq)]

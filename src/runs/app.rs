@@ -4,15 +4,16 @@
 
 use bevy::prelude::*;
 
-use super::plugin::{Learning, RunLog, RunProtocol, RunsPlugin};
-use super::run::RunRules;
+use super::plugin::{RunLog, RunProtocol, RunsPlugin};
+use super::rules::RunRules;
 use crate::app::headless_app;
 use crate::camera::SyntheticConfig;
-use crate::control::{Learner, PidGains, Teacher};
+use crate::control::{ControlPlugin, Controllers, Learner, PidGains, Teacher};
 use crate::estimation::plugin::Estimator;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
+use crate::learning::{Learning, LearningPlugin};
 use crate::level::{ActiveLevel, Level};
-use crate::planning::PlannerConfig;
+use crate::planning::{Planner, PlannerConfig, PlanningPlugin};
 use crate::schedule::LoopConfig;
 use crate::sim::{
     BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensing, SimSensor,
@@ -75,7 +76,7 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
         }
     }
     app.add_plugins(EstimatePlugin { model: setup.model })
-        .add_plugins(RunsPlugin {
+        .add_plugins(PlayPlugins {
             planner: setup.planner,
             gains: setup.gains,
             rules: setup.rules,
@@ -86,6 +87,38 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
     Ok(())
 }
 
+/// The stages between the estimate and the servos, the same on every board: Plan, Control,
+/// Learn, and the run protocol (needs the `ActiveLevel`; the simulated board when there is one).
+pub struct PlayPlugins {
+    pub planner: PlannerConfig,
+    pub gains: PidGains,
+    pub rules: RunRules,
+    /// A learning controller that acts where it is confident (the PID elsewhere), fresh or
+    /// pretrained; `None`: the PID alone.
+    pub learner: Option<Learner>,
+    /// A scripted teacher that plays the first runs instead of the PID and the learner.
+    pub teacher: Option<Teacher>,
+    /// Amplitude of the exploration added to the learner's commands, radians (0: none).
+    pub exploration: f64,
+}
+
+impl Plugin for PlayPlugins {
+    fn build(&self, app: &mut App) {
+        app.add_plugins(PlanningPlugin {
+            config: self.planner,
+        })
+        .add_plugins(ControlPlugin {
+            gains: self.gains,
+            teacher: self.teacher,
+            exploration: self.exploration,
+        })
+        .add_plugins(LearningPlugin {
+            learner: self.learner.clone(),
+        })
+        .add_plugins(RunsPlugin { rules: self.rules });
+    }
+}
+
 /// Moves a running session to another level: a new simulated board (same settings), the new
 /// path from its start, a fresh estimate and run log, and the learners started afresh (their
 /// position fields belong to the old board). The current run ends unscored.
@@ -94,22 +127,16 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
     let sim = BoardSim::new(level, config)?;
     world.resource_mut::<SimBoard>().0 = sim;
     world.insert_resource(ActiveLevel(level.clone()));
+    world.resource_mut::<Planner>().set_path(&level.path);
     world
-        .resource_mut::<RunProtocol>()
-        .set_path(&level.path, level.surface[1]);
+        .resource_mut::<Controllers>()
+        .set_depth(level.surface[1]);
+    world.resource_mut::<RunProtocol>().restart = true;
     world.resource_mut::<Estimator>().reset();
     world.resource_mut::<RunLog>().runs.clear();
     if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {
         sensing.0.clear();
     }
-    let mut learning = world.resource_mut::<Learning>();
-    let learning = &mut *learning;
-    for l in learning
-        .learner
-        .iter_mut()
-        .chain(learning.others.iter_mut())
-    {
-        *l = Learner::with_config(l.mapping, l.config);
-    }
+    world.resource_mut::<Learning>().restart_learners();
     Ok(())
 }

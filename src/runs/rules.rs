@@ -143,4 +143,42 @@ mod tests {
         }
         assert_eq!(end.unwrap().outcome, Outcome::OffPath);
     }
+
+    #[test]
+    fn a_lost_ball_ends_the_run_as_a_fall_scored_on_what_was_seen() {
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        assert_eq!(t.tick(0.02, Some(0.002), 0.01, false), None);
+        let s = t.tick(0.02, None, 0.02, true).unwrap();
+        assert_eq!(s.outcome, Outcome::Lost);
+        assert!((s.duration_s - 0.04).abs() < 1e-12);
+        assert!((s.rmsoe_mm - 2.0).abs() < 1e-9, "{}", s.rmsoe_mm);
+    }
+
+    #[test]
+    fn ticks_without_a_measurement_neither_score_nor_reset_the_off_path_time() {
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        // Unseen ticks add nothing to the RMSOE: one seen tick at 1 mm, then nothing.
+        t.tick(0.02, Some(0.001), 0.0, false);
+        for _ in 0..10 {
+            assert_eq!(t.tick(0.02, None, 0.0, false), None);
+        }
+        assert!((t.rmsoe_mm() - 1.0).abs() < 1e-9);
+        // Off the path and seen every other tick: only the seen ticks count toward the second
+        // off the path (50 or 51 of them, by rounding, so the run ends near tick 100, not 50).
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        let end = (0..200)
+            .find_map(|k| {
+                let seen = (k % 2 == 0).then_some(0.05);
+                t.tick(0.02, seen, 0.0, false).map(|s| (k, s))
+            })
+            .unwrap();
+        assert_eq!(end.1.outcome, Outcome::OffPath);
+        assert!((98..=100).contains(&end.0), "ended at tick {}", end.0);
+        // A non-finite deviation is ignored like a missing one.
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        t.tick(0.02, Some(f64::NAN), 0.0, false);
+        assert!(t.rmsoe_mm().is_nan(), "no sample yet");
+        t.tick(0.02, Some(0.003), 0.0, false);
+        assert!((t.rmsoe_mm() - 3.0).abs() < 1e-9);
+    }
 }

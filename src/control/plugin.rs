@@ -1,0 +1,155 @@
+//! The Control stage: who plays (a person, the PID, a learner where it is confident, or a
+//! scripted teacher for the first runs) turns the state and the target into the `ControlSignal`.
+
+use bevy::prelude::*;
+
+use super::learner::HORIZON_TICKS;
+use super::{Exploration, Mapping, Pid, PidGains, Teacher};
+use crate::learning::Learning;
+use crate::level::ActiveLevel;
+use crate::runs::RunLog;
+use crate::schedule::{LoopConfig, LoopSystems};
+use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays};
+
+/// The controller's choice in the Control stage; a real board may override it after this (to
+/// hold the board level).
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ChooseControl;
+
+/// The controllers and what they did this run.
+#[derive(Resource)]
+pub struct Controllers {
+    pid: [Pid; 2],
+    pub gains: PidGains,
+    pub teacher: Option<Teacher>,
+    /// Depth (y) of the playing surface, for the teacher.
+    depth: f64,
+    exploration: Exploration,
+    /// Axis-ticks of this run, and how many of them the learner commanded.
+    axis_ticks: u32,
+    learner_ticks: u32,
+}
+
+impl Controllers {
+    /// Share of this run's commands that came from the learner.
+    pub fn learner_share(&self) -> f64 {
+        if self.axis_ticks == 0 {
+            0.0
+        } else {
+            self.learner_ticks as f64 / self.axis_ticks as f64
+        }
+    }
+
+    /// A new run: the PIDs' integrators and the run's tally start from zero.
+    pub fn new_run(&mut self) {
+        self.pid = [Pid::default(); 2];
+        self.axis_ticks = 0;
+        self.learner_ticks = 0;
+    }
+
+    /// Another board: its depth, for the teacher.
+    pub fn set_depth(&mut self, depth: f64) {
+        self.depth = depth;
+    }
+}
+
+/// The Control stage (needs the `ActiveLevel` first, and the `Learning` of the Learn stage).
+pub struct ControlPlugin {
+    pub gains: PidGains,
+    /// A scripted teacher that plays the first runs instead of the PID and the learner.
+    pub teacher: Option<Teacher>,
+    /// Amplitude of the exploration added to the learner's commands, radians (0: none).
+    pub exploration: f64,
+}
+
+impl Plugin for ControlPlugin {
+    fn build(&self, app: &mut App) {
+        let depth = app
+            .world()
+            .get_resource::<ActiveLevel>()
+            .map(|l| l.0.surface[1])
+            .expect("ControlPlugin needs the ActiveLevel first");
+        app.insert_resource(Controllers {
+            pid: [Pid::default(); 2],
+            gains: self.gains,
+            teacher: self.teacher,
+            depth,
+            exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
+            axis_ticks: 0,
+            learner_ticks: 0,
+        })
+        .add_systems(
+            FixedUpdate,
+            control.in_set(LoopSystems::Control).in_set(ChooseControl),
+        );
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn control(
+    mut controllers: ResMut<Controllers>,
+    learning: Res<Learning>,
+    log: Res<RunLog>,
+    state: Res<BallState>,
+    target: Res<Target>,
+    config: Res<LoopConfig>,
+    who: Option<Res<WhoPlays>>,
+    mut signal: ResMut<ControlSignal>,
+) {
+    let dt = config.period_s();
+    let gains = controllers.gains;
+    let learned = learning.learner.as_ref().map_or([None, None], |l| {
+        l.command(state.velocity, state.position, target.velocity)
+    });
+    let mut pid_u = [0.0; 2];
+    for (i, pid) in controllers.pid.iter_mut().enumerate() {
+        // Position error toward the path (the look-ahead point sets the direction of the desired
+        // velocity), so that the ball moves at the planner's speed rather than chasing the point.
+        pid_u[i] = pid.update(
+            &gains,
+            target.nearest[i] - state.position[i],
+            target.velocity[i] - state.velocity[i],
+            dt,
+        );
+    }
+    controllers.axis_ticks += 2;
+    if let Some(teacher) = controllers.teacher.filter(|t| t.plays(log.runs.len())) {
+        let u = teacher.correct(pid_u, state.position, controllers.depth);
+        *signal = ControlSignal {
+            u,
+            actor: Actor::Teacher,
+        };
+        return;
+    }
+    match who.map(|w| (w.mode, w.human_u)) {
+        Some((PlayMode::Human, u)) => {
+            *signal = ControlSignal {
+                u: u.map(|v| v.clamp(-gains.limit, gains.limit)),
+                actor: Actor::Human,
+            };
+            return;
+        }
+        Some((PlayMode::Pid, _)) => {
+            *signal = ControlSignal {
+                u: pid_u,
+                actor: Actor::Pid,
+            };
+            return;
+        }
+        Some((PlayMode::Learner(_), _)) | None => {}
+    }
+    let dither = controllers.exploration.offsets();
+    let u = [0, 1].map(|i| {
+        learned[i].map_or(pid_u[i], |v| {
+            (v + dither[i]).clamp(-gains.limit, gains.limit)
+        })
+    });
+    let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
+    controllers.learner_ticks += by_learner;
+    let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {
+        (2, Some(Mapping::Lwpr2)) => Actor::Lwpr2,
+        (2, Some(Mapping::Lwpr4)) => Actor::Lwpr4,
+        _ => Actor::Pid,
+    };
+    *signal = ControlSignal { u, actor };
+}

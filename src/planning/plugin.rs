@@ -1,0 +1,59 @@
+//! The Plan stage: from the estimated ball position, the target on the level's path and the
+//! desired velocity toward it.
+
+use bevy::prelude::*;
+
+use super::path::{Direction, PathFollower, PlannerConfig};
+use crate::level::ActiveLevel;
+use crate::schedule::LoopSystems;
+use crate::signals::{BallState, Target};
+
+/// The path being followed, and which way (the run protocol sets the direction).
+#[derive(Resource, Debug, Clone)]
+pub struct Planner {
+    pub follower: PathFollower,
+    pub direction: Direction,
+}
+
+impl Planner {
+    /// Follows a new path (another level), forward from its start.
+    pub fn set_path(&mut self, path: &[[f64; 2]]) {
+        self.follower = PathFollower::new(path, self.follower.config);
+        self.direction = Direction::Forward;
+    }
+
+    /// Where a run in the current direction starts.
+    pub fn start(&self) -> [f64; 2] {
+        self.follower.start(self.direction)
+    }
+}
+
+/// The Plan stage on the `ActiveLevel`'s path (the level is inserted first).
+pub struct PlanningPlugin {
+    pub config: PlannerConfig,
+}
+
+impl Plugin for PlanningPlugin {
+    fn build(&self, app: &mut App) {
+        let path = app
+            .world()
+            .get_resource::<ActiveLevel>()
+            .map(|l| l.0.path.clone())
+            .expect("PlanningPlugin needs the ActiveLevel first");
+        app.insert_resource(Planner {
+            follower: PathFollower::new(&path, self.config),
+            direction: Direction::Forward,
+        })
+        .init_resource::<Target>()
+        .add_systems(FixedUpdate, plan.in_set(LoopSystems::Plan));
+    }
+}
+
+fn plan(planner: Res<Planner>, state: Res<BallState>, mut target: ResMut<Target>) {
+    let p = planner.follower.plan(state.position, planner.direction);
+    *target = Target {
+        point: p.target,
+        nearest: p.nearest,
+        velocity: p.desired_velocity,
+    };
+}

@@ -1,0 +1,11 @@
+//! The run protocol: runs along the level's path, forward and reverse, scored by RMSOE, ended
+//! by the finish and failure rules (`rules`, plain Rust), the protocol in the loop (`plugin`),
+//! and the headless app that plays runs on the simulated board (`app`).
+
+pub mod app;
+pub mod plugin;
+pub mod rules;
+
+pub use app::{PlayPlugins, RunSetup, SensingMode, add_run_plugins, runs_app, switch_level};
+pub use plugin::{BallPresence, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns};
+pub use rules::{Outcome, RunRules, RunScore, RunTracker};

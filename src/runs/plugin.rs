@@ -1,0 +1,216 @@
+//! The run protocol in the loop: after each tick the run is scored; a run that ended is logged
+//! and the next starts. Runs alternate forward and reverse along the path. On the simulated
+//! board a finished or failed run places the ball at the start of the next; on a real board the
+//! ball is where it is (at the end of a finished run that is the next run's start), and a lost
+//! ball is reported by the hardware's `BallPresence`.
+
+use bevy::ecs::system::SystemParam;
+use bevy::prelude::*;
+
+use super::rules::{RunRules, RunScore, RunTracker};
+use crate::control::Controllers;
+use crate::estimation::plugin::Estimator;
+use crate::learning::Learning;
+use crate::planning::{Direction, Planner};
+use crate::schedule::{LoopConfig, LoopSystems};
+use crate::signals::{BallMeasurement, BallState};
+use crate::sim::{RunStatus, SimBoard, SimSensing};
+
+/// On a real board: whether the ball has been out of sight for longer than a moment (there is no
+/// simulator to ask). The hardware's Sense writes it.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct BallPresence {
+    pub lost: bool,
+}
+
+/// Scoring runs and starting the next, after Actuate (a recorder runs after it).
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ScoreRuns;
+
+/// One run that ended.
+#[derive(Debug, Clone)]
+pub struct RunRecord {
+    pub direction: Direction,
+    pub score: RunScore,
+    /// Share of the run's axis-ticks the learner commanded.
+    pub learner_share: f64,
+    /// Receptive fields of the learner (both axes) when the run ended.
+    pub receptive_fields: usize,
+    /// The ball's true position each tick, metres (board frame).
+    pub trajectory: Vec<[f32; 2]>,
+}
+
+/// The runs so far.
+#[derive(Resource, Debug, Default, Clone)]
+pub struct RunLog {
+    pub runs: Vec<RunRecord>,
+}
+
+/// The current run.
+#[derive(Resource)]
+pub struct RunProtocol {
+    tracker: RunTracker,
+    rules: RunRules,
+    /// Alternate forward and reverse runs (the paper's protocol); otherwise always forward.
+    pub alternate: bool,
+    /// Set to end the current run unscored and start it again.
+    pub restart: bool,
+    /// The board is held level on purpose (a real board paused, or without camera frames): the
+    /// current run ends unscored and the next waits until the hold is lifted.
+    pub held: bool,
+    trajectory: Vec<[f32; 2]>,
+}
+
+impl RunProtocol {
+    /// Seconds into the current run.
+    pub fn elapsed_s(&self) -> f64 {
+        self.tracker.elapsed_s()
+    }
+}
+
+/// The run protocol (after the Plan, Control and Learn stages' plugins; the simulated board
+/// when there is one).
+pub struct RunsPlugin {
+    pub rules: RunRules,
+}
+
+impl Plugin for RunsPlugin {
+    fn build(&self, app: &mut App) {
+        let planner = app
+            .world()
+            .get_resource::<Planner>()
+            .expect("RunsPlugin needs the PlanningPlugin first");
+        let tracker = RunTracker::new(
+            self.rules,
+            planner.follower.length(),
+            planner.follower.config.speed,
+        );
+        app.insert_resource(RunProtocol {
+            tracker,
+            rules: self.rules,
+            alternate: true,
+            restart: false,
+            held: false,
+            trajectory: Vec::new(),
+        })
+        .init_resource::<RunLog>()
+        .add_systems(Startup, start_first_run)
+        .add_systems(
+            FixedUpdate,
+            score.in_set(ScoreRuns).after(LoopSystems::Actuate),
+        );
+    }
+}
+
+fn start_first_run(board: Option<ResMut<SimBoard>>, planner: Res<Planner>) {
+    if let Some(mut board) = board {
+        board.0.reset();
+        board.0.place_ball(planner.start(), [0.0, 0.0]);
+    }
+}
+
+/// What a new run resets in the other stages.
+#[derive(SystemParam)]
+struct Stages<'w> {
+    planner: ResMut<'w, Planner>,
+    controllers: ResMut<'w, Controllers>,
+    learning: ResMut<'w, Learning>,
+    estimator: ResMut<'w, Estimator>,
+    board: Option<ResMut<'w, SimBoard>>,
+    sensing: Option<ResMut<'w, SimSensing>>,
+}
+
+fn score(
+    mut protocol: ResMut<RunProtocol>,
+    mut stages: Stages,
+    presence: Option<Res<BallPresence>>,
+    state: Res<BallState>,
+    measurement: Res<BallMeasurement>,
+    config: Res<LoopConfig>,
+    mut log: ResMut<RunLog>,
+) {
+    let protocol = &mut *protocol;
+    // The true position where there is a simulator; on a real board the best there is, the
+    // estimate.
+    let truth = stages
+        .board
+        .as_ref()
+        .map_or(state.position, |b| b.0.ball().position);
+    let lost = match &stages.board {
+        Some(b) => b.0.status() == RunStatus::Lost,
+        None => presence.is_some_and(|p| p.lost),
+    };
+    if protocol.held {
+        if protocol.tracker.elapsed_s() == 0.0 {
+            return;
+        }
+        protocol.restart = true;
+    }
+    let planner = &mut *stages.planner;
+    if stages.board.is_none() && protocol.tracker.elapsed_s() == 0.0 {
+        // A real board waits, level, for the ball to be put back: no runs are scored meanwhile.
+        if lost {
+            return;
+        }
+        // Nobody places the ball on a real board: a run goes from the end it is nearer to (after
+        // a finished run, that is the next run's start, so the runs still alternate).
+        if protocol.alternate {
+            let from = |d| {
+                let s = planner.follower.start(d);
+                (s[0] - truth[0]).hypot(s[1] - truth[1])
+            };
+            planner.direction = if from(Direction::Reverse) < from(Direction::Forward) {
+                Direction::Reverse
+            } else {
+                Direction::Forward
+            };
+        }
+    }
+    let plan = planner.follower.plan(truth, planner.direction);
+    let deviation = measurement
+        .position
+        .map(|p| planner.follower.plan(p, planner.direction).deviation);
+    protocol.trajectory.push([truth[0] as f32, truth[1] as f32]);
+    let restart = std::mem::take(&mut protocol.restart);
+    let score = protocol
+        .tracker
+        .tick(config.period_s(), deviation, plan.progress, lost);
+    if score.is_none() && !restart {
+        return;
+    }
+    if let Some(score) = score {
+        log.runs.push(RunRecord {
+            direction: planner.direction,
+            score,
+            learner_share: stages.controllers.learner_share(),
+            receptive_fields: stages
+                .learning
+                .learner
+                .as_ref()
+                .map_or(0, |l| l.receptive_fields()),
+            trajectory: std::mem::take(&mut protocol.trajectory),
+        });
+        if protocol.alternate {
+            planner.direction = match planner.direction {
+                Direction::Forward => Direction::Reverse,
+                Direction::Reverse => Direction::Forward,
+            };
+        }
+    }
+    protocol.trajectory.clear();
+    protocol.tracker = RunTracker::new(
+        protocol.rules,
+        planner.follower.length(),
+        planner.follower.config.speed,
+    );
+    stages.learning.new_run();
+    stages.controllers.new_run();
+    if let Some(board) = stages.board.as_mut() {
+        board.0.reset();
+        board.0.place_ball(planner.start(), [0.0, 0.0]);
+        stages.estimator.reset();
+    }
+    if let Some(s) = stages.sensing.as_mut() {
+        s.0.clear();
+    }
+}
