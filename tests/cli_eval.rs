@@ -2,10 +2,9 @@
 
 mod common;
 
-#[test]
-fn eval_writes_runs_and_summarises_the_last_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
+/// `eval --scenario 1 --controller pid --runs 6` on `board`, in `out`: its output and the mean
+/// RMSOE of its summary line.
+fn eval_pid(board: &str, out: &str) -> (String, f64) {
     let text = common::labyrinth_ok([
         "eval",
         "--scenario",
@@ -14,8 +13,10 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
         "pid",
         "--runs",
         "6",
+        "--board",
+        board,
         "--out",
-        out_dir.as_str(),
+        out,
     ]);
     let last = text.lines().last().unwrap();
     assert!(
@@ -28,8 +29,31 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
         .unwrap()
         .parse()
         .unwrap();
-    // The README: the PID follows flat-sine at about 1.6 mm.
-    assert!(mean > 1.0 && mean < 2.0, "{last}");
+    (text, mean)
+}
+
+#[test]
+fn eval_writes_runs_and_summarises_the_last_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
+    let (text, mean) = eval_pid("ideal", &out_dir);
+    // The estimator is identified on the board first, and says so before the runs.
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .starts_with("estimator: identified (a="),
+        "{text}"
+    );
+    // The README: on the ideal board the PID follows flat-sine at about 1.6 mm.
+    assert!(mean > 1.0 && mean < 2.0, "{text}");
+    // The realistic board (the default) is harder for it.
+    let real = tempfile::tempdir().unwrap();
+    let (_, realistic) = eval_pid("realistic", real.path().to_str().unwrap());
+    assert!(
+        realistic > mean + 0.3,
+        "realistic {realistic} mm vs ideal {mean} mm"
+    );
     let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
     assert!(csv.starts_with(

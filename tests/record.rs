@@ -325,6 +325,8 @@ fn a_recorded_session_identifies_the_servo() {
         "flat-sine",
         "--runs",
         "12",
+        "--board",
+        "ideal",
         "--record",
         rec_s,
     ]);

@@ -17,8 +17,10 @@ use labyrinth::eval::{
 };
 use labyrinth::runs::SensingMode;
 
+use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use super::train::Controller;
+use labyrinth::estimation::EstimatorModel;
 use labyrinth::level::find_level;
 
 #[derive(Args, Debug)]
@@ -32,9 +34,14 @@ pub struct EvalArgs {
     table: bool,
     #[arg(long, default_value_t = 200)]
     runs: usize,
-    /// Seed of the sensor's noise (and the camera's, with `--sensing vision`).
+    /// Seed of the board (its drawn imperfections) and of the sensor's noise (and the
+    /// camera's, with `--sensing vision`).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    board: BoardArgs,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Ball positions from the simulator, or from rendered camera frames through the vision
     /// pipeline (slower).
     #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
@@ -84,13 +91,16 @@ pub enum TeacherArg {
 }
 
 impl EvalArgs {
-    /// The protocol for `scenario`: its own, with what the flags change.
-    fn options(&self, scenario: Scenario) -> anyhow::Result<EvalOptions> {
+    /// The protocol for `scenario`: its own, with what the flags change, and the estimator
+    /// `model` (identified on the scenario's board without its perturbation).
+    fn options(&self, scenario: Scenario, model: &EstimatorModel) -> anyhow::Result<EvalOptions> {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
         }
         let mut options = EvalOptions::for_scenario(scenario, self.runs, self.seed);
         options.sensing = self.sensing;
+        options.board = self.board.board;
+        options.model = Some(model.clone());
         // Recordings take the place of the scenario's teacher.
         if !self.pretrain.is_empty() {
             options.teacher = None;
@@ -187,9 +197,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.scenario.expect("clap requires it"),
         args.controller.expect("clap requires it"),
     );
-    let options = args.options(scenario)?;
-    let taught = options.teacher.is_some() || !args.pretrain.is_empty();
     let level = find_level(scenario.setup().0)?;
+    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    println!("{line}");
+    let options = args.options(scenario, &model)?;
+    let taught = options.teacher.is_some() || !args.pretrain.is_empty();
     let learner = recording::learner_from_flags(
         recording::LearnerFlags {
             mapping: controller.mapping(),
@@ -273,9 +285,27 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .flat_map(|s| controllers.iter().map(move |c| (*s, *c)))
         .collect();
+    // One identification per level (scenarios 1, 2a and 2b share the flat board).
+    let mut models: Vec<(&str, EstimatorModel)> = Vec::new();
+    for s in Scenario::ALL {
+        let name = s.setup().0;
+        if models.iter().all(|(n, _)| *n != name) {
+            let level = find_level(name)?;
+            let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+            println!("{name}: {line}");
+            models.push((name, model));
+        }
+    }
+    let model_of = |s: Scenario| {
+        &models
+            .iter()
+            .find(|(n, _)| *n == s.setup().0)
+            .expect("identified above")
+            .1
+    };
     let options: Vec<EvalOptions> = Scenario::ALL
         .iter()
-        .map(|s| args.options(*s))
+        .map(|s| args.options(*s, model_of(*s)))
         .collect::<anyhow::Result<_>>()?;
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())

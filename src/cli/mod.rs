@@ -1,5 +1,6 @@
 //! Subcommands. Each lives in its own file and only does argument handling and printing.
 
+mod board;
 #[cfg(feature = "servo")]
 mod calibrate;
 mod cameras;

@@ -32,6 +32,13 @@ pub struct PlayArgs {
     /// Replace an existing recording.
     #[arg(long)]
     force: bool,
+    /// Seed of the board (its drawn imperfections) and of the sensor's noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[command(flatten)]
+    board: super::board::BoardArgs,
+    #[command(flatten)]
+    model: super::board::ModelArgs,
 }
 
 impl Default for PlayArgs {
@@ -43,6 +50,11 @@ impl Default for PlayArgs {
             window: WindowArgs::default(),
             record: None,
             force: false,
+            seed: 1,
+            board: super::board::BoardArgs {
+                board: labyrinth::sim::BoardKind::Realistic,
+            },
+            model: super::board::ModelArgs { model: None },
         }
     }
 }
@@ -115,6 +127,14 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
+    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    eprintln!("{line}");
+    let setup = labyrinth::runs::RunSetup {
+        sim: args.board.sim(args.seed, &level),
+        sensing: args.board.sensing(args.seed),
+        model,
+        ..Default::default()
+    };
     let mode = match args.controller {
         Player::Human => PlayMode::Human,
         Player::Pid => PlayMode::Pid,
@@ -128,6 +148,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
         screenshot,
         record,
         size,
+        setup,
     })?;
     Ok(ExitCode::SUCCESS)
 }

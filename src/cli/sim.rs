@@ -9,9 +9,7 @@ use clap::{Args, Subcommand};
 use labyrinth::camera::SyntheticConfig;
 use labyrinth::level::find_level;
 use labyrinth::signals::{Actor, ControlSignal};
-use labyrinth::sim::{
-    BallLost, BoardSim, GoalReached, ResetRun, SensingConfig, SimConfig, SimPlugin, SimSensor,
-};
+use labyrinth::sim::{BallLost, BoardSim, GoalReached, ResetRun, SimConfig, SimPlugin, SimSensor};
 use labyrinth::vision::{VisionConfig, VisionPlugin};
 use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
@@ -40,6 +38,11 @@ pub enum SimAction {
         /// vision pipeline (much slower: a frame is rendered every tick).
         #[arg(long, value_enum, default_value_t = Sensing::Sim)]
         sensing: Sensing,
+        /// Seed of the board (its drawn imperfections) and of the sensor's noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[command(flatten)]
+        board: super::board::BoardArgs,
     },
 }
 
@@ -62,18 +65,20 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         physics_hz,
         loop_hz,
         sensing,
+        seed,
+        board: board_args,
     } = args.action;
     let level = find_level(&level)?;
     let config = SimConfig {
         physics_hz,
-        ..SimConfig::default()
+        ..board_args.sim(seed, &level)
     };
     let board = BoardSim::new(&level, config).context("building the simulated board")?;
     let mut app = headless_app(LoopConfig { rate_hz: loop_hz });
     match sensing {
         Sensing::Sim => app.add_plugins(SimPlugin::new(
             board,
-            Some(SimSensor::new(SensingConfig::default())),
+            Some(SimSensor::new(board_args.sensing(seed))),
         )),
         Sensing::Vision => app
             .add_plugins(SimPlugin::new(board, None))
@@ -96,8 +101,8 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
     let elapsed = wall.elapsed().as_secs_f64();
     let tally = app.world().resource::<Tally>();
     println!(
-        "level {}: {seconds} s simulated at {physics_hz} Hz physics, {loop_hz} Hz loop, {sensing:?} sensing",
-        level.name
+        "level {}: {seconds} s simulated at {physics_hz} Hz physics, {loop_hz} Hz loop, {sensing:?} sensing, {:?} board",
+        level.name, board_args.board
     );
     println!("runs ended: {} falls, {} goals", tally.falls, tally.goals);
     let loop_ticks = app.world().resource::<labyrinth::LoopTick>().0;

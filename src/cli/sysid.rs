@@ -11,7 +11,6 @@ use labyrinth::estimation::{
     AxisLog, AxisModel, EstimatorModel, FilterTuning, SysidLog, identify_axis,
 };
 use labyrinth::level::find_level;
-use labyrinth::sim::{SensingConfig, SimConfig};
 
 #[derive(Args, Debug)]
 pub struct SysidArgs {
@@ -21,8 +20,11 @@ pub struct SysidArgs {
     /// Simulated seconds of excitation.
     #[arg(long, default_value_t = 180.0)]
     seconds: f64,
+    /// Seed of the board (its drawn imperfections) and of the excitation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    board: super::board::BoardArgs,
     /// Identify from a recording instead: CSV with columns t,u_outer,u_inner,y_outer,y_inner
     /// (seconds, radians, metres; an empty y means no measurement that tick).
     #[arg(long, value_name = "FILE.csv", conflicts_with = "recording")]
@@ -32,9 +34,10 @@ pub struct SysidArgs {
     /// controller's.
     #[arg(long, value_name = "FILE")]
     recording: Option<PathBuf>,
-    /// Ticks between a position and its measurement in the data.
-    #[arg(long, default_value_t = 1)]
-    latency: usize,
+    /// Ticks between a position and its measurement in the data (default: 1 for files; the
+    /// simulated board's camera's for an excitation run).
+    #[arg(long)]
+    latency: Option<usize>,
     /// Where to write the identified model (the estimator reads it with --model).
     #[arg(long, value_name = "FILE", default_value = "estimator.ron")]
     out: PathBuf,
@@ -50,16 +53,17 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
             args.out.display()
         );
     }
-    let truth = SimConfig::default();
+    let level = find_level(&args.level)?;
+    let truth = args.board.sim(args.seed, &level);
+    let file_latency = args.latency.unwrap_or(1);
     let (log, from_sim) = match (&args.csv, &args.recording) {
-        (Some(path), _) => (read_csv(path, args.latency)?, false),
-        (None, Some(path)) => (read_session(path, args.latency)?, false),
+        (Some(path), _) => (read_csv(path, file_latency)?, false),
+        (None, Some(path)) => (read_session(path, file_latency)?, false),
         (None, None) => {
-            let level = find_level(&args.level)?;
-            let sensing = SensingConfig {
-                latency_ticks: args.latency,
-                ..SensingConfig::default()
-            };
+            let mut sensing = args.board.sensing(args.seed);
+            if let Some(latency) = args.latency {
+                sensing.latency_ticks = latency;
+            }
             (
                 excitation_run(
                     &level,

@@ -6,14 +6,13 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::Mapping;
-use labyrinth::estimation::EstimatorModel;
 use labyrinth::eval::TAUGHT_EXPLORATION;
 use labyrinth::record::{RecordPlugin, Recorder};
 use labyrinth::runs::{Outcome, RunLog, RunSetup, runs_app};
 
+use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use labyrinth::level::find_level;
-use labyrinth::sim::SensingConfig;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Controller {
@@ -54,12 +53,13 @@ pub struct TrainArgs {
     controller: Controller,
     #[arg(long, default_value_t = 10)]
     runs: usize,
-    /// Seed of the simulated sensor's noise.
+    /// Seed of the board (its drawn imperfections) and of the sensor's noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Estimator model written by `labyrinth sysid` (default: the simulated board's own).
-    #[arg(long, value_name = "FILE")]
-    model: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    board: BoardArgs,
+    #[command(flatten)]
+    model: ModelArgs,
     #[command(flatten)]
     learner: recording::LearnerArgs,
     /// Record every tick of the session.
@@ -74,15 +74,12 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
     let taught = args.learner.taught();
     let level = find_level(&args.level)?;
     let learner = args.learner.learner(args.controller.mapping(), &level)?;
-    let model = match &args.model {
-        Some(path) => EstimatorModel::load(path)?,
-        None => EstimatorModel::default(),
-    };
+    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    // stdout is the runs' CSV.
+    eprintln!("{line}");
     let setup = RunSetup {
-        sensing: SensingConfig {
-            seed: args.seed,
-            ..SensingConfig::default()
-        },
+        sim: args.board.sim(args.seed, &level),
+        sensing: args.board.sensing(args.seed),
         model,
         learner,
         exploration: if taught { TAUGHT_EXPLORATION } else { 0.0 },

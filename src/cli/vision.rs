@@ -11,7 +11,7 @@ use clap::{Args, Subcommand};
 use labyrinth::camera::{BoardView, FrameSource, ImageFolder, SyntheticCamera, SyntheticConfig};
 use labyrinth::level::find_level;
 use labyrinth::rng::SplitMix64;
-use labyrinth::sim::{BoardSim, RunStatus, SimConfig};
+use labyrinth::sim::{BoardSim, RunStatus};
 use labyrinth::table::read_table;
 use labyrinth::vision::{MarkerState, Vision, VisionConfig};
 use serde::{Deserialize, Serialize};
@@ -33,6 +33,8 @@ pub enum VisionAction {
         frames: usize,
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        #[command(flatten)]
+        board: super::board::BoardArgs,
         #[arg(long)]
         out: PathBuf,
     },
@@ -66,8 +68,9 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
             level,
             frames,
             seed,
+            board,
             out,
-        } => render(&level, frames, seed, &out),
+        } => render(&level, frames, seed, &board, &out),
         VisionAction::Run {
             frames,
             truth,
@@ -76,7 +79,13 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn render(level_name: &str, frames: usize, seed: u64, out: &Path) -> anyhow::Result<ExitCode> {
+fn render(
+    level_name: &str,
+    frames: usize,
+    seed: u64,
+    board: &super::board::BoardArgs,
+    out: &Path,
+) -> anyhow::Result<ExitCode> {
     let level = find_level(level_name)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let config = SyntheticConfig {
@@ -84,7 +93,7 @@ fn render(level_name: &str, frames: usize, seed: u64, out: &Path) -> anyhow::Res
         ..SyntheticConfig::default()
     };
     let mut camera = SyntheticCamera::new(&level, config);
-    let mut sim = BoardSim::new(&level, SimConfig::default())?;
+    let mut sim = BoardSim::new(&level, board.sim(seed, &level))?;
     let mut rng = SplitMix64::new(seed);
     let fps = 50.0;
     let mut u = [0.0f64; 2];

@@ -43,8 +43,11 @@ pub fn excitation_run(
     };
     let mut recent: Vec<[f64; 2]> = Vec::new();
     for k in 0..ticks {
-        let truth = (sim.status() == RunStatus::Rolling).then(|| sim.ball().position);
-        let z = sensor.measure(truth);
+        let z = if sim.status() == RunStatus::Rolling {
+            sensor.observe(&sim)
+        } else {
+            sensor.measure(None)
+        };
         // PD on the measurements keeps the ball near the centre (velocity over three ticks).
         if let Some(z) = z {
             recent.push(z);
@@ -86,4 +89,68 @@ pub fn excitation_run(
 fn amplitude(f: f64) -> f64 {
     // Summed over 2.1–8 Hz the worst-case rate is about 2.5 rad/s, under the 3 rad/s limit.
     if f < 2.0 { 0.006 } else { 0.021 }
+}
+
+/// The estimator's model identified on a board as a person would find it: an excitation run of
+/// `seconds` (its own `seed`) through the board's sensing, each axis identified by
+/// [`identify_axis`] from a start far from any servo, and the measurement noise taken as the
+/// identified model's one-step prediction error (an upper bound: it holds the process noise
+/// too). What `eval`, `train` and `play` use unless given a model file.
+pub fn identify_board(
+    level: &Level,
+    sim_config: SimConfig,
+    sensing: SensingConfig,
+    seconds: f64,
+    seed: u64,
+) -> anyhow::Result<crate::estimation::EstimatorModel> {
+    use crate::estimation::{AxisModel, EstimatorModel, FilterTuning, identify_axis};
+    let log = excitation_run(level, sim_config, sensing, 50.0, seconds, seed)?;
+    let tuning = FilterTuning::default();
+    let initial = AxisModel {
+        a: 30.0,
+        bk: 600.0,
+        k2: 0.7,
+        ..AxisModel::default()
+    };
+    let outer = identify_axis(
+        &log.outer,
+        log.period_s,
+        log.latency_ticks,
+        &tuning,
+        &initial,
+    )?;
+    let inner = identify_axis(
+        &log.inner,
+        log.period_s,
+        log.latency_ticks,
+        &tuning,
+        &initial,
+    )?;
+    let sigma = 0.5 * (outer.rms_prediction_error + inner.rms_prediction_error);
+    Ok(EstimatorModel {
+        outer: outer.model,
+        inner: inner.model,
+        tuning: FilterTuning {
+            measurement_sigma: sigma,
+            ..tuning
+        },
+        latency_ticks: log.latency_ticks,
+        ..EstimatorModel::default()
+    })
+}
+
+/// One line on an identified model, as the commands print it before their runs.
+pub fn describe(model: &crate::estimation::EstimatorModel) -> String {
+    let (o, i) = (&model.outer, &model.inner);
+    format!(
+        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3} outer/inner, latency {} ticks, σ {:.2} mm)",
+        o.a,
+        i.a,
+        o.bk,
+        i.bk,
+        o.k2,
+        i.k2,
+        model.latency_ticks,
+        model.tuning.measurement_sigma * 1e3
+    )
 }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
 use super::sign_bank::SignTolerantFilter;
-use crate::schedule::{LoopConfig, LoopSystems};
+use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal};
 
 /// The estimator's model of both axes, as `labyrinth sysid` writes it.
@@ -73,6 +73,9 @@ impl EstimatorModel {
     }
 }
 
+/// The oldest measurement, in ticks, the filters can still put where it belongs.
+const MAX_LAG_TICKS: usize = 8;
+
 /// The two filters of the Estimate stage.
 #[derive(Resource)]
 pub struct Estimator {
@@ -110,7 +113,7 @@ fn estimate(
     mut estimator: ResMut<Estimator>,
     measurement: Res<BallMeasurement>,
     control: Res<ControlSignal>,
-    config: Res<LoopConfig>,
+    (config, tick): (Res<LoopConfig>, Res<LoopTick>),
     mut state: ResMut<BallState>,
 ) {
     let estimator = &mut *estimator;
@@ -131,7 +134,7 @@ fn estimate(
                     axis.discretise(period, Discretisation::ZeroOrderHold),
                     model.tuning,
                     y0,
-                    model.latency_ticks.max(4),
+                    model.latency_ticks.max(MAX_LAG_TICKS),
                 );
                 SignTolerantFilter::new(filter, model.sign_tolerant)
             };
@@ -141,8 +144,9 @@ fn estimate(
             for (i, f) in axes.iter_mut().enumerate() {
                 f.predict(control.u[i]);
                 if let Some(p) = measurement.position {
-                    // The measurement belongs to tick `measurement.tick`; the filter counts from its start.
-                    let lag = model.latency_ticks as u64;
+                    // The measurement belongs to its own tick (the camera's or the simulated
+                    // sensor's latency); the filter counts ticks from its start.
+                    let lag = tick.0.saturating_sub(measurement.tick);
                     f.update(p[i], f.tick().saturating_sub(lag));
                 }
             }

@@ -10,7 +10,7 @@ use crate::learning::Learning;
 use crate::level::{Level, Perturbation, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
 use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
-use crate::sim::{SensingConfig, SimConfig};
+use crate::sim::{BoardKind, SimConfig};
 
 /// The paper's scenarios.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -84,6 +84,12 @@ pub struct EvalOptions {
     pub teacher: Option<Teacher>,
     /// Exploration on the learner's commands, radians.
     pub exploration: f64,
+    /// The simulated board (the library's default is the ideal one; the commands default to
+    /// the realistic one).
+    pub board: BoardKind,
+    /// The estimator's model (identified on the board beforehand); `None`: the ideal board's
+    /// exact model.
+    pub model: Option<EstimatorModel>,
 }
 
 /// Exploration for a learner that was taught first: without it, training only on its own
@@ -115,6 +121,8 @@ impl EvalOptions {
             } else {
                 0.0
             },
+            board: BoardKind::Ideal,
+            model: None,
         }
     }
 }
@@ -127,6 +135,8 @@ impl Default for EvalOptions {
             sensing: SensingMode::Sim,
             teacher: None,
             exploration: 0.0,
+            board: BoardKind::Ideal,
+            model: None,
         }
     }
 }
@@ -202,17 +212,21 @@ pub fn evaluate(
 ) -> anyhow::Result<Evaluation> {
     let (level_name, perturbation) = scenario.setup();
     let level = find_level(level_name)?;
+    let model = match &options.model {
+        Some(m) => EstimatorModel {
+            sign_tolerant: scenario.estimator().sign_tolerant,
+            ..m.clone()
+        },
+        None => scenario.estimator(),
+    };
     let setup = RunSetup {
         sim: SimConfig {
             perturbation: Some(perturbation),
-            ..SimConfig::default()
+            ..options.board.sim(options.seed, &level)
         },
-        sensing: SensingConfig {
-            seed: options.seed,
-            ..SensingConfig::default()
-        },
+        sensing: options.board.sensing(options.seed),
         sensing_mode: options.sensing,
-        model: scenario.estimator(),
+        model,
         learner,
         teacher: options.teacher,
         exploration: options.exploration,

@@ -48,6 +48,8 @@ pub struct GameOptions {
     pub screenshot: Option<(PathBuf, u32)>,
     pub record: Option<RecordingWriter>,
     pub size: (u32, u32),
+    /// The board, its sensing and the estimator (the learners are the game's own).
+    pub setup: RunSetup,
 }
 
 /// What became of `--screenshot`.
@@ -69,9 +71,10 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
     // Both learners learn from every tick, whoever plays; the acting one is handed the board.
     let setup = RunSetup {
         learner: Some(Learner::new(Mapping::Lwpr4)),
-        ..RunSetup::default()
+        ..options.setup.clone()
     };
     add_run_plugins(&mut app, &options.level, setup)?;
+    app.insert_resource(session::PidReference(options.setup));
     add_player_input(&mut app, options.mode);
     app.insert_resource(Speed::from_factor(options.speed))
         .add_plugins((

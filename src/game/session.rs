@@ -44,6 +44,10 @@ impl ActorTally {
     }
 }
 
+/// How the PID's reference runs are set up: the session's board, sensing and estimator.
+#[derive(Resource, Default, Clone)]
+pub struct PidReference(pub RunSetup);
+
 #[derive(Resource, Default)]
 pub struct Session {
     /// Who gave most of the commands in each run of the log.
@@ -108,19 +112,20 @@ impl BestTimes {
 }
 
 pub fn plugin(app: &mut App) {
-    app.insert_resource(Session {
-        best: BestTimes::load(),
-        ..default()
-    })
-    .add_systems(Startup, measure_pid_level)
-    .add_systems(
-        FixedUpdate,
-        count_actor
-            .after(LoopSystems::Control)
-            .before(LoopSystems::Actuate),
-    )
-    .add_systems(FixedUpdate, close_runs.after(ScoreRuns))
-    .add_systems(Update, switch_level);
+    app.init_resource::<PidReference>()
+        .insert_resource(Session {
+            best: BestTimes::load(),
+            ..default()
+        })
+        .add_systems(Startup, measure_pid_level)
+        .add_systems(
+            FixedUpdate,
+            count_actor
+                .after(LoopSystems::Control)
+                .before(LoopSystems::Actuate),
+        )
+        .add_systems(FixedUpdate, close_runs.after(ScoreRuns))
+        .add_systems(Update, switch_level);
 }
 
 fn count_actor(signal: Res<ControlSignal>, mut session: ResMut<Session>) {
@@ -147,9 +152,9 @@ fn close_runs(log: Res<RunLog>, board: Res<SimBoard>, mut session: ResMut<Sessio
 }
 
 /// The PID's level on `level`, from a few headless runs on another thread.
-fn measure(level: Level, into: Arc<Mutex<Option<f64>>>) {
+fn measure(level: Level, into: Arc<Mutex<Option<f64>>>, setup: RunSetup) {
     std::thread::spawn(move || {
-        let Ok(mut app) = runs_app(&level, RunSetup::default()) else {
+        let Ok(mut app) = runs_app(&level, setup) else {
             return;
         };
         let mut guard = 0;
@@ -171,8 +176,12 @@ fn measure(level: Level, into: Arc<Mutex<Option<f64>>>) {
     });
 }
 
-fn measure_pid_level(board: Res<SimBoard>, session: Res<Session>) {
-    measure(board.0.level().clone(), session.pid_level.clone());
+fn measure_pid_level(board: Res<SimBoard>, session: Res<Session>, reference: Res<PidReference>) {
+    measure(
+        board.0.level().clone(),
+        session.pid_level.clone(),
+        reference.0.clone(),
+    );
 }
 
 /// Applies a requested level change: the loop's side (`runs::switch_level`), then the scene.
@@ -204,7 +213,8 @@ fn switch_level(mut commands: Commands, mut session: ResMut<Session>) {
         session.falls = 0;
         session.pid_level = Arc::new(Mutex::new(None));
         let slot = session.pid_level.clone();
-        measure(level, slot);
+        let reference = world.resource::<PidReference>().0.clone();
+        measure(level, slot, reference);
         let _ = world.run_system_cached(super::scene::spawn_level);
     });
 }

@@ -29,6 +29,9 @@ pub struct Level {
     pub unevenness: Unevenness,
     #[serde(default)]
     pub perturbation: Perturbation,
+    /// This board's own imperfections on the realistic board (the defaults when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub imperfections: Option<crate::sim::Imperfections>,
 }
 
 /// A straight wall: a segment swept by its thickness, standing `height` above the plate.

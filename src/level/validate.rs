@@ -248,5 +248,8 @@ pub fn validate(level: &Level) -> Vec<Problem> {
             format!("offset must be finite and below 1 rad, got {u}"),
         );
     }
+    if let Some(Err(e)) = level.imperfections.as_ref().map(|i| i.check()) {
+        report("imperfections".into(), e);
+    }
     out
 }

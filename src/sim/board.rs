@@ -5,6 +5,7 @@
 use bevy_rapier3d::rapier::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::imperfections::{DrawnBoard, Imperfections, take_up_play};
 use super::plate::{slope, surface_pieces};
 use super::servo::{Servo, ServoParams};
 use crate::level::{Level, Perturbation};
@@ -22,14 +23,31 @@ pub struct SimConfig {
     pub ball_radius: f64,
     /// kg/m³ (steel: 7850).
     pub ball_density: f64,
+    /// Friction of the ball on the plate.
     pub friction: f64,
+    /// Restitution of the ball on walls and rim: 0.4 for steel on wood on the realistic board
+    /// (0.1 on the ideal one).
     pub wall_restitution: f64,
+    /// Friction of the ball on walls and rim: 0.4 on the realistic board (μk ≈ 0.3, μs ≈ 0.5
+    /// for steel on wood); the plate's on the ideal one.
+    #[serde(default = "default_friction")]
+    pub wall_friction: f64,
     /// Height of the frame's rim around the surface, metres.
     pub rim_height: f64,
     /// Rapier's velocity-solver iterations: a rolling ball against a plate needs few.
     pub solver_iterations: usize,
     /// Overrides the level's perturbation when set.
     pub perturbation: Option<Perturbation>,
+    /// How far the board is from the ideal one (none by default: `SimConfig::realistic` has them).
+    #[serde(default = "Imperfections::none")]
+    pub imperfections: Imperfections,
+    /// Draws the board's random parts (tilt offsets, dents, dust, the pulse phase).
+    #[serde(default)]
+    pub board_seed: u64,
+}
+
+fn default_friction() -> f64 {
+    0.6
 }
 
 impl Default for SimConfig {
@@ -42,10 +60,43 @@ impl Default for SimConfig {
             ball_density: 7850.0,
             friction: 0.6,
             wall_restitution: 0.1,
+            wall_friction: 0.6,
             rim_height: 0.015,
             solver_iterations: 1,
             perturbation: None,
+            imperfections: Imperfections::none(),
+            board_seed: 0,
         }
+    }
+}
+
+impl SimConfig {
+    /// The ideal board: the servo model exact, a flat even surface, sluggish walls.
+    pub fn ideal() -> SimConfig {
+        SimConfig::default()
+    }
+
+    /// The stand-in for a real board: every imperfection at its sourced default, the random
+    /// parts drawn from `board_seed` (one seed, one physical board), lively wooden walls.
+    pub fn realistic(board_seed: u64) -> SimConfig {
+        SimConfig {
+            wall_restitution: 0.4,
+            wall_friction: 0.4,
+            imperfections: Imperfections::default(),
+            board_seed,
+            ..SimConfig::default()
+        }
+    }
+
+    /// These settings with a level's own imperfections (a flat board and a maze board are
+    /// different wood), where the level gives them and the board is not the ideal one.
+    pub fn for_level(mut self, level: &Level) -> SimConfig {
+        if self.imperfections != Imperfections::none()
+            && let Some(own) = &level.imperfections
+        {
+            self.imperfections = own.clone();
+        }
+        self
     }
 }
 
@@ -86,10 +137,22 @@ pub struct BoardSim {
     ball: RigidBodyHandle,
     ball_mass: f64,
     servos: [Servo; 2],
+    /// The command each servo acts on (taken at its last pulse).
+    latched: [f64; 2],
+    /// The plate's angle per axis behind the linkage's play (before the tilt offset).
+    plate_angle: [f64; 2],
+    drawn: DrawnBoard,
+    /// The ball's position over the last physics steps (newest at `recent_next - 1`), for a
+    /// camera's exposure.
+    recent: [[f64; 2]; RECENT],
+    recent_next: usize,
     held_tilt: Option<[f64; 2]>,
     status: RunStatus,
     steps: u64,
 }
+
+/// Physics steps of ball positions kept for the exposure mean.
+const RECENT: usize = 64;
 
 impl BoardSim {
     pub fn new(level: &Level, config: SimConfig) -> Result<BoardSim, SimError> {
@@ -99,6 +162,7 @@ impl BoardSim {
                 config.physics_hz
             )));
         }
+        config.imperfections.check().map_err(SimError::Config)?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
         world.integration_parameters.dt = (1.0 / config.physics_hz) as f32;
@@ -191,7 +255,8 @@ impl BoardSim {
             ));
         }
         let walls = ColliderBuilder::compound(shapes)
-            .friction(config.friction as f32)
+            .friction(config.wall_friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Min)
             .restitution(config.wall_restitution as f32)
             .restitution_combine_rule(CoefficientCombineRule::Min);
         world.insert_collider(walls, Some(plate));
@@ -211,6 +276,12 @@ impl BoardSim {
         );
         let ball_mass = world.bodies[ball].mass() as f64;
         let perturbation = config.perturbation.unwrap_or(level.perturbation);
+        let drawn = DrawnBoard::draw(
+            &config.imperfections,
+            config.board_seed,
+            level.surface,
+            &level.unevenness,
+        );
         let mut sim = BoardSim {
             level: level.clone(),
             config,
@@ -221,6 +292,11 @@ impl BoardSim {
             ball,
             ball_mass,
             servos: [Servo::default(); 2],
+            latched: [0.0; 2],
+            plate_angle: [0.0; 2],
+            drawn,
+            recent: [[0.0; 2]; RECENT],
+            recent_next: 0,
             held_tilt: None,
             status: RunStatus::Rolling,
             steps: 0,
@@ -265,6 +341,8 @@ impl BoardSim {
     /// Ball at the level's start, at rest; board level; servos at neutral.
     pub fn reset(&mut self) {
         self.servos = [Servo::default(); 2];
+        self.latched = [0.0; 2];
+        self.plate_angle = [0.0; 2];
         self.steps = 0;
         let start = self.level.start;
         self.place_plate();
@@ -287,25 +365,50 @@ impl BoardSim {
         body.set_angvel(omega, true);
         body.reset_forces(true);
         self.status = RunStatus::Rolling;
+        self.recent = [position; RECENT];
     }
 
     /// Holds the tilt at fixed angles (outer, inner), bypassing the servos; `None` releases it.
     pub fn hold_tilt(&mut self, tilt: Option<[f64; 2]>) {
         self.held_tilt = tilt;
         if let Some(t) = tilt {
-            for (s, a) in self.servos.iter_mut().zip(t) {
-                *s = Servo {
+            for (axis, tilt) in t.iter().enumerate() {
+                let a = tilt - self.drawn.tilt_offset[axis];
+                self.servos[axis] = Servo {
                     angle: a,
                     rate: 0.0,
                 };
+                self.plate_angle[axis] = a;
             }
             self.place_plate();
         }
     }
 
-    /// Tilt (outer, inner) in radians: positive accelerates the ball toward +x / +y.
+    /// Tilt (outer, inner) in radians: positive accelerates the ball toward +x / +y. The
+    /// plate's, behind the linkage's play and with the board's offset.
     pub fn tilt(&self) -> [f64; 2] {
-        [self.servos[0].angle, self.servos[1].angle]
+        [
+            self.plate_angle[0] + self.drawn.tilt_offset[0],
+            self.plate_angle[1] + self.drawn.tilt_offset[1],
+        ]
+    }
+
+    /// The board's drawn imperfections (tilt offsets, surface, pulse phase).
+    pub fn drawn(&self) -> &DrawnBoard {
+        &self.drawn
+    }
+
+    /// The ball's mean position over the last `seconds` (a camera's exposure; at least the
+    /// current position).
+    pub fn mean_position(&self, seconds: f64) -> [f64; 2] {
+        let n = ((seconds * self.config.physics_hz).round() as usize).clamp(1, RECENT);
+        let mut sum = [0.0; 2];
+        for k in 0..n {
+            let p = self.recent[(self.recent_next + RECENT - 1 - k) % RECENT];
+            sum[0] += p[0];
+            sum[1] += p[1];
+        }
+        [sum[0] / n as f64, sum[1] / n as f64]
     }
 
     pub fn servos(&self) -> [Servo; 2] {
@@ -341,10 +444,17 @@ impl BoardSim {
         }
         let dt = self.physics_dt();
         let ball = self.ball();
-        let u = self.perturbed(u, ball.position);
+        if self.pulse_due() {
+            self.latched = u;
+        }
+        let u = self.perturbed(self.latched, ball.position);
         if self.held_tilt.is_none() {
-            for (servo, command) in self.servos.iter_mut().zip(u) {
-                servo.step(&self.config.servo, command, dt);
+            let imp = &self.config.imperfections;
+            for (axis, command) in u.iter().enumerate() {
+                let servo = &mut self.servos[axis];
+                servo.step_with_deadband(&self.config.servo, *command, dt, imp.deadband_rad);
+                self.plate_angle[axis] =
+                    take_up_play(self.plate_angle[axis], servo.angle, imp.backlash_rad);
             }
         }
         self.place_plate();
@@ -352,6 +462,20 @@ impl BoardSim {
         self.world.step();
         self.steps += 1;
         self.update_status();
+        let now = self.ball().position;
+        self.recent[self.recent_next] = now;
+        self.recent_next = (self.recent_next + 1) % RECENT;
+    }
+
+    /// Whether a servo pulse starts within this physics step (every step without a frame).
+    fn pulse_due(&self) -> bool {
+        let period = self.config.imperfections.pulse_period_s;
+        if period <= 0.0 {
+            return true;
+        }
+        let dt = self.physics_dt();
+        let t = self.steps as f64 * dt - self.drawn.pulse_phase_s;
+        (t / period).floor() != ((t - dt) / period).floor()
     }
 
     fn perturbed(&self, u: [f64; 2], ball: [f64; 2]) -> [f64; 2] {
@@ -379,14 +503,14 @@ impl BoardSim {
             return;
         }
         let m = self.ball_mass;
-        let g = slope(&self.level.unevenness, self.level.surface, ball.position);
+        let g = slope(&self.drawn.unevenness, self.level.surface, ball.position);
         let mut f = [-m * GRAVITY * g[0], -m * GRAVITY * g[1]];
         let speed = (ball.velocity[0].powi(2) + ball.velocity[1].powi(2)).sqrt();
         if speed > 0.0 {
             // Never more than stops the ball within this step (a rolling ball takes 5/7 of a
             // force at its centre), so it comes to rest instead of jittering.
-            let magnitude =
-                (self.config.rolling_resistance * m * GRAVITY).min(1.4 * m * speed / dt);
+            let mu = self.config.rolling_resistance * self.drawn.rolling_factor(ball.position);
+            let magnitude = (mu * m * GRAVITY).min(1.4 * m * speed / dt);
             f[0] -= magnitude * ball.velocity[0] / speed;
             f[1] -= magnitude * ball.velocity[1] / speed;
         }

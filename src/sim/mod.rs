@@ -3,12 +3,46 @@
 //! simulated measurement, `plugin` the thin Bevy shell.
 
 pub mod board;
+pub mod imperfections;
 pub mod plate;
 pub mod plugin;
 pub mod sensing;
 pub mod servo;
 
 pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};
+pub use imperfections::{DrawnBoard, Imperfections};
 pub use plugin::{BallLost, GoalReached, ResetRun, SimBoard, SimPlugin, SimSensing};
 pub use sensing::{SensingConfig, SimSensor};
 pub use servo::{Servo, ServoParams};
+
+/// Which simulated board a command plays on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum BoardKind {
+    /// Every imperfection at its sourced default, drawn from the session's seed, and a webcam's
+    /// latency and exposure: the stand-in for a real board.
+    #[default]
+    Realistic,
+    /// The exact servo model, a flat even surface, an instantaneous camera one tick late.
+    Ideal,
+}
+
+impl BoardKind {
+    /// The board of `seed` (one seed, one physical board), with `level`'s own imperfections.
+    pub fn sim(self, seed: u64, level: &crate::level::Level) -> SimConfig {
+        match self {
+            BoardKind::Realistic => SimConfig::realistic(seed).for_level(level),
+            BoardKind::Ideal => SimConfig::ideal(),
+        }
+    }
+
+    /// Its camera (or simulated sensor), noise drawn from `seed`.
+    pub fn sensing(self, seed: u64) -> SensingConfig {
+        match self {
+            BoardKind::Realistic => SensingConfig::realistic(seed),
+            BoardKind::Ideal => SensingConfig {
+                seed,
+                ..SensingConfig::default()
+            },
+        }
+    }
+}

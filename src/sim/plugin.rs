@@ -94,8 +94,7 @@ fn sense(
     mut measurement: ResMut<BallMeasurement>,
 ) {
     let Some(mut sensing) = sensing else { return };
-    let truth = (board.0.status() != RunStatus::Lost).then(|| board.0.ball().position);
-    let position = sensing.0.measure(truth);
+    let position = sensing.0.observe(&board.0);
     let latency = sensing.0.config().latency_ticks as u64;
     *measurement = BallMeasurement {
         position,

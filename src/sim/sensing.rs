@@ -15,16 +15,36 @@ pub struct SensingConfig {
     /// Probability that a tick has no measurement.
     pub dropout: f64,
     pub seed: u64,
+    /// Exposure time, seconds: the measured position is the ball's mean over it (0: an
+    /// instant).
+    #[serde(default)]
+    pub exposure_s: f64,
 }
 
 impl Default for SensingConfig {
-    /// What the paper's camera gives: about half a millimetre of noise, one frame late.
+    /// The ideal board's camera: about half a millimetre of noise, one frame late, an instant's
+    /// exposure.
     fn default() -> Self {
         SensingConfig {
             noise_sigma: 0.0005,
             latency_ticks: 1,
             dropout: 0.0,
             seed: 1,
+            exposure_s: 0.0,
+        }
+    }
+}
+
+impl SensingConfig {
+    /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz;
+    /// USB webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is
+    /// averaged, half a millimetre of noise.
+    pub fn realistic(seed: u64) -> SensingConfig {
+        SensingConfig {
+            latency_ticks: 2,
+            exposure_s: 0.01,
+            seed,
+            ..SensingConfig::default()
         }
     }
 }
@@ -66,6 +86,20 @@ impl SimSensor {
         }
     }
 
+    /// Looks at `board` this tick: the ball (its mean over the exposure) unless it fell, and
+    /// returns this tick's measurement.
+    pub fn observe(&mut self, board: &crate::sim::BoardSim) -> Option<[f64; 2]> {
+        let exposure = self.config.exposure_s;
+        let truth = (board.status() != crate::sim::RunStatus::Lost).then(|| {
+            if exposure > 0.0 {
+                board.mean_position(exposure)
+            } else {
+                board.ball().position
+            }
+        });
+        self.measure(truth)
+    }
+
     /// Forgets measurements in flight (after a reset).
     pub fn clear(&mut self) {
         self.pipeline.clear();
@@ -83,6 +117,7 @@ mod tests {
             latency_ticks: 2,
             dropout: 0.0,
             seed: 3,
+            exposure_s: 0.0,
         });
         assert_eq!(s.measure(Some([1.0, 0.0])), None);
         assert_eq!(s.measure(Some([2.0, 0.0])), None);
@@ -92,6 +127,7 @@ mod tests {
             latency_ticks: 0,
             dropout: 0.3,
             seed: 3,
+            exposure_s: 0.0,
         });
         let got: Vec<_> = (0..10_000).map(|_| s.measure(Some([0.0, 0.0]))).collect();
         let seen: Vec<[f64; 2]> = got.iter().flatten().copied().collect();

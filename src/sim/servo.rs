@@ -52,7 +52,22 @@ pub struct Servo {
 impl Servo {
     /// One step of `dt` seconds with command `u` held (classic RK4, then the limits).
     pub fn step(&mut self, params: &ServoParams, u: f64, dt: f64) {
-        let f = |a: f64, r: f64| params.derivative(a, r, u);
+        self.step_with_deadband(params, u, dt, 0.0);
+    }
+
+    /// Like [`Servo::step`] for a servo with a deadband (radians of tilt): while the horn is
+    /// within half of it of the commanded position K₂u, the amplifier does not drive and the
+    /// horn only coasts to rest (θ̈ = −aθ̇). So a command that moves less than that from where
+    /// the horn stands does nothing: hysteresis about the current position.
+    pub fn step_with_deadband(&mut self, params: &ServoParams, u: f64, dt: f64, deadband: f64) {
+        let driving = deadband <= 0.0 || (params.k2 * u - self.angle).abs() > 0.5 * deadband;
+        let f = |a: f64, r: f64| {
+            if driving {
+                params.derivative(a, r, u)
+            } else {
+                (r, -params.a * r)
+            }
+        };
         let (k1a, k1r) = f(self.angle, self.rate);
         let (k2a, k2r) = f(self.angle + 0.5 * dt * k1a, self.rate + 0.5 * dt * k1r);
         let (k3a, k3r) = f(self.angle + 0.5 * dt * k2a, self.rate + 0.5 * dt * k2r);
@@ -85,6 +100,41 @@ mod tests {
             s.step(&p, u, 0.001);
         }
         assert!((s.angle - p.k2 * u).abs() < 0.02 * u, "{}", s.angle);
+    }
+
+    #[test]
+    fn a_step_inside_the_deadband_does_nothing_and_one_outside_it_moves() {
+        let p = ServoParams::default();
+        let deadband = 0.008;
+        let settle = |s: &mut Servo, u: f64| {
+            for _ in 0..400 {
+                s.step_with_deadband(&p, u, 0.001, deadband);
+            }
+        };
+        let mut s = Servo::default();
+        // Steps below half the deadband from rest: no motion at all.
+        for u in [0.001, 0.0039, -0.0039] {
+            settle(&mut s, u);
+            assert_eq!(s.angle, 0.0, "step {u}");
+        }
+        // Above it: the horn moves and stops within half the deadband of K₂u.
+        settle(&mut s, 0.02);
+        assert!(s.angle > 0.01, "{}", s.angle);
+        assert!(
+            (s.angle - 0.02).abs() <= 0.5 * deadband + 1e-4,
+            "{}",
+            s.angle
+        );
+        // Back by less than half the deadband from where it stands: it stays (hysteresis).
+        let held = s.angle;
+        settle(&mut s, held - 0.003);
+        assert!((s.angle - held).abs() < 1e-9, "{} vs {held}", s.angle);
+        // Without a deadband the same small step is followed.
+        let mut free = Servo::default();
+        for _ in 0..400 {
+            free.step(&p, 0.003, 0.001);
+        }
+        assert!((free.angle - 0.003).abs() < 1e-4, "{}", free.angle);
     }
 
     #[test]

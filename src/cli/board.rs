@@ -1,0 +1,67 @@
+//! The flags every simulating command shares: which board (`--board`), and the estimator's
+//! model (identified on that board unless `--model FILE` names one).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use labyrinth::estimation::EstimatorModel;
+use labyrinth::estimation::excitation::{describe, identify_board};
+use labyrinth::level::Level;
+use labyrinth::sim::{BoardKind, SensingConfig, SimConfig};
+
+/// Seconds of excitation for the identification before a session (`labyrinth sysid` runs
+/// longer and reports how close it came).
+const IDENTIFY_SECONDS: f64 = 60.0;
+
+#[derive(Args, Debug, Clone)]
+pub struct BoardArgs {
+    /// The simulated board: `realistic` (servo deadband, backlash and pulse frame, a tilt
+    /// offset, an uneven surface with dusty patches, lively walls, a webcam's latency and
+    /// exposure; drawn from the seed) or `ideal` (the exact model).
+    #[arg(long, value_enum, default_value_t = BoardKind::Realistic)]
+    pub board: BoardKind,
+}
+
+impl BoardArgs {
+    pub fn sim(&self, seed: u64, level: &Level) -> SimConfig {
+        self.board.sim(seed, level)
+    }
+
+    pub fn sensing(&self, seed: u64) -> SensingConfig {
+        self.board.sensing(seed)
+    }
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Estimator model written by `labyrinth sysid` (default: identified on the board first,
+    /// from an excitation run of its own).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+}
+
+impl ModelArgs {
+    /// The estimator's model and the line that says where it came from.
+    pub fn estimator(
+        &self,
+        board: &BoardArgs,
+        level: &Level,
+        seed: u64,
+    ) -> anyhow::Result<(EstimatorModel, String)> {
+        if let Some(path) = &self.model {
+            let model = EstimatorModel::load(path)?;
+            return Ok((model, format!("estimator: from {}", path.display())));
+        }
+        // Its own seed: the excitation's noise is not the session's.
+        let id_seed = seed.wrapping_add(0x1d_0000);
+        let model = identify_board(
+            level,
+            board.sim(seed, level),
+            board.sensing(id_seed),
+            IDENTIFY_SECONDS,
+            id_seed,
+        )?;
+        let line = describe(&model);
+        Ok((model, line))
+    }
+}
