@@ -7,9 +7,7 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::Args;
 use labyrinth::estimation::excitation::excitation_run;
-use labyrinth::estimation::{
-    AxisLog, AxisModel, EstimatorModel, FilterTuning, SysidLog, identify_axis,
-};
+use labyrinth::estimation::{AxisLog, AxisModel, SysidLog, estimator_from, identify_both};
 use labyrinth::level::find_level;
 
 #[derive(Args, Debug)]
@@ -78,28 +76,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
             )
         }
     };
-    let tuning = FilterTuning::default();
-    // Start well away from the truth, as with an unknown board.
-    let initial = AxisModel {
-        a: 30.0,
-        bk: 600.0,
-        k2: 0.7,
-        ..AxisModel::default()
-    };
-    let outer = identify_axis(
-        &log.outer,
-        log.period_s,
-        log.latency_ticks,
-        &tuning,
-        &initial,
-    )?;
-    let inner = identify_axis(
-        &log.inner,
-        log.period_s,
-        log.latency_ticks,
-        &tuning,
-        &initial,
-    )?;
+    let (outer, inner) = identify_both(&log)?;
     let servo = truth.servo;
     println!(
         "{} ticks at {:.0} Hz, latency {} ticks",
@@ -157,13 +134,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         outer.rms_prediction_error * 1e3,
         inner.rms_prediction_error * 1e3
     );
-    let model = EstimatorModel {
-        outer: outer.model,
-        inner: inner.model,
-        tuning,
-        latency_ticks: log.latency_ticks,
-        ..EstimatorModel::default()
-    };
+    let model = estimator_from(&outer, &inner, log.latency_ticks);
     std::fs::write(&args.out, model.to_ron())
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!("wrote {}", args.out.display());

@@ -18,7 +18,12 @@ pub struct PidGains {
 
 impl Default for PidGains {
     /// Hand-tuned on flat-sine: closed-loop position bandwidth about 6 rad/s (ÿ ≈ 7·u), damped
-    /// well enough for the servo's 50 ms lag and a tick of sensing latency.
+    /// well enough for the servo's 50 ms lag and a tick of sensing latency. Checked once on the
+    /// realistic board and frozen (scenario 1, tuning seeds 101–110, the estimator identified
+    /// per seed, mean RMSOE of runs 3–10): these gains 2.56 mm; over kp 3–6, kd 1.0–2.2,
+    /// ki 0–1.6 the best was 2.47 mm (kp 4, ki 0, kd 1.5), within the seeds' spread, and kd is
+    /// the sensitive one (1.2: 3.0 mm, 1.8: 3.9 mm). The integral stays for the boards' tilt
+    /// offsets.
     fn default() -> Self {
         PidGains {
             kp: 4.0,

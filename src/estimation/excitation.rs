@@ -103,40 +103,13 @@ pub fn identify_board(
     seconds: f64,
     seed: u64,
 ) -> anyhow::Result<crate::estimation::EstimatorModel> {
-    use crate::estimation::{AxisModel, EstimatorModel, FilterTuning, identify_axis};
     let log = excitation_run(level, sim_config, sensing, 50.0, seconds, seed)?;
-    let tuning = FilterTuning::default();
-    let initial = AxisModel {
-        a: 30.0,
-        bk: 600.0,
-        k2: 0.7,
-        ..AxisModel::default()
-    };
-    let outer = identify_axis(
-        &log.outer,
-        log.period_s,
+    let (outer, inner) = super::sysid::identify_both(&log)?;
+    Ok(super::sysid::estimator_from(
+        &outer,
+        &inner,
         log.latency_ticks,
-        &tuning,
-        &initial,
-    )?;
-    let inner = identify_axis(
-        &log.inner,
-        log.period_s,
-        log.latency_ticks,
-        &tuning,
-        &initial,
-    )?;
-    let sigma = 0.5 * (outer.rms_prediction_error + inner.rms_prediction_error);
-    Ok(EstimatorModel {
-        outer: outer.model,
-        inner: inner.model,
-        tuning: FilterTuning {
-            measurement_sigma: sigma,
-            ..tuning
-        },
-        latency_ticks: log.latency_ticks,
-        ..EstimatorModel::default()
-    })
+    ))
 }
 
 /// One line on an identified model, as the commands print it before their runs.

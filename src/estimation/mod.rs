@@ -14,4 +14,7 @@ pub mod sysid;
 pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};
 pub use model::{AxisModel, DiscreteModel, Discretisation, ROLLING_GAIN, State};
 pub use plugin::{EstimatePlugin, EstimatorModel};
-pub use sysid::{AxisLog, Identified, SysidError, SysidLog, identify_axis, prediction_cost};
+pub use sysid::{
+    AxisLog, Identified, SysidError, SysidLog, estimator_from, identify_axis, identify_both,
+    prediction_cost,
+};

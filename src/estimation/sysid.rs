@@ -144,3 +144,37 @@ pub fn identify_axis(
         evaluations,
     })
 }
+
+/// Both axes of a log identified from a start far from any servo (a = 30, bK = 600, K₂ = 0.7),
+/// as with an unknown board: (outer, inner).
+pub fn identify_both(log: &SysidLog) -> Result<(Identified, Identified), SysidError> {
+    let tuning = FilterTuning::default();
+    let initial = AxisModel {
+        a: 30.0,
+        bk: 600.0,
+        k2: 0.7,
+        ..AxisModel::default()
+    };
+    let axis = |a: &AxisLog| identify_axis(a, log.period_s, log.latency_ticks, &tuning, &initial);
+    Ok((axis(&log.outer)?, axis(&log.inner)?))
+}
+
+/// The estimator's model from both axes' identification: the measurement noise taken as their
+/// one-step prediction error (an upper bound: it holds the process noise too).
+pub fn estimator_from(
+    outer: &Identified,
+    inner: &Identified,
+    latency_ticks: usize,
+) -> super::EstimatorModel {
+    let sigma = 0.5 * (outer.rms_prediction_error + inner.rms_prediction_error);
+    super::EstimatorModel {
+        outer: outer.model,
+        inner: inner.model,
+        tuning: FilterTuning {
+            measurement_sigma: sigma,
+            ..FilterTuning::default()
+        },
+        latency_ticks,
+        ..super::EstimatorModel::default()
+    }
+}
