@@ -341,7 +341,11 @@ fn a_recorded_session_identifies_the_servo() {
             "K₂ {}",
             axis.k2
         );
-        let tau = axis.a / axis.bk;
-        assert!((tau - lag).abs() < 0.25 * lag, "lag {tau} s, true {lag} s");
+        // A PID's commands cannot tell a slower servo from a delay: their sum is what shows.
+        let tau = axis.a / axis.bk + axis.input_delay_s;
+        assert!(
+            (tau - lag).abs() < 0.25 * lag,
+            "lag and delay {tau} s, true lag {lag} s (no delay)"
+        );
     }
 }

@@ -122,6 +122,11 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
             println!("{name:<22} {:>10} {o:>10.4} {i:>10.4}", "-");
         }
     }
+    // The delay has no single true value on the realistic board (pulse phase, exposure).
+    println!(
+        "{:<22} {:>10} {:>10.4} {:>10.4}",
+        "input delay (s)", "-", outer.model.input_delay_s, inner.model.input_delay_s
+    );
     println!(
         "{:<22} {:>10.4} {:>10.4} {:>10.4}   (5/7·g, fixed by physics)",
         "c (m/s² per rad)", outer.model.c, outer.model.c, inner.model.c

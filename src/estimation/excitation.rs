@@ -116,13 +116,15 @@ pub fn identify_board(
 pub fn describe(model: &crate::estimation::EstimatorModel) -> String {
     let (o, i) = (&model.outer, &model.inner);
     format!(
-        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3} outer/inner, latency {} ticks, σ {:.2} mm)",
+        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms outer/inner, latency {} ticks, σ {:.2} mm)",
         o.a,
         i.a,
         o.bk,
         i.bk,
         o.k2,
         i.k2,
+        o.input_delay_s * 1e3,
+        i.input_delay_s * 1e3,
         model.latency_ticks,
         model.tuning.measurement_sigma * 1e3
     )

@@ -55,8 +55,8 @@ struct Snapshot {
     tick: u64,
     x: State,
     p: Matrix5,
-    /// The command applied from this tick to the next.
-    u: f64,
+    /// What the commands added from this tick to the next (Γ u, delays included).
+    input: State,
 }
 
 /// The filter of one axis.
@@ -69,6 +69,8 @@ pub struct AxisFilter {
     p: Matrix5,
     tick: u64,
     history: VecDeque<Snapshot>,
+    /// The last commands, newest last (for the model's input delay).
+    commands: VecDeque<f64>,
     max_latency: usize,
     since_accepted: u32,
     last_innovation: Option<f64>,
@@ -113,6 +115,7 @@ impl AxisFilter {
             p,
             tick: 0,
             history: VecDeque::new(),
+            commands: VecDeque::new(),
             max_latency,
             since_accepted: 0,
             last_innovation: None,
@@ -140,26 +143,41 @@ impl AxisFilter {
     /// Advances one tick with the command `u` that was applied over it.
     pub fn predict(&mut self, u: f64) {
         let u = if u.is_finite() { u } else { 0.0 };
+        let n = self.model.delay_ticks;
+        self.commands.push_back(u);
+        while self.commands.len() > n + 2 {
+            self.commands.pop_front();
+        }
+        // Before the filter has seen enough commands, the board was level.
+        let ago = |k: usize| {
+            let len = self.commands.len();
+            if k < len {
+                self.commands[len - 1 - k]
+            } else {
+                0.0
+            }
+        };
+        let input = self.model.input(ago(n), ago(n + 1));
         self.history.push_back(Snapshot {
             tick: self.tick,
             x: self.x,
             p: self.p,
-            u,
+            input,
         });
         while self.history.len() > self.max_latency + 1 {
             self.history.pop_front();
         }
-        let (x, p) = self.propagate(&self.x, &self.p, u);
+        let (x, p) = self.propagate(&self.x, &self.p, &input);
         self.x = x;
         self.p = p;
         self.tick += 1;
         self.since_accepted = self.since_accepted.saturating_add(1);
     }
 
-    fn propagate(&self, x: &State, p: &Matrix5, u: f64) -> (State, Matrix5) {
+    fn propagate(&self, x: &State, p: &Matrix5, input: &State) -> (State, Matrix5) {
         let phi = &self.model.phi;
         (
-            self.model.step(x, u),
+            phi * x + input,
             symmetric(phi * p * phi.transpose() + self.q),
         )
     }
@@ -189,10 +207,10 @@ impl AxisFilter {
             return outcome;
         }
         for k in at..self.history.len() {
-            let u = self.history[k].u;
+            let input = self.history[k].input;
             self.history[k].x = x;
             self.history[k].p = p;
-            (x, p) = self.propagate(&x, &p, u);
+            (x, p) = self.propagate(&x, &p, &input);
         }
         self.x = x;
         self.p = p;

@@ -36,6 +36,11 @@ pub struct AxisModel {
     /// Height of the ball's centre above the tilt axis h, metres.
     #[serde(default)]
     pub h: f64,
+    /// Delay between a command and the servo acting on it, seconds: an RC servo's pulse frame
+    /// not synchronised with the loop, and the camera's exposure (its mean lags the frame),
+    /// beyond the whole ticks of latency the measurements' timestamps give.
+    #[serde(default)]
+    pub input_delay_s: f64,
 }
 
 impl Default for AxisModel {
@@ -48,6 +53,7 @@ impl Default for AxisModel {
             c: ROLLING_GAIN,
             d: 0.0,
             h: 0.006,
+            input_delay_s: 0.0,
         }
     }
 }
@@ -61,11 +67,14 @@ pub enum Discretisation {
     ZeroOrderHold,
 }
 
-/// x_{k+1} = Φ x_k + Γ u_k.
+/// x_{k+1} = Φ x_k + Γ u_{k−n} + Γ_late u_{k−n−1}, n = `delay_ticks` (Γ_late is zero without a
+/// delay within the tick).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscreteModel {
     pub phi: Matrix5,
     pub gamma: State,
+    pub gamma_late: State,
+    pub delay_ticks: usize,
     pub period_s: f64,
 }
 
@@ -90,23 +99,43 @@ impl AxisModel {
 
     pub fn discretise(&self, period_s: f64, how: Discretisation) -> DiscreteModel {
         let (a, b) = self.continuous();
-        let (phi, gamma) = match how {
-            Discretisation::ForwardDifference => (Matrix5::identity() + a * period_s, b * period_s),
+        let delay = self.input_delay_s.max(0.0);
+        let delay_ticks = (delay / period_s).floor() as usize;
+        let within = delay - delay_ticks as f64 * period_s;
+        // exp([[A, B], [0, 0]]·t) = [[e^{At}, ∫₀ᵗ e^{As} ds B], [0, 1]].
+        let hold = |t: f64| {
+            let mut m = SMatrix::<f64, 6, 6>::zeros();
+            m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(a * t));
+            m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(b * t));
+            let e = m.exp();
+            (
+                e.fixed_view::<5, 5>(0, 0).into_owned(),
+                e.fixed_view::<5, 1>(0, 5).into_owned(),
+            )
+        };
+        let (phi, gamma, gamma_late) = match how {
+            Discretisation::ForwardDifference => (
+                Matrix5::identity() + a * period_s,
+                b * period_s,
+                State::zeros(),
+            ),
+            Discretisation::ZeroOrderHold if within <= 0.0 => {
+                let (phi, gamma) = hold(period_s);
+                (phi, gamma, State::zeros())
+            }
             Discretisation::ZeroOrderHold => {
-                // exp([[A, B], [0, 0]]·T) = [[Φ, Γ], [0, 1]].
-                let mut m = SMatrix::<f64, 6, 6>::zeros();
-                m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(a * period_s));
-                m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(b * period_s));
-                let e = m.exp();
-                (
-                    e.fixed_view::<5, 5>(0, 0).into_owned(),
-                    e.fixed_view::<5, 1>(0, 5).into_owned(),
-                )
+                // The older command acts for the first `within` of the tick, the newer after.
+                let (phi, _) = hold(period_s);
+                let (rest_phi, rest_gamma) = hold(period_s - within);
+                let (_, early_gamma) = hold(within);
+                (phi, rest_gamma, rest_phi * early_gamma)
             }
         };
         DiscreteModel {
             phi,
             gamma,
+            gamma_late,
+            delay_ticks,
             period_s,
         }
     }
@@ -115,6 +144,7 @@ impl AxisModel {
         [self.a, self.bk, self.k2, self.c, self.d, self.h]
             .iter()
             .all(|v| v.is_finite())
+            && (0.0..=0.2).contains(&self.input_delay_s)
             && self.bk > 0.0
             && self.a > 0.0
             && self.c > 0.0
@@ -122,8 +152,19 @@ impl AxisModel {
 }
 
 impl DiscreteModel {
+    /// One tick without an input delay.
     pub fn step(&self, x: &State, u: f64) -> State {
         self.phi * x + self.gamma * u
+    }
+
+    /// What the commands add over a tick: `u` the one `delay_ticks` ago, `older` the one
+    /// before it.
+    pub fn input(&self, u: f64, older: f64) -> State {
+        if self.gamma_late == State::zeros() {
+            self.gamma * u
+        } else {
+            self.gamma * u + self.gamma_late * older
+        }
     }
 }
 

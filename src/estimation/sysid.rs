@@ -120,6 +120,8 @@ pub fn identify_axis(
         c: ROLLING_GAIN,
         d: p[3],
         h: initial.h,
+        // Seconds; the square keeps it non-negative without a bound.
+        input_delay_s: 0.01 * p[4] * p[4],
     };
     // A filter that trusts its model: parameter errors then show as prediction errors instead
     // of being absorbed by the process noise.
@@ -133,10 +135,16 @@ pub fn identify_axis(
         evaluations += 1;
         prediction_cost(&to_model(p), log, period_s, latency, &tuning)
     };
-    let start = [initial.a.ln(), initial.bk.ln(), initial.k2.ln(), initial.d];
-    let (mut best, _) = nelder_mead(&mut cost, &start, &[0.4, 0.4, 0.3, 0.2], 400);
+    let start = [
+        initial.a.ln(),
+        initial.bk.ln(),
+        initial.k2.ln(),
+        initial.d,
+        (initial.input_delay_s / 0.01).sqrt().max(0.5),
+    ];
+    let (mut best, _) = nelder_mead(&mut cost, &start, &[0.4, 0.4, 0.3, 0.2, 0.5], 500);
     // A restart from the optimum escapes a collapsed simplex.
-    let (again, value) = nelder_mead(&mut cost, &best, &[0.1, 0.1, 0.05, 0.05], 300);
+    let (again, value) = nelder_mead(&mut cost, &best, &[0.1, 0.1, 0.05, 0.05, 0.2], 400);
     best = again;
     Ok(Identified {
         model: to_model(&best),
