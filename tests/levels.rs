@@ -211,3 +211,47 @@ fn semantic_error_names_file_line_and_item() {
         "{err}"
     );
 }
+
+#[test]
+fn a_level_sets_its_own_imperfections_and_bad_ones_are_rejected() {
+    use labyrinth::sim::{Imperfections, SimConfig};
+    // A subset in the file; the rest keep their defaults.
+    let source = flat_sine_source().replacen(
+        "unevenness:",
+        "imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n    unevenness:",
+        1,
+    );
+    let source = if source.contains("imperfections") {
+        source
+    } else {
+        // flat-sine has no unevenness line: put it before the closing parenthesis.
+        let end = source.rfind(')').unwrap();
+        format!(
+            "{}    imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n{}",
+            &source[..end],
+            &source[end..]
+        )
+    };
+    let level = parse_level(&source, "own.ron").unwrap();
+    let own = level.imperfections.clone().unwrap();
+    assert_eq!(own.backlash_rad, 0.02);
+    assert_eq!(own.rolling_spread, 0.2);
+    assert_eq!(own.deadband_rad, Imperfections::default().deadband_rad);
+    // The realistic board takes them; the ideal board stays ideal.
+    assert_eq!(SimConfig::realistic(1).for_level(&level).imperfections, own);
+    assert_eq!(
+        SimConfig::ideal().for_level(&level).imperfections,
+        Imperfections::none()
+    );
+    let mut bad = base();
+    bad.imperfections = Some(Imperfections {
+        backlash_rad: -0.01,
+        ..Imperfections::default()
+    });
+    assert_rejected(&bad, "imperfections", "backlash_rad");
+    bad.imperfections = Some(Imperfections {
+        rolling_spread: f64::NAN,
+        ..Imperfections::default()
+    });
+    assert_rejected(&bad, "imperfections", "rolling_spread");
+}
