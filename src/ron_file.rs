@@ -1,5 +1,7 @@
-//! Reading a RON document from a file, with errors that name the file, line and column.
+//! Reading a RON document from a file, with errors that name the file, line and column, and
+//! writing files whole or not at all.
 
+use std::io::Write;
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
@@ -17,4 +19,63 @@ pub fn read_ron<T: DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
             e.code
         )
     })
+}
+
+/// Writes `path` whole or not at all: into a temporary file beside it, flushed to the disk,
+/// then renamed over it. A crash, a full disk or an error midway leaves the old file as it was.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, |file| file.write_all(bytes))
+}
+
+/// Like [`write_atomic`], with the content written by `write` (which may fail midway).
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map_or_else(|| std::ffi::OsString::from("file"), |n| n.to_os_string());
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(&name);
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    let tmp = dir.join(tmp_name);
+    let written = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        write(&mut file)?;
+        file.sync_all()
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_save_that_fails_midway_leaves_the_old_file_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("model.ron");
+        write_atomic(&path, b"(old: 1)").unwrap();
+        let failed = write_atomic_with(&path, |f| {
+            f.write_all(b"(new: ")?;
+            Err(std::io::Error::other("disk full"))
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "(old: 1)");
+        // Nothing is left beside it.
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1);
+        write_atomic(&path, b"(new: 2)").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "(new: 2)");
+    }
 }

@@ -182,6 +182,7 @@ fn a_camera_that_cannot_be_opened_is_an_error_after_the_board_was_levelled() {
     let tmp = tempfile::tempdir().unwrap();
     let config = no_config(&tmp);
     let board = Board::new();
+    let record = tmp.path().join("session.csv");
     let args = [
         "hardware",
         "--headless",
@@ -191,9 +192,14 @@ fn a_camera_that_cannot_be_opened_is_an_error_after_the_board_was_levelled() {
         &board.path,
         "--config",
         &config,
+        "--record",
+        record.to_str().unwrap(),
     ];
     let err = labyrinth_fails(args);
     assert!(err.contains("cannot open camera 99"), "{err}");
+    // The recording is created only once the devices are open: none is left to block the next
+    // start.
+    assert!(!record.exists(), "a recording was left behind");
     board.settle();
     let commands = board.commands();
     assert!(

@@ -91,6 +91,26 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
         Some(path) => EstimatorModel::load(path)?,
         None => EstimatorModel::default(),
     };
+    // Refused before the devices open; created only after they did, so a start that fails on
+    // the camera leaves no empty recording behind.
+    if let Some(path) = &args.record
+        && path.exists()
+        && !args.force
+    {
+        anyhow::bail!("{} exists; pass --force to replace it", path.display());
+    }
+    safety::install_panic_hook();
+    safety::install_ctrl_c_handler().map_err(anyhow::Error::msg)?;
+    let retry = Duration::from_secs_f64(config.retry_s);
+    // Servos first: the board is level before anything else happens.
+    let servos = args.servo.open(config.calibration, retry)?;
+    if servos.is_some() {
+        eprintln!("servos on {}: neutral", args.servo.servo);
+    } else {
+        eprintln!("dry run: no servos; the commands are computed, not sent");
+    }
+    // Dropping `servos` on an error here levels the board again and stops its thread.
+    let capture = args.camera.open(retry)?;
     let writer = match &args.record {
         Some(path) => {
             let controller = format!("{:?}", args.controller).to_lowercase();
@@ -105,18 +125,6 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    safety::install_panic_hook();
-    safety::install_ctrl_c_handler().map_err(anyhow::Error::msg)?;
-    let retry = Duration::from_secs_f64(config.retry_s);
-    // Servos first: the board is level before anything else happens.
-    let servos = args.servo.open(config.calibration, retry)?;
-    if servos.is_some() {
-        eprintln!("servos on {}: neutral", args.servo.servo);
-    } else {
-        eprintln!("dry run: no servos; the commands are computed, not sent");
-    }
-    // Dropping `servos` on an error here levels the board again and stops its thread.
-    let capture = args.camera.open(retry)?;
     let setup = HardwareSetup {
         config,
         model,

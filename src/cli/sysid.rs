@@ -140,7 +140,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         inner.rms_prediction_error * 1e3
     );
     let model = estimator_from(&outer, &inner, log.latency_ticks);
-    std::fs::write(&args.out, model.to_ron())
+    labyrinth::ron_file::write_atomic(&args.out, model.to_ron().as_bytes())
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)

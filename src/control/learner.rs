@@ -243,7 +243,9 @@ impl Learner {
         };
         let config = ron::ser::PrettyConfig::new().depth_limit(3);
         let text = ron::ser::to_string_pretty(&file, config)?;
-        std::fs::write(path, text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        // Whole or not at all: a crash mid-save keeps the old model.
+        crate::ron_file::write_atomic(path, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
     }
 
     /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
@@ -262,6 +264,17 @@ impl Learner {
                 "{}: the model is {:?}, the controller asked for is {mapping:?}",
                 path.display(),
                 file.mapping
+            );
+        }
+        if let Some(v) = file
+            .config
+            .position_scale
+            .iter()
+            .find(|v| !(v.is_finite() && **v > 0.0))
+        {
+            anyhow::bail!(
+                "{}: config.position_scale holds {v}, must be positive numbers",
+                path.display()
             );
         }
         let mut models = Vec::new();

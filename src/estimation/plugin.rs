@@ -69,6 +69,28 @@ impl EstimatorModel {
                 );
             }
         }
+        let t = &model.tuning;
+        for (name, v) in [
+            ("measurement_sigma", t.measurement_sigma),
+            ("ball_accel_sigma", t.ball_accel_sigma),
+            ("servo_accel_sigma", t.servo_accel_sigma),
+            ("offset_walk", t.offset_walk),
+            ("gate_sigmas", t.gate_sigmas),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                anyhow::bail!(
+                    "{}: tuning.{name} is {v}, must be a positive number",
+                    path.display()
+                );
+            }
+        }
+        if model.latency_ticks > MAX_LAG_TICKS {
+            anyhow::bail!(
+                "{}: latency_ticks is {}, at most {MAX_LAG_TICKS} ticks are supported",
+                path.display(),
+                model.latency_ticks
+            );
+        }
         Ok(model)
     }
 }

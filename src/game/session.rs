@@ -102,7 +102,10 @@ impl BestTimes {
             let saved = path
                 .parent()
                 .map_or(Ok(()), std::fs::create_dir_all)
-                .and_then(|_| std::fs::write(&path, ron::to_string(self).unwrap_or_default()));
+                .and_then(|_| {
+                    let text = ron::to_string(self).unwrap_or_default();
+                    crate::ron_file::write_atomic(&path, text.as_bytes())
+                });
             if let Err(e) = saved {
                 warn!("could not save the best times to {}: {e}", path.display());
             }

@@ -61,10 +61,8 @@ impl HardwareConfig {
             std::fs::create_dir_all(dir)?;
         }
         let text = ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())?;
-        let tmp = path.with_extension("ron.tmp");
-        std::fs::write(&tmp, text)?;
-        std::fs::rename(&tmp, path)?;
-        Ok(())
+        crate::ron_file::write_atomic(path, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
     }
 
     /// Values that would make the board unsafe or the loop meaningless.

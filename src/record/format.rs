@@ -230,6 +230,24 @@ fn f(out: &mut String, v: f64) {
 }
 
 impl Record {
+    /// Every number in the row is finite (a measurement may be absent, not NaN).
+    pub fn is_finite(&self) -> bool {
+        let pairs = [
+            self.position,
+            self.velocity,
+            self.tilt,
+            self.target,
+            self.nearest,
+            self.desired_velocity,
+            self.u,
+        ];
+        self.time_s.is_finite()
+            && self
+                .measured
+                .is_none_or(|m| m.iter().all(|v| v.is_finite()))
+            && pairs.iter().flatten().all(|v| v.is_finite())
+    }
+
     /// The row with its checksum and newline.
     pub fn encode(&self) -> String {
         let mut row = String::with_capacity(256);

@@ -37,6 +37,7 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
     let mut warnings = Vec::new();
     let mut offset = 0usize;
     let mut seen_columns = false;
+    let mut line_no = 0usize;
     while offset < bytes.len() {
         let end = bytes[offset..]
             .iter()
@@ -46,6 +47,7 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
         let line = &bytes[offset..line_end];
         let start = offset;
         offset = end.map_or(bytes.len(), |e| e + 1);
+        line_no += 1;
         let Ok(text) = std::str::from_utf8(line) else {
             warnings.push(format!("byte {start}: a row that is not text was skipped"));
             continue;
@@ -64,6 +66,10 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
             continue;
         }
         match Record::decode(text) {
+            // A number that is not finite would reach a learner through pretraining.
+            Some(r) if !r.is_finite() => warnings.push(format!(
+                "line {line_no} (byte {start}): a row with a non-finite number was skipped"
+            )),
             Some(r) => records.push(r),
             None if end.is_none() => warnings.push(format!(
                 "byte {start}: the file ends inside a row (cut short); loaded the {} rows before it",
@@ -91,7 +97,9 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
     };
     let loop_hz: f64 = get("loop_hz")?
         .parse()
-        .map_err(|_| bad("loop_hz is not a number".into()))?;
+        .ok()
+        .filter(|hz: &f64| hz.is_finite() && *hz > 0.0)
+        .ok_or_else(|| bad("loop_hz is not a positive number".into()))?;
     Ok(Recording {
         header: Header {
             program: get("program")?,

@@ -54,6 +54,7 @@ impl Lwpr {
             )));
         }
         check_shapes(&file)?;
+        check_values(&file)?;
         Lwpr::from_parts(
             file.params,
             file.n_data,
@@ -83,7 +84,8 @@ impl Lwpr {
 
     pub fn save(&self, path: &Path) -> Result<(), LwprError> {
         let text = self.to_ron()?;
-        std::fs::write(path, text)
+        // Whole or not at all: a crash mid-save keeps the old model.
+        crate::ron_file::write_atomic(path, text.as_bytes())
             .map_err(|e| LwprError::Format(format!("{}: {e}", path.display())))
     }
 
@@ -155,6 +157,133 @@ fn check_shapes(file: &ModelFile) -> Result<(), LwprError> {
             if !ok {
                 return bad(format!(
                     "output {dim}, receptive field {k}: arrays do not fit n_in = {n}, n_reg = {r}"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every number usable: finite everywhere, and where the algorithm needs it positive (the
+/// metrics' diagonals, the normalisations, the sample counts) or a forgetting factor in (0, 1].
+/// A model with a NaN or an infinity would feed it to the controller; it is refused instead,
+/// naming the field.
+fn check_values(file: &ModelFile) -> Result<(), LwprError> {
+    let p = &file.params;
+    let n = p.n_in;
+    let bad = |what: String| Err(LwprError::Format(what));
+    let finite = |name: &str, v: &[f64]| -> Result<(), LwprError> {
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => bad(format!("{name}[{i}] is {}, not a finite number", v[i])),
+            None => Ok(()),
+        }
+    };
+    let scalars = [
+        ("meta_rate", p.meta_rate),
+        ("penalty", p.penalty),
+        ("w_gen", p.w_gen),
+        ("w_prune", p.w_prune),
+        ("init_lambda", p.init_lambda),
+        ("final_lambda", p.final_lambda),
+        ("tau_lambda", p.tau_lambda),
+        ("init_S2", p.init_s2),
+        ("add_threshold", p.add_threshold),
+    ];
+    for (name, v) in scalars {
+        finite(name, &[v])?;
+    }
+    for (name, v) in [
+        ("init_D", &p.init_d),
+        ("init_M", &p.init_m),
+        ("init_alpha", &p.init_alpha),
+        ("norm_in", &p.norm_in),
+        ("norm_out", &p.norm_out),
+        ("mean_x", &file.mean_x),
+        ("var_x", &file.var_x),
+    ] {
+        finite(name, v)?;
+    }
+    for (name, v) in [("norm_in", &p.norm_in), ("norm_out", &p.norm_out)] {
+        if let Some(i) = v.iter().position(|x| *x <= 0.0) {
+            return bad(format!("{name}[{i}] is {}, must be positive", v[i]));
+        }
+    }
+    for (dim, sub) in file.outputs.iter().enumerate() {
+        for (k, rf) in sub.rfs.iter().enumerate() {
+            let at = |field: &str| format!("output {dim}, receptive field {k}, {field}");
+            let arrays: [(&str, &Vec<f64>); 23] = [
+                ("c", &rf.c),
+                ("D", &rf.d),
+                ("M", &rf.m),
+                ("alpha", &rf.alpha),
+                ("b", &rf.b),
+                ("h", &rf.h),
+                ("mean_x", &rf.mean_x),
+                ("var_x", &rf.var_x),
+                ("beta", &rf.beta),
+                ("SSs2", &rf.ss_s2),
+                ("SSYres", &rf.ss_yres),
+                ("H", &rf.h_proj),
+                ("r", &rf.r),
+                ("sum_w", &rf.sum_w),
+                ("sum_e_cv2", &rf.sum_e_cv2),
+                ("n_data", &rf.n_data),
+                ("lambda", &rf.lambda),
+                ("s", &rf.s),
+                ("SXresYres", &rf.sxres_yres),
+                ("SSXres", &rf.ssxres),
+                ("U", &rf.u),
+                ("P", &rf.p),
+                (
+                    "beta0/sum_e2/SSp/w",
+                    &vec![rf.beta0, rf.sum_e2, rf.ssp, rf.w],
+                ),
+            ];
+            for (name, v) in arrays {
+                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                    return bad(format!(
+                        "{}[{i}] is {}, not a finite number",
+                        at(name),
+                        v[i]
+                    ));
+                }
+            }
+            for i in 0..n {
+                let d = rf.d[i + i * n];
+                if d <= 0.0 {
+                    return bad(format!(
+                        "{}: diagonal entry {i} is {d}; a distance metric is positive definite",
+                        at("D")
+                    ));
+                }
+            }
+            if let Some(i) = rf.n_data.iter().position(|x| *x < 0.0) {
+                return bad(format!(
+                    "{}[{i}] is {}, a count",
+                    at("n_data"),
+                    rf.n_data[i]
+                ));
+            }
+            if let Some(i) = rf.lambda.iter().position(|l| !(*l > 0.0 && *l <= 1.0)) {
+                return bad(format!(
+                    "{}[{i}] is {}, a forgetting factor in (0, 1]",
+                    at("lambda"),
+                    rf.lambda[i]
+                ));
+            }
+            if let Some(i) = rf.var_x.iter().position(|x| *x < 0.0) {
+                return bad(format!(
+                    "{}[{i}] is {}, a variance",
+                    at("var_x"),
+                    rf.var_x[i]
+                ));
+            }
+            if rf.trustworthy && rf.n_data[0] <= 2.0 * n as f64 {
+                return bad(format!(
+                    "{}: trustworthy with n_data {} (it becomes so past {})",
+                    at("trustworthy"),
+                    rf.n_data[0],
+                    2 * n
                 ));
             }
         }
