@@ -290,3 +290,84 @@ fn the_command_line_refuses_a_learner_with_a_nan_and_names_it() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_save_that_fails_halfway_leaves_the_previous_model_loadable() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("learner.ron");
+    let old = trained_learner();
+    old.save(&path).unwrap();
+    // The next save dies halfway (a full disk, a crash): half the new text, then an error.
+    let newer = Learner::new(Mapping::Lwpr4);
+    let staged = dir.path().join("staged.ron");
+    newer.save(&staged).unwrap();
+    let text = std::fs::read_to_string(&staged).unwrap();
+    let failed = labyrinth::ron_file::write_atomic_with(&path, |f| {
+        f.write_all(&text.as_bytes()[..text.len() / 2])?;
+        Err(std::io::Error::other("no space left on device"))
+    });
+    assert!(failed.is_err());
+    let back = Learner::load(&path, Mapping::Lwpr4).expect("the previous model still loads");
+    assert_eq!(back.receptive_fields(), old.receptive_fields());
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn the_parsers_never_panic_on_arbitrary_text(text in "\\PC{0,400}") {
+        let _ = parse_level(&text, "any.ron");
+        let _ = labyrinth::table::parse_table(&text, "any.csv");
+        let _ = labyrinth::record::parse_recording("any.csv", text.as_bytes());
+        let _ = labyrinth::learning::lwpr::Lwpr::from_ron(&text);
+    }
+}
+
+#[test]
+fn the_program_never_panics_on_mutated_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.ron");
+    trained_learner().save(&good).unwrap();
+    let learner = std::fs::read_to_string(&good).unwrap();
+    let level =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("levels/brio-easy.ron"))
+            .unwrap();
+    let estimator = dir.path().join("est.ron");
+    std::fs::write(&estimator, EstimatorModel::default().to_ron()).unwrap();
+    let mut rng = SplitMix64::new(77);
+    let run = |args: &[&std::ffi::OsStr]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+            .args(args)
+            .output()
+            .unwrap();
+        // 101 is Rust's exit code for a panic.
+        assert_ne!(
+            out.status.code(),
+            Some(101),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.status.code()
+    };
+    let mutant = dir.path().join("mutant.ron");
+    for _ in 0..8 {
+        std::fs::write(&mutant, mutate(&learner, &mut rng)).unwrap();
+        run(&[
+            "train".as_ref(),
+            "--controller".as_ref(),
+            "lwpr4".as_ref(),
+            "--runs".as_ref(),
+            "1".as_ref(),
+            "--model".as_ref(),
+            estimator.as_os_str(),
+            "--load-model".as_ref(),
+            mutant.as_os_str(),
+        ]);
+    }
+    for _ in 0..20 {
+        std::fs::write(&mutant, mutate(&level, &mut rng)).unwrap();
+        let code = run(&["levels".as_ref(), "check".as_ref(), mutant.as_os_str()]);
+        assert!(matches!(code, Some(0 | 1)), "levels check exits 0 or 1");
+    }
+}
