@@ -190,3 +190,38 @@ fn eval_runs_on_the_vision_pipeline() {
     ]);
     assert_eq!(finished(&text), 1, "{text}");
 }
+
+#[test]
+fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap().to_string();
+    let text = common::labyrinth_ok([
+        "eval", "--table", "--runs", "2", "--seeds", "4-5", "--board", "ideal", "--out", &out,
+    ]);
+    // One identification per level and seed.
+    for seed in ["seed 4", "seed 5"] {
+        assert_eq!(
+            text.lines()
+                .filter(|l| l.contains(seed) && l.contains("estimator: identified"))
+                .count(),
+            2,
+            "{text}"
+        );
+    }
+    // The Markdown pools both seeds: each cell counts 2 × 2 late runs.
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| 1 |")).collect();
+    assert_eq!(rows.len(), 1, "{text}");
+    assert_eq!(rows[0].matches("/4").count(), 3, "{}", rows[0]);
+    let csv = std::fs::read_to_string(dir.path().join("table.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of"
+    );
+    assert_eq!(lines.len(), 1 + 4 * 3 * 2);
+    assert!(
+        lines[1].starts_with("1,Pid,4,") && lines[2].starts_with("1,Pid,5,"),
+        "{csv}"
+    );
+    assert!(dir.path().join("runs_1_pid_seed5.csv").exists());
+}

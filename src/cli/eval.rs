@@ -13,7 +13,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::plots;
 use labyrinth::eval::{
-    EvalOptions, Evaluation, Scenario, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+    EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+    parse_seeds, pooled,
 };
 use labyrinth::runs::SensingMode;
 
@@ -38,6 +39,10 @@ pub struct EvalArgs {
     /// camera's, with `--sensing vision`).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Several seeds, each its own board and noise: `1,2,3`, `1-5` or a mix (with `--table`;
+    /// the table pools them, `table.csv` has a row per seed).
+    #[arg(long, value_name = "LIST", conflicts_with = "seed")]
+    seeds: Option<String>,
     #[command(flatten)]
     board: BoardArgs,
     #[command(flatten)]
@@ -82,6 +87,16 @@ pub struct EvalArgs {
     out: PathBuf,
 }
 
+impl EvalArgs {
+    /// `--seeds`, or the one `--seed`.
+    fn seed_list(&self) -> anyhow::Result<Vec<u64>> {
+        match &self.seeds {
+            Some(list) => parse_seeds(list).map_err(|e| anyhow::anyhow!("--seeds: {e}")),
+            None => Ok(vec![self.seed]),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TeacherArg {
     /// Nobody: the PID and the learner from the first run.
@@ -93,11 +108,16 @@ pub enum TeacherArg {
 impl EvalArgs {
     /// The protocol for `scenario`: its own, with what the flags change, and the estimator
     /// `model` (identified on the scenario's board without its perturbation).
-    fn options(&self, scenario: Scenario, model: &EstimatorModel) -> anyhow::Result<EvalOptions> {
+    fn options(
+        &self,
+        scenario: Scenario,
+        seed: u64,
+        model: &EstimatorModel,
+    ) -> anyhow::Result<EvalOptions> {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
         }
-        let mut options = EvalOptions::for_scenario(scenario, self.runs, self.seed);
+        let mut options = EvalOptions::for_scenario(scenario, self.runs, seed);
         options.sensing = self.sensing;
         options.board = self.board.board;
         options.model = Some(model.clone());
@@ -146,12 +166,13 @@ fn write_runs(path: &Path, result: &Evaluation) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-fn cell(result: &Evaluation) -> String {
-    let s = result.summary();
+/// A table cell: `MEAN (SD) K/N` over the finished of N late runs (all seeds pooled), or `DNF
+/// K/N` when at most half of them finished.
+fn cell(s: &Summary) -> String {
     if s.dnf() {
-        "DNF".to_string()
+        format!("DNF {}/{}", s.finished, s.of)
     } else {
-        format!("{:.1} ({:.1})", s.mean_mm, s.sd_mm)
+        format!("{:.1} ({:.1}) {}/{}", s.mean_mm, s.sd_mm, s.finished, s.of)
     }
 }
 
@@ -197,10 +218,14 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.scenario.expect("clap requires it"),
         args.controller.expect("clap requires it"),
     );
+    let seed = match args.seed_list()?[..] {
+        [one] => one,
+        _ => bail!("several seeds are for --table; give one with --seed"),
+    };
     let level = find_level(scenario.setup().0)?;
-    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    let (model, line) = args.model.estimator(&args.board, &level, seed)?;
     println!("{line}");
-    let options = args.options(scenario, &model)?;
+    let options = args.options(scenario, seed, &model)?;
     let taught = options.teacher.is_some() || !args.pretrain.is_empty();
     let learner = recording::learner_from_flags(
         recording::LearnerFlags {
@@ -280,95 +305,141 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
             bail!("{flag} is for one scenario and controller, not --table");
         }
     }
+    let seeds = args.seed_list()?;
     let controllers = [Controller::Pid, Controller::Lwpr2, Controller::Lwpr4];
-    let jobs: Vec<(Scenario, Controller)> = Scenario::ALL
-        .iter()
-        .flat_map(|s| controllers.iter().map(move |c| (*s, *c)))
-        .collect();
-    // One identification per level (scenarios 1, 2a and 2b share the flat board).
-    let mut models: Vec<(&str, EstimatorModel)> = Vec::new();
+    // One identification per level and seed (scenarios 1, 2a and 2b share the flat board), on
+    // all cores.
+    let mut levels: Vec<&str> = Vec::new();
     for s in Scenario::ALL {
-        let name = s.setup().0;
-        if models.iter().all(|(n, _)| *n != name) {
-            let level = find_level(name)?;
-            let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
-            println!("{name}: {line}");
-            models.push((name, model));
+        if !levels.contains(&s.setup().0) {
+            levels.push(s.setup().0);
         }
     }
-    let model_of = |s: Scenario| {
-        &models
-            .iter()
-            .find(|(n, _)| *n == s.setup().0)
-            .expect("identified above")
-            .1
-    };
-    let options: Vec<EvalOptions> = Scenario::ALL
+    let pairs: Vec<(&str, u64)> = levels
         .iter()
-        .map(|s| args.options(*s, model_of(*s)))
+        .flat_map(|l| seeds.iter().map(move |s| (*l, *s)))
+        .collect();
+    let identified = in_parallel(pairs.len(), |k| {
+        let (name, seed) = pairs[k];
+        let level = find_level(name)?;
+        args.model.estimator(&args.board, &level, seed)
+    })?;
+    for ((name, seed), (_, line)) in pairs.iter().zip(&identified) {
+        println!("{name}, seed {seed}: {line}");
+    }
+    let model_of = |s: Scenario, seed: u64| {
+        let k = pairs
+            .iter()
+            .position(|p| *p == (s.setup().0, seed))
+            .expect("identified above");
+        &identified[k].0
+    };
+    let mut jobs: Vec<(Scenario, Controller, u64)> = Vec::new();
+    for s in Scenario::ALL {
+        for c in controllers {
+            for seed in &seeds {
+                jobs.push((s, c, *seed));
+            }
+        }
+    }
+    let options: Vec<EvalOptions> = jobs
+        .iter()
+        .map(|(s, _, seed)| args.options(*s, *seed, model_of(*s, *seed)))
         .collect::<anyhow::Result<_>>()?;
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(jobs.len());
-    let next = AtomicUsize::new(0);
     let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
     let progress = bar(args.runs * jobs.len());
     progress.set_message("table");
-    let results: std::sync::Mutex<Vec<Option<anyhow::Result<Evaluation>>>> =
-        std::sync::Mutex::new((0..jobs.len()).map(|_| None).collect());
+    let results = in_parallel(jobs.len(), |k| {
+        let (s, c, _) = jobs[k];
+        let options = &options[k];
+        let taught = options.teacher.is_some();
+        let learner = c.mapping().map(|m| fresh_learner(m, taught));
+        evaluate(s, learner, options, None, &|n| {
+            done[k].store(n, Ordering::Relaxed);
+            let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();
+            progress.set_position(total as u64);
+        })
+    });
+    progress.finish_and_clear();
+    let results = results?;
+    if let Some(dir) = &args.save_model {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let several = seeds.len() > 1;
+    let mut csv = String::from("scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
+    println!("| scenario | PID | LWPR-2 | LWPR-4 |\n|---|---|---|---|");
+    for s in Scenario::ALL {
+        let mut cells = Vec::new();
+        for c in controllers {
+            let mine: Vec<&Evaluation> = jobs
+                .iter()
+                .zip(&results)
+                .filter(|((js, jc, _), _)| *js == s && *jc == c)
+                .map(|(_, r)| r)
+                .collect();
+            cells.push(cell(&pooled(&mine)));
+            for ((_, _, seed), r) in jobs
+                .iter()
+                .zip(&results)
+                .filter(|((js, jc, _), _)| *js == s && *jc == c)
+            {
+                let stem = if several {
+                    format!("{}_{c:?}_seed{seed}", s.name()).to_lowercase()
+                } else {
+                    format!("{}_{c:?}", s.name()).to_lowercase()
+                };
+                write_runs(&args.out.join(format!("runs_{stem}.csv")), r)?;
+                if let (Some(dir), Some(learner)) = (&args.save_model, &r.learner) {
+                    learner.save(&dir.join(format!("model_{stem}.ron")))?;
+                }
+                let m = r.summary();
+                writeln!(
+                    csv,
+                    "{},{c:?},{seed},{:.3},{:.3},{},{}",
+                    s.name(),
+                    m.mean_mm,
+                    m.sd_mm,
+                    m.finished,
+                    m.of
+                )?;
+            }
+        }
+        println!("| {} | {} |", s.name(), cells.join(" | "));
+    }
+    labyrinth::ron_file::write_atomic(&args.out.join("table.csv"), csv.as_bytes())
+        .with_context(|| format!("writing {}", args.out.join("table.csv").display()))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `job(0..n)` on all cores; the results in order, or the first error.
+fn in_parallel<T: Send>(
+    n: usize,
+    job: impl Fn(usize) -> anyhow::Result<T> + Sync,
+) -> anyhow::Result<Vec<T>> {
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(n.max(1));
+    let next = AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<anyhow::Result<T>>>> =
+        std::sync::Mutex::new((0..n).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&(s, c)) = jobs.get(k) else { break };
-                    let options = &options[k / controllers.len()];
-                    let taught = options.teacher.is_some();
-                    let learner = c.mapping().map(|m| fresh_learner(m, taught));
-                    let r = evaluate(s, learner, options, None, &|n| {
-                        done[k].store(n, Ordering::Relaxed);
-                        let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();
-                        progress.set_position(total as u64);
-                    });
+                    if k >= n {
+                        break;
+                    }
+                    let r = job(k);
                     results.lock().expect("no worker panicked")[k] = Some(r);
                 }
             });
         }
     });
-    progress.finish_and_clear();
-    let results: Vec<Evaluation> = results
+    results
         .into_inner()
         .expect("no worker panicked")
         .into_iter()
         .map(|r| r.expect("every job ran"))
-        .collect::<anyhow::Result<_>>()?;
-    if let Some(dir) = &args.save_model {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let mut csv = String::from("scenario,controller,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
-    println!("| scenario | PID | LWPR-2 | LWPR-4 |\n|---|---|---|---|");
-    for (i, s) in Scenario::ALL.iter().enumerate() {
-        let cells: Vec<String> = (0..3).map(|j| cell(&results[i * 3 + j])).collect();
-        println!("| {} | {} |", s.name(), cells.join(" | "));
-        for (j, c) in controllers.iter().enumerate() {
-            let r = &results[i * 3 + j];
-            let stem = format!("{}_{c:?}", s.name()).to_lowercase();
-            write_runs(&args.out.join(format!("runs_{stem}.csv")), r)?;
-            if let (Some(dir), Some(learner)) = (&args.save_model, &r.learner) {
-                learner.save(&dir.join(format!("model_{stem}.ron")))?;
-            }
-            let m = r.summary();
-            writeln!(
-                csv,
-                "{},{c:?},{:.3},{:.3},{},{}",
-                s.name(),
-                m.mean_mm,
-                m.sd_mm,
-                m.finished,
-                m.of
-            )?;
-        }
-    }
-    std::fs::write(args.out.join("table.csv"), csv)?;
-    Ok(ExitCode::SUCCESS)
+        .collect()
 }

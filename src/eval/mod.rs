@@ -6,4 +6,5 @@ pub mod scenario;
 
 pub use scenario::{
     EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
+    parse_seeds, pooled,
 };

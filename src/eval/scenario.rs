@@ -172,32 +172,73 @@ impl Summary {
 impl Evaluation {
     /// Over the finished runs among the last 30 (over all of them when none finished).
     pub fn summary(&self) -> Summary {
-        let last: Vec<&RunRecord> = self.runs.iter().rev().take(30).collect();
-        let finished: Vec<f64> = last
-            .iter()
-            .filter(|r| r.score.outcome == Outcome::Finished)
+        pooled(&[self])
+    }
+}
+
+/// Over the finished runs among the last 30 of each evaluation (several seeds pooled; over all
+/// of them when none finished).
+pub fn pooled(evaluations: &[&Evaluation]) -> Summary {
+    let last: Vec<&RunRecord> = evaluations
+        .iter()
+        .flat_map(|e| e.runs.iter().rev().take(30))
+        .collect();
+    let runs = evaluations.first().map_or(0, |e| e.runs.len());
+    let finished: Vec<f64> = last
+        .iter()
+        .filter(|r| r.score.outcome == Outcome::Finished)
+        .map(|r| r.score.rmsoe_mm)
+        .collect();
+    let scored: Vec<f64> = if finished.is_empty() {
+        last.iter()
             .map(|r| r.score.rmsoe_mm)
-            .collect();
-        let scored: Vec<f64> = if finished.is_empty() {
-            last.iter()
-                .map(|r| r.score.rmsoe_mm)
-                .filter(|v| v.is_finite())
-                .collect()
-        } else {
-            finished.clone()
+            .filter(|v| v.is_finite())
+            .collect()
+    } else {
+        finished.clone()
+    };
+    let n = scored.len().max(1) as f64;
+    let mean_mm = scored.iter().sum::<f64>() / n;
+    let sd_mm = (scored.iter().map(|v| (v - mean_mm).powi(2)).sum::<f64>() / n).sqrt();
+    Summary {
+        mean_mm,
+        sd_mm,
+        finished: finished.len(),
+        of: last.len(),
+        first: runs.saturating_sub(30) + 1,
+        last: runs,
+    }
+}
+
+/// Seeds from `1,2,3`, `1-5` or a mix (`1-3,7`), in order, without repeats.
+pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    let mut seeds = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let number = |t: &str| {
+            t.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{t:?} in {text:?} is not a seed (a whole number)"))
         };
-        let n = scored.len().max(1) as f64;
-        let mean_mm = scored.iter().sum::<f64>() / n;
-        let sd_mm = (scored.iter().map(|v| (v - mean_mm).powi(2)).sum::<f64>() / n).sqrt();
-        Summary {
-            mean_mm,
-            sd_mm,
-            finished: finished.len(),
-            of: last.len(),
-            first: self.runs.len().saturating_sub(30) + 1,
-            last: self.runs.len(),
+        let range = match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (number(a)?, number(b)?);
+                if a > b || b - a >= 1000 {
+                    return Err(format!("{part:?}: a range goes up, by fewer than 1000"));
+                }
+                a..=b
+            }
+            None => {
+                let a = number(part)?;
+                a..=a
+            }
+        };
+        for seed in range {
+            if !seeds.contains(&seed) {
+                seeds.push(seed);
+            }
         }
     }
+    Ok(seeds)
 }
 
 /// Plays `options.runs` runs of `scenario` with the PID and `learner` (none: the PID alone),
@@ -263,4 +304,23 @@ pub fn evaluate(
         learner,
         recorded_rows,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_are_lists_and_ranges() {
+        assert_eq!(parse_seeds("1,2,3").unwrap(), vec![1, 2, 3]);
+        assert_eq!(parse_seeds("1-5").unwrap(), vec![1, 2, 3, 4, 5]);
+        assert_eq!(
+            parse_seeds("101-103, 7,2-3").unwrap(),
+            vec![101, 102, 103, 7, 2, 3]
+        );
+        assert_eq!(parse_seeds("4,4").unwrap(), vec![4]);
+        for bad in ["", "a", "5-1", "1-", "-3", "1,,2", "0-5000"] {
+            assert!(parse_seeds(bad).is_err(), "{bad}");
+        }
+    }
 }
