@@ -216,22 +216,14 @@ fn semantic_error_names_file_line_and_item() {
 fn a_level_sets_its_own_imperfections_and_bad_ones_are_rejected() {
     use labyrinth::sim::{Imperfections, SimConfig};
     // A subset in the file; the rest keep their defaults.
-    let source = flat_sine_source().replacen(
-        "unevenness:",
-        "imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n    unevenness:",
-        1,
+    let source = flat_sine_source();
+    // The new item before the level's closing parenthesis.
+    let end = source.rfind(')').unwrap();
+    let source = format!(
+        "{}    imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n{}",
+        &source[..end],
+        &source[end..]
     );
-    let source = if source.contains("imperfections") {
-        source
-    } else {
-        // flat-sine has no unevenness line: put it before the closing parenthesis.
-        let end = source.rfind(')').unwrap();
-        format!(
-            "{}    imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n{}",
-            &source[..end],
-            &source[end..]
-        )
-    };
     let level = parse_level(&source, "own.ron").unwrap();
     let own = level.imperfections.clone().unwrap();
     assert_eq!(own.backlash_rad, 0.02);

@@ -357,9 +357,10 @@ impl BoardSim {
         self.apply_surface_forces(ball);
         self.world.step();
         self.steps += 1;
-        self.update_status();
-        let now = self.ball().position;
-        self.recent[self.recent_next] = now;
+        // One read of the ball after the step, for the status and the exposure ring.
+        let now = self.ball();
+        self.update_status(now);
+        self.recent[self.recent_next] = now.position;
         self.recent_next = (self.recent_next + 1) % RECENT;
     }
 
@@ -413,8 +414,7 @@ impl BoardSim {
         body.add_force(rot * Vector::new(f[0] as f32, f[1] as f32, 0.0), true);
     }
 
-    fn update_status(&mut self) {
-        let ball = self.ball();
+    fn update_status(&mut self, ball: BallTruth) {
         let [w, d] = self.level.surface;
         let off_board = ball.position[0] < -0.02
             || ball.position[0] > w + 0.02
