@@ -22,7 +22,7 @@ pub struct BallMeasurement {
 pub struct BallState {
     pub position: [f64; 2],
     pub velocity: [f64; 2],
-    /// Servo tilt per axis, radians.
+    /// Plate tilt per axis (the servo horn and where the plate stands in its play), radians.
     pub tilt: [f64; 2],
     /// Estimated constant tilt offset per axis, radians.
     pub tilt_offset: [f64; 2],

@@ -62,3 +62,28 @@ fn check_rejects_a_broken_copy_and_names_the_problem() {
         "{text}"
     );
 }
+
+/// `--levels-dir` is global: a simulating command finds a level by name in that folder (it used
+/// to be read by `levels` alone).
+#[test]
+fn levels_dir_is_where_every_command_finds_levels_by_name() {
+    let dir = std::env::temp_dir().join(format!("labyrinth-levels-dir-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let source = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("levels/flat-sine.ron"),
+    )
+    .unwrap();
+    let renamed = source.replace("name: \"flat-sine\"", "name: \"my-board\"");
+    std::fs::write(dir.join("my-board.ron"), renamed).unwrap();
+    let run = |args: &[&str]| labyrinth().args(args).output().unwrap();
+    let bench = ["sim", "bench", "--level", "my-board", "--seconds", "0.2"];
+    let found = run(&[&["--levels-dir", dir.to_str().unwrap()][..], &bench[..]].concat());
+    assert!(
+        found.status.success(),
+        "{}",
+        String::from_utf8_lossy(&found.stderr)
+    );
+    let without = run(&bench);
+    assert!(!without.status.success(), "my-board exists only in {dir:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

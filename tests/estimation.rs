@@ -202,3 +202,49 @@ fn a_late_measurement_is_applied_where_it_belongs() {
     let d = (on_time.state() - late.state()).norm();
     assert!(d < 1e-9, "{d}");
 }
+
+/// With backlash in its model, the filter's plate stays where it is while the horn reverses
+/// through the play, then follows the horn again one gap behind; without, plate and horn agree.
+#[test]
+fn the_filter_carries_the_plate_through_the_play_on_a_reversal() {
+    let play = 0.0087;
+    let model = AxisModel {
+        backlash_rad: play,
+        ..AxisModel::default()
+    };
+    let mut filter = AxisFilter::new(
+        model.discretise(T, Discretisation::ZeroOrderHold),
+        FilterTuning::default(),
+        0.1,
+        2,
+    );
+    let settle = |f: &mut AxisFilter, u: f64| {
+        for _ in 0..25 {
+            f.predict(u);
+        }
+    };
+    settle(&mut filter, 0.05);
+    let horn = filter.state()[2];
+    // Pushed forward: the plate trails the horn by the play.
+    assert!(
+        (filter.plate_angle() - (horn - play)).abs() < 1e-3,
+        "{horn}"
+    );
+    let plate = filter.plate_angle();
+    // Back by less than the gap: the horn moves, the plate stays.
+    settle(&mut filter, 0.05 - play);
+    assert!((filter.state()[2] - horn).abs() > 0.5 * play);
+    assert!((filter.plate_angle() - plate).abs() < 1e-3);
+    // Far back: the plate leads the horn by the play.
+    settle(&mut filter, 0.0);
+    assert!((filter.plate_angle() - (filter.state()[2] + play)).abs() < 1e-3);
+    // No backlash in the model: the plate is the horn.
+    let mut plain = AxisFilter::new(
+        AxisModel::default().discretise(T, Discretisation::ZeroOrderHold),
+        FilterTuning::default(),
+        0.1,
+        2,
+    );
+    settle(&mut plain, 0.05);
+    assert_eq!(plain.plate_angle(), plain.state()[2]);
+}

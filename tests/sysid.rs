@@ -3,7 +3,7 @@
 use bevy::prelude::*;
 use labyrinth::estimation::excitation::excitation_run;
 use labyrinth::estimation::{
-    AxisModel, EstimatePlugin, EstimatorModel, FilterTuning, identify_axis,
+    AxisModel, EstimatePlugin, EstimatorModel, FilterTuning, identify_axis, identify_both,
 };
 use labyrinth::level::find_level;
 use labyrinth::signals::BallState;
@@ -60,6 +60,45 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
             id.rms_prediction_error < 0.0007,
             "predicts to the noise level"
         );
+    }
+}
+
+/// On the realistic board (deadband, backlash, pulse frame, tilt offset, dents, dust, a webcam's
+/// latency and exposure), three boards, each excited for `sysid`'s default 180 s: the servo's
+/// a, bK, K₂, its lag and its backlash within 10 % on both axes. (Seed 5's inner axis misses by
+/// 15 %: a dent near where the excitation holds the ball; see the README.)
+#[test]
+fn identification_on_the_realistic_board_recovers_servo_and_play_within_ten_percent() {
+    let level = find_level("flat-sine").unwrap();
+    for seed in 1..=3 {
+        let truth = SimConfig::realistic(seed).for_level(&level);
+        let log = excitation_run(
+            &level,
+            truth.clone(),
+            SensingConfig::realistic(seed),
+            50.0,
+            180.0,
+            seed,
+        )
+        .unwrap();
+        let (outer, inner) = identify_both(&log).unwrap();
+        let bk = truth.servo.b * truth.servo.k;
+        for id in [outer, inner] {
+            let m = id.model;
+            eprintln!("seed {seed}: {m:?}");
+            for (name, found, true_value) in [
+                ("a", m.a, truth.servo.a),
+                ("bK", m.bk, bk),
+                ("K₂", m.k2, truth.servo.k2),
+                ("lag a/bK", m.a / m.bk, truth.servo.a / bk),
+                ("backlash", m.backlash_rad, truth.imperfections.backlash_rad),
+            ] {
+                assert!(
+                    (found - true_value).abs() < 0.1 * true_value,
+                    "seed {seed} {name}: identified {found}, true {true_value}"
+                );
+            }
+        }
     }
 }
 

@@ -69,6 +69,10 @@ pub enum Command {
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    // Every command finds its levels by name in this folder, not only `levels`.
+    if let Some(dir) = &cli.levels_dir {
+        labyrinth::level::choose_levels_dir(dir.clone());
+    }
     let dir = cli
         .levels_dir
         .unwrap_or_else(labyrinth::level::default_levels_dir);

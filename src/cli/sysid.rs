@@ -89,7 +89,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         "parameter", "true", "outer", "inner", "err out", "err in"
     );
     let tau = |m: &AxisModel| m.a / m.bk;
-    let rows: [(&str, f64, f64, f64); 5] = [
+    let rows: [(&str, f64, f64, f64); 6] = [
         (
             "servo lag a/bK (s)",
             servo.a / (servo.b * servo.k),
@@ -104,6 +104,12 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
             inner.model.bk,
         ),
         ("K₂", servo.k2, outer.model.k2, inner.model.k2),
+        (
+            "backlash (rad)",
+            truth.imperfections.backlash_rad,
+            outer.model.backlash_rad,
+            inner.model.backlash_rad,
+        ),
         ("d (1/s)", 0.0, outer.model.d, inner.model.d),
     ];
     for (name, t, o, i) in rows {

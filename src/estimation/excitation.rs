@@ -1,5 +1,7 @@
-//! Data for identification from the simulated board: a gentle PD hold near the plate's centre
-//! plus a multisine on each axis, recorded through the simulated sensor.
+//! Data for identification from the simulated board: a gentle PD hold that wanders slowly over
+//! the middle of the plate, plus a multisine on each axis, recorded through the simulated
+//! sensor. The wandering spreads the data over the surface, so that no one dent's slope biases
+//! the servo's parameters (held at one spot, a dent there biased them by up to 25 %).
 
 use crate::level::Level;
 use crate::rng::SplitMix64;
@@ -10,6 +12,11 @@ use super::sysid::{AxisLog, SysidLog};
 /// PD gains of the hold, rad/m and rad·s/m.
 const HOLD_GAIN: f64 = 1.0;
 const HOLD_DAMPING: f64 = 0.5;
+
+/// Share of the plate's size either side of the centre that the hold's target wanders over,
+/// and the periods of its two axes' sweeps, seconds (incommensurate: a Lissajous figure).
+const WANDER_SHARE: f64 = 0.2;
+const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 
 /// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
 const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
@@ -48,17 +55,21 @@ pub fn excitation_run(
         } else {
             sensor.measure(None)
         };
-        // PD on the measurements keeps the ball near the centre (velocity over three ticks).
+        // PD on the measurements keeps the ball near the target (velocity over three ticks).
         if let Some(z) = z {
             recent.push(z);
         }
         let t = k as f64 * period;
+        let target: [f64; 2] = std::array::from_fn(|axis| {
+            let sweep = (std::f64::consts::TAU * t / WANDER_PERIODS_S[axis]).sin();
+            centre[axis] + WANDER_SHARE * level.surface[axis] * sweep
+        });
         let mut u = [0.0; 2];
         for axis in 0..2 {
             let hold = match (recent.len(), recent.last()) {
                 (n, Some(last)) if n > 3 => {
                     let v = (last[axis] - recent[n - 4][axis]) / (3.0 * period);
-                    -HOLD_GAIN * (last[axis] - centre[axis]) - HOLD_DAMPING * v
+                    -HOLD_GAIN * (last[axis] - target[axis]) - HOLD_DAMPING * v
                 }
                 _ => 0.0,
             };
@@ -116,7 +127,7 @@ pub fn identify_board(
 pub fn describe(model: &crate::estimation::EstimatorModel) -> String {
     let (o, i) = (&model.outer, &model.inner);
     format!(
-        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms outer/inner, latency {} ticks, σ {:.2} mm)",
+        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms, play {:.1}/{:.1} mrad outer/inner, latency {} ticks, σ {:.2} mm)",
         o.a,
         i.a,
         o.bk,
@@ -125,6 +136,8 @@ pub fn describe(model: &crate::estimation::EstimatorModel) -> String {
         i.k2,
         o.input_delay_s * 1e3,
         i.input_delay_s * 1e3,
+        o.backlash_rad * 1e3,
+        i.backlash_rad * 1e3,
         model.latency_ticks,
         model.tuning.measurement_sigma * 1e3
     )

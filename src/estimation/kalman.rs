@@ -57,6 +57,8 @@ struct Snapshot {
     p: Matrix5,
     /// What the commands added from this tick to the next (Γ u, delays included).
     input: State,
+    /// The plate's offset from the horn at this tick, radians (within the play).
+    play: f64,
 }
 
 /// The filter of one axis.
@@ -71,6 +73,8 @@ pub struct AxisFilter {
     history: VecDeque<Snapshot>,
     /// The last commands, newest last (for the model's input delay).
     commands: VecDeque<f64>,
+    /// The plate's offset from the horn (the servo state), radians: where it stands in the play.
+    play: f64,
     max_latency: usize,
     since_accepted: u32,
     last_innovation: Option<f64>,
@@ -116,6 +120,7 @@ impl AxisFilter {
             tick: 0,
             history: VecDeque::new(),
             commands: VecDeque::new(),
+            play: 0.0,
             max_latency,
             since_accepted: 0,
             last_innovation: None,
@@ -138,6 +143,11 @@ impl AxisFilter {
 
     pub fn tick(&self) -> u64 {
         self.tick
+    }
+
+    /// The plate's tilt as the filter sees it: the horn's angle plus its place in the play.
+    pub fn plate_angle(&self) -> f64 {
+        self.x[2] + self.play
     }
 
     /// Advances one tick with the command `u` that was applied over it.
@@ -163,22 +173,33 @@ impl AxisFilter {
             x: self.x,
             p: self.p,
             input,
+            play: self.play,
         });
         while self.history.len() > self.max_latency + 1 {
             self.history.pop_front();
         }
-        let (x, p) = self.propagate(&self.x, &self.p, &input);
+        let (x, p, play) = self.propagate(&self.x, &self.p, &input, self.play);
         self.x = x;
         self.p = p;
+        self.play = play;
         self.tick += 1;
         self.since_accepted = self.since_accepted.saturating_add(1);
     }
 
-    fn propagate(&self, x: &State, p: &Matrix5, input: &State) -> (State, Matrix5) {
+    /// One tick on from (x, p) with the plate `play` off the horn: the new state, covariance
+    /// and play. The play is a known input to the ball (its mean over the tick), not a state.
+    fn propagate(&self, x: &State, p: &Matrix5, input: &State, play: f64) -> (State, Matrix5, f64) {
         let phi = &self.model.phi;
+        let mut next = phi * x + input;
+        let mut next_play = 0.0;
+        if self.model.backlash > 0.0 {
+            next_play = self.model.take_up_play(play, next[2] - x[2]);
+            next += self.model.gamma_play * (0.5 * (play + next_play));
+        }
         (
-            phi * x + input,
+            next,
             symmetric(phi * p * phi.transpose() + self.q),
+            next_play,
         )
     }
 
@@ -206,14 +227,17 @@ impl AxisFilter {
         if outcome != MeasurementOutcome::Accepted {
             return outcome;
         }
+        let mut play = s.play;
         for k in at..self.history.len() {
             let input = self.history[k].input;
             self.history[k].x = x;
             self.history[k].p = p;
-            (x, p) = self.propagate(&x, &p, &input);
+            self.history[k].play = play;
+            (x, p, play) = self.propagate(&x, &p, &input, play);
         }
         self.x = x;
         self.p = p;
+        self.play = play;
         self.since_accepted = 0;
         outcome
     }

@@ -41,6 +41,11 @@ pub struct AxisModel {
     /// beyond the whole ticks of latency the measurements' timestamps give.
     #[serde(default)]
     pub input_delay_s: f64,
+    /// Play of the gears and linkage either side, radians: the plate stays while the horn
+    /// crosses the gap, then follows it. The paper's model has none; a hobby servo has about
+    /// half a degree. The filter carries the plate's place in the gap as a known input.
+    #[serde(default)]
+    pub backlash_rad: f64,
 }
 
 impl Default for AxisModel {
@@ -54,6 +59,7 @@ impl Default for AxisModel {
             d: 0.0,
             h: 0.006,
             input_delay_s: 0.0,
+            backlash_rad: 0.0,
         }
     }
 }
@@ -74,6 +80,10 @@ pub struct DiscreteModel {
     pub phi: Matrix5,
     pub gamma: State,
     pub gamma_late: State,
+    /// What a plate angle e away from the horn's, held over the tick, adds to the state.
+    pub gamma_play: State,
+    /// The play either side, radians (zero: the plate is the horn).
+    pub backlash: f64,
     pub delay_ticks: usize,
     pub period_s: f64,
 }
@@ -102,17 +112,10 @@ impl AxisModel {
         let delay = self.input_delay_s.max(0.0);
         let delay_ticks = (delay / period_s).floor() as usize;
         let within = delay - delay_ticks as f64 * period_s;
-        // exp([[A, B], [0, 0]]·t) = [[e^{At}, ∫₀ᵗ e^{As} ds B], [0, 1]].
-        let hold = |t: f64| {
-            let mut m = SMatrix::<f64, 6, 6>::zeros();
-            m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(a * t));
-            m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(b * t));
-            let e = m.exp();
-            (
-                e.fixed_view::<5, 5>(0, 0).into_owned(),
-                e.fixed_view::<5, 1>(0, 5).into_owned(),
-            )
-        };
+        let hold = |t: f64| hold(&a, &b, t);
+        // The plate's offset e from the horn acts on the ball only: ÿ += c·e.
+        let mut play_input = State::zeros();
+        play_input[1] = self.c;
         let (phi, gamma, gamma_late) = match how {
             Discretisation::ForwardDifference => (
                 Matrix5::identity() + a * period_s,
@@ -131,10 +134,16 @@ impl AxisModel {
                 (phi, rest_gamma, rest_phi * early_gamma)
             }
         };
+        let gamma_play = match how {
+            Discretisation::ForwardDifference => play_input * period_s,
+            Discretisation::ZeroOrderHold => hold_input(&a, &play_input, period_s),
+        };
         DiscreteModel {
             phi,
             gamma,
             gamma_late,
+            gamma_play,
+            backlash: self.backlash_rad.max(0.0),
             delay_ticks,
             period_s,
         }
@@ -145,16 +154,39 @@ impl AxisModel {
             .iter()
             .all(|v| v.is_finite())
             && (0.0..=0.2).contains(&self.input_delay_s)
+            && (0.0..=0.1).contains(&self.backlash_rad)
             && self.bk > 0.0
             && self.a > 0.0
             && self.c > 0.0
     }
 }
 
+/// e^{At} and ∫₀ᵗ e^{As} ds·B, from exp([[A, B], [0, 0]]·t) = [[e^{At}, ∫₀ᵗ e^{As} ds B], [0, 1]].
+fn hold(a: &Matrix5, b: &State, t: f64) -> (Matrix5, State) {
+    let mut m = SMatrix::<f64, 6, 6>::zeros();
+    m.fixed_view_mut::<5, 5>(0, 0).copy_from(&(a * t));
+    m.fixed_view_mut::<5, 1>(0, 5).copy_from(&(b * t));
+    let e = m.exp();
+    (
+        e.fixed_view::<5, 5>(0, 0).into_owned(),
+        e.fixed_view::<5, 1>(0, 5).into_owned(),
+    )
+}
+
+fn hold_input(a: &Matrix5, b: &State, t: f64) -> State {
+    hold(a, b, t).1
+}
+
 impl DiscreteModel {
     /// One tick without an input delay.
     pub fn step(&self, x: &State, u: f64) -> State {
         self.phi * x + self.gamma * u
+    }
+
+    /// The plate's offset from the horn after the horn moved by `horn_moved` from `play`: the
+    /// plate stays while the horn is within the gap, and is pushed along at its edges.
+    pub fn take_up_play(&self, play: f64, horn_moved: f64) -> f64 {
+        (play - horn_moved).clamp(-self.backlash, self.backlash)
     }
 
     /// What the commands add over a tick: `u` the one `delay_ticks` ago, `older` the one

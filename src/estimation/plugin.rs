@@ -179,7 +179,7 @@ fn estimate(
         *state = BallState {
             position: [a[0], b[0]],
             velocity: [a[1], b[1]],
-            tilt: [a[2], b[2]],
+            tilt: [axes[0].plate_angle(), axes[1].plate_angle()],
             tilt_offset: [a[4], b[4]],
             stale: axes[0].is_stale(),
         };

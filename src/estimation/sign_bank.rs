@@ -55,6 +55,11 @@ impl SignTolerantFilter {
         self.leader().state()
     }
 
+    /// The leading filter's plate tilt (horn and play).
+    pub fn plate_angle(&self) -> f64 {
+        self.leader().plate_angle()
+    }
+
     pub fn is_stale(&self) -> bool {
         self.leader().is_stale()
     }

@@ -72,19 +72,29 @@ pub fn prediction_cost(
     let y0 = log.y.iter().flatten().next().copied().unwrap_or(0.0);
     let mut filter = AxisFilter::new(discrete, tuning, y0, latency);
     let (mut sum, mut n) = (0.0, 0usize);
+    // Ticks since the filter (re)started, and without a measurement.
+    let (mut since_start, mut unmeasured) = (0usize, 0usize);
     for (k, (&u, z)) in log.u.iter().zip(&log.y).enumerate() {
-        if let Some(z) = z
-            && k >= latency
-        {
-            filter.update(*z, (k - latency) as u64);
-            if k >= SETTLE
-                && let Some(e) = filter.last_innovation()
-            {
-                sum += e * e;
-                n += 1;
+        match z {
+            Some(z) if k >= latency => {
+                // A gap longer than the latency is a lost or re-placed ball: start afresh.
+                if unmeasured > latency + 1 {
+                    filter = AxisFilter::new(discrete, tuning, *z, latency);
+                    since_start = 0;
+                }
+                unmeasured = 0;
+                filter.update(*z, filter.tick().saturating_sub(latency as u64));
+                if since_start >= SETTLE
+                    && let Some(e) = filter.last_innovation()
+                {
+                    sum += e * e;
+                    n += 1;
+                }
             }
+            _ => unmeasured += 1,
         }
         filter.predict(u);
+        since_start += 1;
     }
     if n == 0 {
         f64::INFINITY
@@ -93,7 +103,8 @@ pub fn prediction_cost(
     }
 }
 
-/// Identifies a, bK, K₂ and d of one axis, starting from `initial`.
+/// Identifies a, bK, K₂, d, the input delay and the backlash of one axis, starting from
+/// `initial`.
 pub fn identify_axis(
     log: &AxisLog,
     period_s: f64,
@@ -120,8 +131,9 @@ pub fn identify_axis(
         c: ROLLING_GAIN,
         d: p[3],
         h: initial.h,
-        // Seconds; the square keeps it non-negative without a bound.
+        // Seconds and radians; the squares keep them non-negative without a bound.
         input_delay_s: 0.01 * p[4] * p[4],
+        backlash_rad: 0.01 * p[5] * p[5],
     };
     // A filter that trusts its model: parameter errors then show as prediction errors instead
     // of being absorbed by the process noise.
@@ -141,10 +153,11 @@ pub fn identify_axis(
         initial.k2.ln(),
         initial.d,
         (initial.input_delay_s / 0.01).sqrt().max(0.5),
+        (initial.backlash_rad / 0.01).sqrt().max(0.3),
     ];
-    let (mut best, _) = nelder_mead(&mut cost, &start, &[0.4, 0.4, 0.3, 0.2, 0.5], 500);
+    let (mut best, _) = nelder_mead(&mut cost, &start, &[0.4, 0.4, 0.3, 0.2, 0.5, 0.4], 600);
     // A restart from the optimum escapes a collapsed simplex.
-    let (again, value) = nelder_mead(&mut cost, &best, &[0.1, 0.1, 0.05, 0.05, 0.2], 400);
+    let (again, value) = nelder_mead(&mut cost, &best, &[0.1, 0.1, 0.05, 0.05, 0.2, 0.1], 500);
     best = again;
     Ok(Identified {
         model: to_model(&best),

@@ -13,10 +13,23 @@ pub use plugin::{ActiveLevel, LevelAsset, LevelPlugin};
 pub use validate::validate;
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
-/// The folder that holds the level files: `$LABYRINTH_LEVELS`, else `./levels` when it exists,
-/// else the `levels/` this binary was built with.
+/// The folder the command line chose (`--levels-dir`), for every lookup by name.
+static CHOSEN_DIR: OnceLock<PathBuf> = OnceLock::new();
+
+/// Makes `dir` the levels folder for the rest of the process (the first choice holds).
+pub fn choose_levels_dir(dir: PathBuf) {
+    let _ = CHOSEN_DIR.set(dir);
+}
+
+/// The folder that holds the level files: the one chosen with [`choose_levels_dir`], else
+/// `$LABYRINTH_LEVELS`, else `./levels` when it exists, else the `levels/` this binary was
+/// built with.
 pub fn default_levels_dir() -> PathBuf {
+    if let Some(dir) = CHOSEN_DIR.get() {
+        return dir.clone();
+    }
     if let Some(dir) = std::env::var_os("LABYRINTH_LEVELS") {
         return PathBuf::from(dir);
     }
