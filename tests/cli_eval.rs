@@ -198,13 +198,13 @@ fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
     let text = common::labyrinth_ok([
         "eval", "--table", "--runs", "2", "--seeds", "4-5", "--board", "ideal", "--out", &out,
     ]);
-    // One identification per level and seed.
+    // One identification per level and seed (flat-sine, its 2a and 2b copies, flat-maze-path).
     for seed in ["seed 4", "seed 5"] {
         assert_eq!(
             text.lines()
                 .filter(|l| l.contains(seed) && l.contains("estimator: identified"))
                 .count(),
-            2,
+            4,
             "{text}"
         );
     }

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use labyrinth::level::{
-    Hole, Level, LevelError, Perturbation, Wall, level_files, load_level, parse_level,
+    Effect, Hole, Level, LevelError, Perturbation, Region, ServoAxis, Wall, level_files,
+    load_level, parse_level, perturbed,
 };
 
 fn levels_dir() -> PathBuf {
@@ -137,8 +138,79 @@ fn nan_and_inf_are_rejected() {
     });
     assert_rejected(&level, "hole 0", "finite");
     let mut level = base();
-    level.perturbation = Perturbation::Offset(f64::NAN);
-    assert_rejected(&level, "perturbation", "finite");
+    level
+        .perturbations
+        .push(bottom_half(Effect::Offset(f64::NAN)));
+    assert_rejected(&level, "perturbation 0", "finite");
+    let mut level = base();
+    level
+        .perturbations
+        .push(bottom_half(Effect::Gain(f64::INFINITY)));
+    assert_rejected(&level, "perturbation 0", "finite");
+}
+
+fn bottom_half(effect: Effect) -> Perturbation {
+    Perturbation {
+        axis: ServoAxis::Outer,
+        region: Region {
+            min: [0.0, 0.0],
+            max: [0.276, 0.1155],
+        },
+        effect,
+    }
+}
+
+#[test]
+fn perturbation_regions_must_lie_on_the_surface_and_be_ordered() {
+    let mut level = base();
+    let mut p = bottom_half(Effect::Reversal);
+    p.region.max = [0.3, 0.1155];
+    level.perturbations.push(p);
+    assert_rejected(&level, "perturbation 0", "must lie on the surface");
+    let mut level = base();
+    let mut p = bottom_half(Effect::Reversal);
+    p.region.min = [0.2, 0.0];
+    p.region.max = [0.1, 0.1];
+    level.perturbations.push(p);
+    assert_rejected(&level, "perturbation 0", "must be below max");
+}
+
+/// A perturbation file written as the README shows it loads, and a misspelled axis names its
+/// line; the shipped 2a and 2b levels are such files.
+#[test]
+fn perturbations_are_read_from_level_files_and_a_bad_axis_names_its_line() {
+    let source = flat_sine_source().replace(
+        "    surface: (0.276, 0.231),",
+        "    surface: (0.276, 0.231),\n    perturbations: [\n        (axis: Inner, region: (min: (0.0, 0.1), max: (0.1, 0.2)), effect: Gain(0.5)),\n        (axis: Outer, region: (min: (0.0, 0.0), max: (0.276, 0.1155)), effect: Reversal),\n    ],",
+    );
+    let level = parse_level(&source, "mine.ron").unwrap();
+    assert_eq!(level.perturbations.len(), 2);
+    assert_eq!(level.perturbations[0].axis, ServoAxis::Inner);
+    assert_eq!(level.perturbations[0].effect, Effect::Gain(0.5));
+    // Inside the first region the inner command is halved, outside it is not; both regions
+    // overlap at (0.05, 0.11), where the outer command is reversed too.
+    assert_eq!(
+        perturbed(&level.perturbations, [0.02, 0.04], [0.05, 0.15]),
+        [0.02, 0.02]
+    );
+    assert_eq!(
+        perturbed(&level.perturbations, [0.02, 0.04], [0.05, 0.11]),
+        [-0.02, 0.02]
+    );
+    assert_eq!(
+        perturbed(&level.perturbations, [0.02, 0.04], [0.2, 0.2]),
+        [0.02, 0.04]
+    );
+    let typo = source.replace("axis: Inner", "axis: Innr");
+    let err = parse_level(&typo, "mine.ron").unwrap_err().to_string();
+    assert!(err.contains("mine.ron:") && err.contains("Innr"), "{err}");
+    for (name, effect) in [
+        ("flat-sine-offset.ron", Effect::Offset(0.02)),
+        ("flat-sine-reversal.ron", Effect::Reversal),
+    ] {
+        let shipped = load_level(&levels_dir().join(name)).unwrap();
+        assert_eq!(shipped.perturbations, vec![bottom_half(effect)], "{name}");
+    }
 }
 
 #[test]

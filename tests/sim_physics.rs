@@ -1,7 +1,7 @@
 //! The simulated board behaves like the real game: rolling (not sliding) at 5/7·g·sin θ, rolling
 //! resistance, walls that hold, real holes, servo dynamics, the paper's reversal, determinism.
 
-use labyrinth::level::{Hole, Level, Perturbation, Wall, find_level};
+use labyrinth::level::{Hole, Level, Wall, find_level};
 use labyrinth::sim::{BoardSim, RunStatus, SimConfig};
 
 fn flat() -> Level {
@@ -133,28 +133,20 @@ fn servo_step_matches_the_model_integrated_alone() {
 
 #[test]
 fn reversal_flips_the_outer_axis_in_the_bottom_half() {
-    let run = |perturbation: Perturbation, y: f64| {
-        let config = SimConfig {
-            perturbation: Some(perturbation),
-            ..SimConfig::default()
-        };
-        let mut sim = BoardSim::new(&flat(), config).unwrap();
+    // The shipped 2b level: flat-sine with the outer axis reversed in the bottom half.
+    let run = |level: &str, y: f64| {
+        let mut sim = BoardSim::new(&find_level(level).unwrap(), SimConfig::default()).unwrap();
         sim.place_ball([0.138, y], [0.0, 0.0]);
         sim.advance([0.05, 0.0], 0.4);
         sim.ball().position[0] - 0.138
     };
-    let (normal_bottom, reversed_bottom) = (
-        run(Perturbation::None, 0.05),
-        run(Perturbation::Reversal, 0.05),
-    );
+    let (normal_bottom, reversed_bottom) =
+        (run("flat-sine", 0.05), run("flat-sine-reversal", 0.05));
     assert!(
         normal_bottom > 0.005 && reversed_bottom < -0.005,
         "{normal_bottom} {reversed_bottom}"
     );
-    let (normal_top, reversed_top) = (
-        run(Perturbation::None, 0.18),
-        run(Perturbation::Reversal, 0.18),
-    );
+    let (normal_top, reversed_top) = (run("flat-sine", 0.18), run("flat-sine-reversal", 0.18));
     assert!(
         normal_top > 0.005 && (reversed_top - normal_top).abs() < 1e-9,
         "{normal_top} {reversed_top}"

@@ -54,9 +54,14 @@ impl ModelArgs {
         }
         // Its own seed: the excitation's noise is not the session's.
         let id_seed = seed.wrapping_add(0x1d_0000);
+        // On the board as it is without the level's perturbations: they are the change the
+        // controller must meet, not part of the servos a person would identify.
         let model = identify_board(
             level,
-            board.sim(seed, level),
+            SimConfig {
+                perturbations: Some(Vec::new()),
+                ..board.sim(seed, level)
+            },
             board.sensing(id_seed),
             IDENTIFY_SECONDS,
             id_seed,

@@ -222,7 +222,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         [one] => one,
         _ => bail!("several seeds are for --table; give one with --seed"),
     };
-    let level = find_level(scenario.setup().0)?;
+    let level = find_level(scenario.level_name())?;
     let (model, line) = args.model.estimator(&args.board, &level, seed)?;
     println!("{line}");
     let options = args.options(scenario, seed, &model)?;
@@ -311,8 +311,8 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     // all cores.
     let mut levels: Vec<&str> = Vec::new();
     for s in Scenario::ALL {
-        if !levels.contains(&s.setup().0) {
-            levels.push(s.setup().0);
+        if !levels.contains(&s.level_name()) {
+            levels.push(s.level_name());
         }
     }
     let pairs: Vec<(&str, u64)> = levels
@@ -330,7 +330,7 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     let model_of = |s: Scenario, seed: u64| {
         let k = pairs
             .iter()
-            .position(|p| *p == (s.setup().0, seed))
+            .position(|p| *p == (s.level_name(), seed))
             .expect("identified above");
         &identified[k].0
     };

@@ -33,10 +33,10 @@ fn list(dir: &Path) -> anyhow::Result<ExitCode> {
     for file in files {
         let stem = file.file_stem().unwrap_or_default().to_string_lossy();
         match load_level(&file) {
-            Ok(level) => println!("{stem:<16} {}", level.summary()),
+            Ok(level) => println!("{stem:<18} {}", level.summary()),
             Err(e) => {
                 println!(
-                    "{stem:<16} INVALID (run `labyrinth levels check {}`)",
+                    "{stem:<18} INVALID (run `labyrinth levels check {}`)",
                     file.display()
                 );
                 log_problems(&e);

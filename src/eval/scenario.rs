@@ -7,10 +7,10 @@ use crate::StepTicks;
 use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
-use crate::level::{Level, Perturbation, find_level};
+use crate::level::{Level, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
 use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
-use crate::sim::{BoardKind, SimConfig};
+use crate::sim::BoardKind;
 
 /// The paper's scenarios.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -41,14 +41,15 @@ impl Scenario {
         }
     }
 
-    /// The level and the perturbation of the simulated servos.
-    pub fn setup(self) -> (&'static str, Perturbation) {
+    /// The scenario's level. The perturbations of 2a (an offset of about 1.1° on the outer
+    /// axis while the ball is in the bottom half) and 2b (the outer axis reversed there) are in
+    /// their level files, as anyone's own scenario would be.
+    pub fn level_name(self) -> &'static str {
         match self {
-            Scenario::S1 => ("flat-sine", Perturbation::None),
-            // About 1.1° on the outer axis while the ball is in the bottom half.
-            Scenario::S2a => ("flat-sine", Perturbation::Offset(0.02)),
-            Scenario::S2b => ("flat-sine", Perturbation::Reversal),
-            Scenario::S3 => ("flat-maze-path", Perturbation::None),
+            Scenario::S1 => "flat-sine",
+            Scenario::S2a => "flat-sine-offset",
+            Scenario::S2b => "flat-sine-reversal",
+            Scenario::S3 => "flat-maze-path",
         }
     }
 
@@ -251,8 +252,7 @@ pub fn evaluate(
     record: Option<RecordingWriter>,
     progress: &dyn Fn(usize),
 ) -> anyhow::Result<Evaluation> {
-    let (level_name, perturbation) = scenario.setup();
-    let level = find_level(level_name)?;
+    let level = find_level(scenario.level_name())?;
     let model = match &options.model {
         Some(m) => EstimatorModel {
             sign_tolerant: scenario.estimator().sign_tolerant,
@@ -261,10 +261,7 @@ pub fn evaluate(
         None => scenario.estimator(),
     };
     let setup = RunSetup {
-        sim: SimConfig {
-            perturbation: Some(perturbation),
-            ..options.board.sim(options.seed, &level)
-        },
+        sim: options.board.sim(options.seed, &level),
         sensing: options.board.sensing(options.seed),
         sensing_mode: options.sensing,
         model,

@@ -27,8 +27,10 @@ pub struct Level {
     pub markers: Vec<Vec2>,
     #[serde(default)]
     pub unevenness: Unevenness,
-    #[serde(default)]
-    pub perturbation: Perturbation,
+    /// Changes to the servos' signals where the ball is (the paper's scenarios 2a and 2b),
+    /// applied in order; none on a plain board.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub perturbations: Vec<Perturbation>,
     /// This board's own imperfections on the realistic board (the defaults when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub imperfections: Option<crate::sim::Imperfections>,
@@ -80,15 +82,76 @@ pub struct Bump {
     pub height: f64,
 }
 
-/// The paper's scenario perturbations, acting while the ball is in the bottom half (y < depth/2).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub enum Perturbation {
-    #[default]
-    None,
-    /// A constant added to the outer servo's signal, radians (scenario 2a).
+/// A change to one servo's signal while the ball is inside a rectangle of the board: the
+/// system change a learner must meet (scenario 2a is an offset in the bottom half, 2b a reversal).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Perturbation {
+    pub axis: ServoAxis,
+    pub region: Region,
+    pub effect: Effect,
+}
+
+/// Which servo: the outer ring (tilts about y, moves the ball in x) or the inner (about x).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ServoAxis {
+    Outer,
+    Inner,
+}
+
+impl ServoAxis {
+    /// The index of the axis in `[outer, inner]` pairs.
+    pub fn index(self) -> usize {
+        match self {
+            ServoAxis::Outer => 0,
+            ServoAxis::Inner => 1,
+        }
+    }
+}
+
+/// An axis-aligned rectangle of the board, metres (min inclusive, max exclusive).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    pub min: Vec2,
+    pub max: Vec2,
+}
+
+impl Region {
+    pub fn contains(&self, p: Vec2) -> bool {
+        (0..2).all(|i| p[i] >= self.min[i] && p[i] < self.max[i])
+    }
+}
+
+/// What a perturbation does to the commanded tilt u.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Effect {
+    /// u + RAD.
     Offset(f64),
-    /// The outer servo's signal reversed (scenario 2b).
+    /// u × FACTOR.
+    Gain(f64),
+    /// −u.
     Reversal,
+}
+
+impl Effect {
+    pub fn apply(self, u: f64) -> f64 {
+        match self {
+            Effect::Offset(offset) => u + offset,
+            Effect::Gain(factor) => u * factor,
+            Effect::Reversal => -u,
+        }
+    }
+}
+
+/// The commands `u` (outer, inner) as the servos receive them with the ball at `ball`.
+pub fn perturbed(perturbations: &[Perturbation], u: [f64; 2], ball: Vec2) -> [f64; 2] {
+    let mut u = u;
+    for p in perturbations.iter().filter(|p| p.region.contains(ball)) {
+        let i = p.axis.index();
+        u[i] = p.effect.apply(u[i]);
+    }
+    u
 }
 
 impl Level {
@@ -103,17 +166,17 @@ impl Level {
     /// One line for listings.
     pub fn summary(&self) -> String {
         format!(
-            "{:.0} × {:.0} mm, {} walls, {} holes, path {:.2} m ({} points), perturbation {}",
+            "{:.0} × {:.0} mm, {} walls, {} holes, path {:.2} m ({} points), perturbations {}",
             self.surface[0] * 1e3,
             self.surface[1] * 1e3,
             self.walls.len(),
             self.holes.len(),
             self.path_length(),
             self.path.len(),
-            match self.perturbation {
-                Perturbation::None => "none".to_string(),
-                Perturbation::Offset(u) => format!("offset {u} rad"),
-                Perturbation::Reversal => "reversal".to_string(),
+            match self.perturbations.len() {
+                0 => "none".to_string(),
+                1 => "1 region".to_string(),
+                n => format!("{n} regions"),
             }
         )
     }

@@ -7,7 +7,10 @@ mod locate;
 mod plugin;
 pub mod validate;
 
-pub use format::{Bump, Goal, Hole, Level, Perturbation, Unevenness, Vec2, Wall};
+pub use format::{
+    Bump, Effect, Goal, Hole, Level, Perturbation, Region, ServoAxis, Unevenness, Vec2, Wall,
+    perturbed,
+};
 pub use load::{LevelError, Location, Problem, level_files, load_level, parse_level};
 pub use plugin::{ActiveLevel, LevelAsset, LevelPlugin};
 pub use validate::validate;

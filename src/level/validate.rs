@@ -1,6 +1,6 @@
 //! The semantic rules a level must keep, each reported with the item it concerns.
 
-use super::format::{Level, Perturbation, Vec2};
+use super::format::{Effect, Level, Vec2};
 use super::geometry::{distance, point_segment_distance, segment_segment_distance, sub};
 use super::load::Problem;
 
@@ -240,13 +240,33 @@ pub fn validate(level: &Level) -> Vec<Problem> {
         }
     }
 
-    if let Perturbation::Offset(u) = level.perturbation
-        && !(u.is_finite() && u.abs() < 1.0)
-    {
-        report(
-            "perturbation".into(),
-            format!("offset must be finite and below 1 rad, got {u}"),
-        );
+    for (i, p) in level.perturbations.iter().enumerate() {
+        let item = format!("perturbation {i}");
+        let (lo, hi) = (p.region.min, p.region.max);
+        if !lo.iter().chain(&hi).all(|v| v.is_finite()) {
+            report(item, "region corners must be finite".into());
+        } else if !(lo[0] < hi[0] && lo[1] < hi[1]) {
+            report(item, format!("region min {lo:?} must be below max {hi:?}"));
+        } else if !(inside(lo, 0.0) && inside(hi, 0.0)) {
+            report(
+                item,
+                format!(
+                    "region {lo:?}..{hi:?} must lie on the surface (0..{}, 0..{} m)",
+                    level.surface[0], level.surface[1]
+                ),
+            );
+        } else {
+            match p.effect {
+                Effect::Offset(u) if !(u.is_finite() && u.abs() < 1.0) => report(
+                    item,
+                    format!("offset must be finite and below 1 rad, got {u}"),
+                ),
+                Effect::Gain(k) if !(k.is_finite() && k.abs() <= 10.0) => {
+                    report(item, format!("gain must be finite and within ±10, got {k}"))
+                }
+                _ => {}
+            }
+        }
     }
     if let Some(Err(e)) = level.imperfections.as_ref().map(|i| i.check()) {
         report("imperfections".into(), e);

@@ -37,8 +37,8 @@ pub struct SimConfig {
     pub rim_height: f64,
     /// Rapier's velocity-solver iterations: a rolling ball against a plate needs few.
     pub solver_iterations: usize,
-    /// Overrides the level's perturbation when set.
-    pub perturbation: Option<Perturbation>,
+    /// Overrides the level's perturbations when set (`Some(vec![])`: none).
+    pub perturbations: Option<Vec<Perturbation>>,
     /// How far the board is from the ideal one (none by default: `SimConfig::realistic` has them).
     #[serde(default = "Imperfections::none")]
     pub imperfections: Imperfections,
@@ -64,7 +64,7 @@ impl Default for SimConfig {
             wall_friction: 0.6,
             rim_height: 0.015,
             solver_iterations: 1,
-            perturbation: None,
+            perturbations: None,
             imperfections: Imperfections::none(),
             board_seed: 0,
         }
@@ -131,7 +131,7 @@ pub enum SimError {
 pub struct BoardSim {
     level: Level,
     config: SimConfig,
-    perturbation: Perturbation,
+    perturbations: Vec<Perturbation>,
     world: PhysicsWorld,
     plate: RigidBodyHandle,
     surfaces: Vec<ColliderHandle>,
@@ -171,7 +171,10 @@ impl BoardSim {
             ball,
             ball_mass,
         } = build_world(level, &config)?;
-        let perturbation = config.perturbation.unwrap_or(level.perturbation);
+        let perturbations = config
+            .perturbations
+            .clone()
+            .unwrap_or_else(|| level.perturbations.clone());
         let drawn = DrawnBoard::draw(
             &config.imperfections,
             config.board_seed,
@@ -181,7 +184,7 @@ impl BoardSim {
         let mut sim = BoardSim {
             level: level.clone(),
             config,
-            perturbation,
+            perturbations,
             world,
             plate,
             surfaces,
@@ -209,12 +212,12 @@ impl BoardSim {
         &self.config
     }
 
-    pub fn perturbation(&self) -> Perturbation {
-        self.perturbation
+    pub fn perturbations(&self) -> &[Perturbation] {
+        &self.perturbations
     }
 
-    pub fn set_perturbation(&mut self, p: Perturbation) {
-        self.perturbation = p;
+    pub fn set_perturbations(&mut self, p: Vec<Perturbation>) {
+        self.perturbations = p;
     }
 
     pub fn physics_dt(&self) -> f64 {
@@ -376,12 +379,7 @@ impl BoardSim {
     }
 
     fn perturbed(&self, u: [f64; 2], ball: [f64; 2]) -> [f64; 2] {
-        let bottom_half = ball[1] < self.level.surface[1] / 2.0;
-        match self.perturbation {
-            Perturbation::Offset(offset) if bottom_half => [u[0] + offset, u[1]],
-            Perturbation::Reversal if bottom_half => [-u[0], u[1]],
-            _ => u,
-        }
+        crate::level::perturbed(&self.perturbations, u, ball)
     }
 
     /// Rolling resistance and the pull of the uneven surface, while the ball touches the plate.
