@@ -225,3 +225,56 @@ fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
     );
     assert!(dir.path().join("runs_1_pid_seed5.csv").exists());
 }
+
+#[test]
+fn one_scenario_over_seeds_writes_each_seed_and_pools_the_late_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap().to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "pid",
+        "--runs",
+        "2",
+        "--seeds",
+        "4,5",
+        "--board",
+        "ideal",
+        "--out",
+        &out,
+    ]);
+    for seed in ["4", "5"] {
+        assert!(text.contains(&format!("seed {seed}:")), "{text}");
+        assert!(
+            dir.path().join(format!("seed{seed}/runs.csv")).is_file(),
+            "{text}"
+        );
+    }
+    let pooled = text
+        .lines()
+        .find(|l| l.starts_with("RMSOE runs 1-2 over seeds 4,5:"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(pooled.ends_with("finished 4/4"), "{pooled}");
+    // One file for several boards would be ambiguous.
+    let refused = common::labyrinth_fails([
+        "eval",
+        "--scenario",
+        "1",
+        "--controller",
+        "lwpr2",
+        "--runs",
+        "2",
+        "--seeds",
+        "4,5",
+        "--save-model",
+        "x.ron",
+        "--out",
+        &out,
+    ]);
+    assert!(
+        refused.contains("--save-model is for one seed"),
+        "{refused}"
+    );
+}

@@ -39,8 +39,9 @@ pub struct EvalArgs {
     /// camera's, with `--sensing vision`).
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Several seeds, each its own board and noise: `1,2,3`, `1-5` or a mix (with `--table`;
-    /// the table pools them, `table.csv` has a row per seed).
+    /// Several seeds, each its own board and noise: `1,2,3`, `1-5` or a mix. One scenario writes
+    /// each seed's runs and figures to `DIR/seedS` and ends with the late runs pooled; the table
+    /// pools them per cell, and `table.csv` has a row per seed.
     #[arg(long, value_name = "LIST", conflicts_with = "seed")]
     seeds: Option<String>,
     #[command(flatten)]
@@ -218,10 +219,50 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.scenario.expect("clap requires it"),
         args.controller.expect("clap requires it"),
     );
-    let seed = match args.seed_list()?[..] {
-        [one] => one,
-        _ => bail!("several seeds are for --table; give one with --seed"),
-    };
+    let seeds = args.seed_list()?;
+    if let [seed] = seeds[..] {
+        one_seed(&args, scenario, controller, seed, &args.out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    for (flag, given) in [
+        ("--record", args.record.is_some()),
+        ("--save-model", args.save_model.is_some()),
+    ] {
+        if given {
+            bail!("{flag} is for one seed; give one with --seed");
+        }
+    }
+    // Each seed its own board, identification and folder; the late runs pooled as in the table.
+    let mut evaluations = Vec::new();
+    for &seed in &seeds {
+        let dir = args.out.join(format!("seed{seed}"));
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        println!("seed {seed}:");
+        evaluations.push(one_seed(&args, scenario, controller, seed, &dir)?);
+    }
+    let s = pooled(&evaluations.iter().collect::<Vec<_>>());
+    let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+    println!(
+        "RMSOE runs {}-{} over seeds {}: {:.2} ({:.2}) mm, finished {}/{}",
+        s.first,
+        s.last,
+        list.join(","),
+        s.mean_mm,
+        s.sd_mm,
+        s.finished,
+        s.of
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// One evaluation on the board of `seed`, its runs and figures written to `out`.
+fn one_seed(
+    args: &EvalArgs,
+    scenario: Scenario,
+    controller: Controller,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<Evaluation> {
     let level = find_level(scenario.level_name())?;
     let (model, line) = args.model.estimator(&args.board, &level, seed)?;
     println!("{line}");
@@ -267,16 +308,16 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     let pid = pid.transpose()?.map(|p| p.summary());
     // A PID that does not finish has no level to draw.
     let pid_level = pid.filter(|p| !p.dnf()).map(|p| p.mean_mm);
-    write_runs(&args.out.join("runs.csv"), &result)?;
+    write_runs(&out.join("runs.csv"), &result)?;
     let title = format!("scenario {}, {controller}", scenario.name());
-    figures(&args.out, &title, &result, pid_level)?;
+    figures(out, &title, &result, pid_level)?;
     if let (Some(path), Some(learner)) = (&args.save_model, &result.learner) {
         learner.save(path)?;
         println!("saved the learner to {}", path.display());
     }
     println!(
         "wrote runs.csv, learning_curve.png, trajectories.png to {}",
-        args.out.display()
+        out.display()
     );
     if let (Some(path), Some(rows)) = (&args.record, result.recorded_rows) {
         println!("recorded {rows} ticks to {}", path.display());
@@ -292,7 +333,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}",
         s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(result)
 }
 
 fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
