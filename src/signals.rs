@@ -26,6 +26,8 @@ pub struct BallState {
     pub tilt: [f64; 2],
     /// Estimated constant tilt offset per axis, radians.
     pub tilt_offset: [f64; 2],
+    /// Servo tilt rate per axis, rad/s.
+    pub tilt_rate: [f64; 2],
     /// True when no measurement has arrived for a while and the state is only predicted.
     pub stale: bool,
 }
@@ -51,6 +53,8 @@ pub enum Actor {
     Lwpr2,
     Lwpr4,
     Teacher,
+    /// The model-based baseline (`control::lqr`).
+    Lqr,
 }
 
 /// The command to the servos (Control writes it, Actuate sends it).

@@ -211,16 +211,23 @@ fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
     // The Markdown pools both seeds: each cell counts 2 × 2 late runs.
     let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| 1 |")).collect();
     assert_eq!(rows.len(), 1, "{text}");
-    assert_eq!(rows[0].matches("/4").count(), 3, "{}", rows[0]);
+    // PID, LQR, LWPR-2, LWPR-4.
+    assert!(
+        text.contains("| scenario | PID | LQR | LWPR-2 | LWPR-4 |"),
+        "{text}"
+    );
+    assert_eq!(rows[0].matches("/4").count(), 4, "{}", rows[0]);
     let csv = std::fs::read_to_string(dir.path().join("table.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
         "scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of"
     );
-    assert_eq!(lines.len(), 1 + 4 * 3 * 2);
+    assert_eq!(lines.len(), 1 + 4 * 4 * 2);
     assert!(
-        lines[1].starts_with("1,Pid,4,") && lines[2].starts_with("1,Pid,5,"),
+        lines[1].starts_with("1,Pid,4,")
+            && lines[2].starts_with("1,Pid,5,")
+            && lines[3].starts_with("1,Lqr,4,"),
         "{csv}"
     );
     assert!(dir.path().join("runs_1_pid_seed5.csv").exists());

@@ -320,3 +320,41 @@ fn in_3_lwpr4_follows_the_maze_route_past_the_pid() {
     assert_eq!(lwpr4.1, 4, "LWPR-4 finishes the late runs");
     assert!(lwpr4.0 < pid.0, "LWPR-4 {} vs PID {}", lwpr4.0, pid.0);
 }
+
+/// The model-based baseline: an LQR per axis designed on the model identified on the realistic
+/// board plays in the PID's place, finishes its runs, and is named as the actor.
+#[test]
+fn the_lqr_on_the_identified_model_follows_the_sine_path() {
+    use labyrinth::control::LqrWeights;
+    use labyrinth::estimation::excitation::identify_board;
+    use labyrinth::signals::{Actor, ControlSignal};
+    use labyrinth::sim::{SensingConfig, SimConfig};
+    let level = find_level("flat-sine").unwrap();
+    let sim = SimConfig::realistic(1).for_level(&level);
+    let model = identify_board(&level, sim.clone(), SensingConfig::realistic(9), 60.0, 9).unwrap();
+    let mut app = runs_app(
+        &level,
+        RunSetup {
+            sim,
+            sensing: SensingConfig::realistic(1),
+            model,
+            lqr: Some(LqrWeights::default()),
+            ..RunSetup::default()
+        },
+    )
+    .unwrap();
+    app.step_ticks(4 * 8 * 50);
+    assert_eq!(app.world().resource::<ControlSignal>().actor, Actor::Lqr);
+    let log = app.world().resource::<RunLog>();
+    assert!(log.runs.len() >= 4, "{} runs", log.runs.len());
+    for (k, run) in log.runs.iter().take(4).enumerate() {
+        assert_eq!(
+            run.score.outcome,
+            Outcome::Finished,
+            "run {k}: {:?}",
+            run.score
+        );
+        // The README's table: about 2 mm on this board.
+        assert!(run.score.rmsoe_mm < 3.5, "run {k}: {:?}", run.score);
+    }
+}

@@ -165,6 +165,7 @@ fn board_app(
             gains: Default::default(),
             rules: Default::default(),
             learner: None,
+            lqr: None,
             capture,
             servos: Some(servos),
         },

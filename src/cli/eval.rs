@@ -112,6 +112,7 @@ impl EvalArgs {
     fn options(
         &self,
         scenario: Scenario,
+        controller: Controller,
         seed: u64,
         model: &EstimatorModel,
     ) -> anyhow::Result<EvalOptions> {
@@ -122,6 +123,7 @@ impl EvalArgs {
         options.sensing = self.sensing;
         options.board = self.board.board;
         options.model = Some(model.clone());
+        options.lqr = controller.lqr();
         // Recordings take the place of the scenario's teacher.
         if !self.pretrain.is_empty() {
             options.teacher = None;
@@ -266,7 +268,7 @@ fn one_seed(
     let level = find_level(scenario.level_name())?;
     let (model, line) = args.model.estimator(&args.board, &level, seed)?;
     println!("{line}");
-    let options = args.options(scenario, seed, &model)?;
+    let options = args.options(scenario, controller, seed, &model)?;
     let taught = options.teacher.is_some() || !args.pretrain.is_empty();
     let learner = recording::learner_from_flags(
         recording::LearnerFlags {
@@ -347,9 +349,13 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let seeds = args.seed_list()?;
-    let controllers = [Controller::Pid, Controller::Lwpr2, Controller::Lwpr4];
-    // One identification per level and seed (scenarios 1, 2a and 2b share the flat board), on
-    // all cores.
+    let controllers = [
+        Controller::Pid,
+        Controller::Lqr,
+        Controller::Lwpr2,
+        Controller::Lwpr4,
+    ];
+    // One identification per level and seed, on all cores.
     let mut levels: Vec<&str> = Vec::new();
     for s in Scenario::ALL {
         if !levels.contains(&s.level_name()) {
@@ -385,7 +391,7 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     }
     let options: Vec<EvalOptions> = jobs
         .iter()
-        .map(|(s, _, seed)| args.options(*s, *seed, model_of(*s, *seed)))
+        .map(|(s, c, seed)| args.options(*s, *c, *seed, model_of(*s, *seed)))
         .collect::<anyhow::Result<_>>()?;
     let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
     let progress = bar(args.runs * jobs.len());
@@ -408,7 +414,7 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     }
     let several = seeds.len() > 1;
     let mut csv = String::from("scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
-    println!("| scenario | PID | LWPR-2 | LWPR-4 |\n|---|---|---|---|");
+    println!("| scenario | PID | LQR | LWPR-2 | LWPR-4 |\n|---|---|---|---|---|");
     for s in Scenario::ALL {
         let mut cells = Vec::new();
         for c in controllers {

@@ -125,8 +125,21 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
+    let lqr = match args.controller.lqr() {
+        Some(weights) => Some(
+            labyrinth::control::lqr::design_pair(
+                &model.outer,
+                &model.inner,
+                labyrinth::LoopConfig::default().period_s(),
+                &weights,
+            )
+            .map_err(|e| anyhow::anyhow!("designing the LQR on the estimator's model: {e}"))?,
+        ),
+        None => None,
+    };
     let setup = HardwareSetup {
         config,
+        lqr,
         model,
         planner: Default::default(),
         gains: Default::default(),

@@ -22,6 +22,8 @@ pub enum Controller {
     Lwpr2,
     /// LWPR per axis from (v, p_outer, p_inner, v⁺) to u, likewise.
     Lwpr4,
+    /// A discrete LQR per axis on the identified model (the model-based baseline).
+    Lqr,
 }
 
 impl std::fmt::Display for Controller {
@@ -30,15 +32,21 @@ impl std::fmt::Display for Controller {
             Controller::Pid => "PID",
             Controller::Lwpr2 => "LWPR-2",
             Controller::Lwpr4 => "LWPR-4",
+            Controller::Lqr => "LQR",
         })
     }
 }
 
 impl Controller {
-    /// The learner's mapping; `None` for the PID alone.
+    /// The LQR's weights when it is the one chosen.
+    pub fn lqr(self) -> Option<labyrinth::control::LqrWeights> {
+        (self == Controller::Lqr).then(labyrinth::control::LqrWeights::default)
+    }
+
+    /// The learner's mapping; `None` for the PID or the LQR alone.
     pub fn mapping(self) -> Option<Mapping> {
         match self {
-            Controller::Pid => None,
+            Controller::Pid | Controller::Lqr => None,
             Controller::Lwpr2 => Some(Mapping::Lwpr2),
             Controller::Lwpr4 => Some(Mapping::Lwpr4),
         }
@@ -83,6 +91,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         model,
         learner,
         exploration: if taught { TAUGHT_EXPLORATION } else { 0.0 },
+        lqr: args.controller.lqr(),
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;

@@ -1,15 +1,18 @@
 //! Control: the controllers of the Control stage. `pid` is the paper's dual PID; the learning
 //! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID;
-//! `plugin` is the stage that picks who acts.
+//! `lqr` is a model-based baseline on the identified model; `plugin` is the stage that picks who
+//! acts.
 
 pub mod exploration;
 pub mod learner;
+pub mod lqr;
 pub mod pid;
 pub mod plugin;
 pub mod teacher;
 
 pub use exploration::Exploration;
 pub use learner::{Learner, LearnerConfig, Mapping, Support};
+pub use lqr::{LqrAxis, LqrError, LqrWeights};
 pub use pid::{Pid, PidGains};
 pub use plugin::{ChooseControl, ControlPlugin, Controllers};
 pub use teacher::{Teacher, TeacherKind};

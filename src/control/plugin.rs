@@ -4,7 +4,7 @@
 use bevy::prelude::*;
 
 use super::learner::HORIZON_TICKS;
-use super::{Exploration, Mapping, Pid, PidGains, Teacher};
+use super::{Exploration, LqrAxis, Mapping, Pid, PidGains, Teacher};
 use crate::learning::Learning;
 use crate::level::ActiveLevel;
 use crate::runs::RunLog;
@@ -21,6 +21,8 @@ pub struct ChooseControl;
 pub struct Controllers {
     pid: [Pid; 2],
     pub gains: PidGains,
+    /// The model-based baseline in the PID's place, when chosen.
+    lqr: Option<[LqrAxis; 2]>,
     pub teacher: Option<Teacher>,
     /// Depth (y) of the playing surface, for the teacher.
     depth: f64,
@@ -56,6 +58,8 @@ impl Controllers {
 /// The Control stage (needs the `ActiveLevel` first, and the `Learning` of the Learn stage).
 pub struct ControlPlugin {
     pub gains: PidGains,
+    /// An LQR per axis that plays instead of the PID (designed on the estimator's model).
+    pub lqr: Option<[LqrAxis; 2]>,
     /// A scripted teacher that plays the first runs instead of the PID and the learner.
     pub teacher: Option<Teacher>,
     /// Amplitude of the exploration added to the learner's commands, radians (0: none).
@@ -72,6 +76,7 @@ impl Plugin for ControlPlugin {
         app.insert_resource(Controllers {
             pid: [Pid::default(); 2],
             gains: self.gains,
+            lqr: self.lqr,
             teacher: self.teacher,
             depth,
             exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
@@ -112,6 +117,26 @@ fn control(
             dt,
         );
     }
+    // The LQR, when chosen, stands where the PID would: on its own, under the teacher, and
+    // wherever a learner is not confident.
+    let base_u = match controllers.lqr {
+        Some(lqr) => [0, 1].map(|i| {
+            lqr[i].command(
+                state.position[i] - target.nearest[i],
+                state.velocity[i] - target.velocity[i],
+                state.tilt[i],
+                state.tilt_rate[i],
+                state.tilt_offset[i],
+            )
+        }),
+        None => pid_u,
+    };
+    let base_actor = if controllers.lqr.is_some() {
+        Actor::Lqr
+    } else {
+        Actor::Pid
+    };
+    let pid_u = base_u;
     controllers.axis_ticks += 2;
     if let Some(teacher) = controllers.teacher.filter(|t| t.plays(log.runs.len())) {
         let u = teacher.correct(pid_u, state.position, controllers.depth);
@@ -132,7 +157,7 @@ fn control(
         Some((PlayMode::Pid, _)) => {
             *signal = ControlSignal {
                 u: pid_u,
-                actor: Actor::Pid,
+                actor: base_actor,
             };
             return;
         }
@@ -149,7 +174,7 @@ fn control(
     let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {
         (2, Some(Mapping::Lwpr2)) => Actor::Lwpr2,
         (2, Some(Mapping::Lwpr4)) => Actor::Lwpr4,
-        _ => Actor::Pid,
+        _ => base_actor,
     };
     *signal = ControlSignal { u, actor };
 }

@@ -181,6 +181,7 @@ fn estimate(
             velocity: [a[1], b[1]],
             tilt: [axes[0].plate_angle(), axes[1].plate_angle()],
             tilt_offset: [a[4], b[4]],
+            tilt_rate: [a[3], b[3]],
             stale: axes[0].is_stale(),
         };
     }

@@ -91,6 +91,8 @@ pub struct EvalOptions {
     /// The estimator's model (identified on the board beforehand); `None`: the ideal board's
     /// exact model.
     pub model: Option<EstimatorModel>,
+    /// The LQR baseline in the PID's place, designed on that model.
+    pub lqr: Option<crate::control::LqrWeights>,
 }
 
 /// Exploration for a learner that was taught first: without it, training only on its own
@@ -124,6 +126,7 @@ impl EvalOptions {
             },
             board: BoardKind::Ideal,
             model: None,
+            lqr: None,
         }
     }
 }
@@ -138,6 +141,7 @@ impl Default for EvalOptions {
             exploration: 0.0,
             board: BoardKind::Ideal,
             model: None,
+            lqr: None,
         }
     }
 }
@@ -268,6 +272,7 @@ pub fn evaluate(
         learner,
         teacher: options.teacher,
         exploration: options.exploration,
+        lqr: options.lqr,
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;

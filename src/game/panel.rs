@@ -47,6 +47,7 @@ fn actor_colour(actor: Actor) -> egui::Color32 {
         Actor::Lwpr2 => egui::Color32::from_rgb(40, 170, 90),
         Actor::Lwpr4 => egui::Color32::from_rgb(40, 110, 230),
         Actor::Teacher => egui::Color32::from_rgb(170, 60, 170),
+        Actor::Lqr => egui::Color32::from_rgb(200, 80, 60),
         Actor::Nobody => egui::Color32::WHITE,
     }
 }

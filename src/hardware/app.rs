@@ -28,6 +28,8 @@ pub struct HardwareSetup {
     pub rules: RunRules,
     /// A learning controller next to the PID; `None`: the PID alone.
     pub learner: Option<Learner>,
+    /// An LQR per axis in the PID's place (designed on `model`).
+    pub lqr: Option<[crate::control::LqrAxis; 2]>,
     pub capture: Capture,
     /// `None`: a dry run without servos.
     pub servos: Option<ServoLink>,
@@ -66,6 +68,7 @@ pub fn add_hardware_plugins(app: &mut App, level: &Level, setup: HardwareSetup) 
         .add_plugins(PlayPlugins {
             planner: setup.planner,
             gains: setup.gains,
+            lqr: setup.lqr,
             rules: setup.rules,
             learner: setup.learner,
             teacher: None,

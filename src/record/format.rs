@@ -129,6 +129,7 @@ fn actor_name(a: Actor) -> &'static str {
         Actor::Lwpr2 => "lwpr2",
         Actor::Lwpr4 => "lwpr4",
         Actor::Teacher => "teacher",
+        Actor::Lqr => "lqr",
     }
 }
 
@@ -140,6 +141,7 @@ fn parse_actor(s: &str) -> Option<Actor> {
         "lwpr2" => Actor::Lwpr2,
         "lwpr4" => Actor::Lwpr4,
         "teacher" => Actor::Teacher,
+        "lqr" => Actor::Lqr,
         _ => return None,
     })
 }

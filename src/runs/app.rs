@@ -8,7 +8,7 @@ use super::plugin::{RunLog, RunProtocol, RunsPlugin};
 use super::rules::RunRules;
 use crate::app::headless_app;
 use crate::camera::SyntheticConfig;
-use crate::control::{ControlPlugin, Controllers, Learner, PidGains, Teacher};
+use crate::control::{ControlPlugin, Controllers, Learner, LqrAxis, LqrWeights, PidGains, Teacher};
 use crate::estimation::plugin::Estimator;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
 use crate::learning::{Learning, LearningPlugin};
@@ -46,6 +46,8 @@ pub struct RunSetup {
     pub teacher: Option<Teacher>,
     /// Exploration added to the learner's commands, radians (see `control::exploration`).
     pub exploration: f64,
+    /// The LQR baseline in the PID's place, designed on `model` with these weights.
+    pub lqr: Option<LqrWeights>,
 }
 
 /// A headless app that plays runs on `level`; step it with `StepTicks` and read `RunLog`.
@@ -75,10 +77,15 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
                 });
         }
     }
+    let lqr = match &setup.lqr {
+        Some(weights) => Some(lqr_axes(&setup.model, app, weights)?),
+        None => None,
+    };
     app.add_plugins(EstimatePlugin { model: setup.model })
         .add_plugins(PlayPlugins {
             planner: setup.planner,
             gains: setup.gains,
+            lqr,
             rules: setup.rules,
             learner: setup.learner,
             teacher: setup.teacher,
@@ -87,11 +94,24 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
     Ok(())
 }
 
+/// Both axes' LQR on the estimator's model at the loop's period.
+fn lqr_axes(
+    model: &EstimatorModel,
+    app: &App,
+    weights: &LqrWeights,
+) -> Result<[LqrAxis; 2], SimError> {
+    let period = app.world().resource::<LoopConfig>().period_s();
+    crate::control::lqr::design_pair(&model.outer, &model.inner, period, weights)
+        .map_err(|e| SimError::Config(format!("LQR: {e}")))
+}
+
 /// The stages between the estimate and the servos, the same on every board: Plan, Control,
 /// Learn, and the run protocol (needs the `ActiveLevel`; the simulated board when there is one).
 pub struct PlayPlugins {
     pub planner: PlannerConfig,
     pub gains: PidGains,
+    /// An LQR per axis in the PID's place.
+    pub lqr: Option<[LqrAxis; 2]>,
     pub rules: RunRules,
     /// A learning controller that acts where it is confident (the PID elsewhere), fresh or
     /// pretrained; `None`: the PID alone.
@@ -109,6 +129,7 @@ impl Plugin for PlayPlugins {
         })
         .add_plugins(ControlPlugin {
             gains: self.gains,
+            lqr: self.lqr,
             teacher: self.teacher,
             exploration: self.exploration,
         })
