@@ -201,6 +201,19 @@ fn perturbations_are_read_from_level_files_and_a_bad_axis_names_its_line() {
         perturbed(&level.perturbations, [0.02, 0.04], [0.2, 0.2]),
         [0.02, 0.04]
     );
+    // A broken rule names the file, the element's line and the item.
+    let outside = source.replace("max: (0.1, 0.2)", "max: (0.3, 0.2)");
+    let err = parse_level(&outside, "mine.ron").unwrap_err().to_string();
+    let line = 1 + source
+        .lines()
+        .position(|l| l.contains("axis: Inner"))
+        .unwrap();
+    assert!(
+        err.contains(&format!("mine.ron:{line}:"))
+            && err.contains("perturbation 0: region")
+            && err.contains("must lie on the surface"),
+        "{err}"
+    );
     let typo = source.replace("axis: Inner", "axis: Innr");
     let err = parse_level(&typo, "mine.ron").unwrap_err().to_string();
     assert!(err.contains("mine.ron:") && err.contains("Innr"), "{err}");

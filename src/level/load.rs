@@ -108,6 +108,7 @@ fn locate_item(source: &str, item: &str) -> Option<Location> {
         "hole" => "holes",
         "marker" => "markers",
         "bump" => "unevenness",
+        "perturbation" => "perturbations",
         "path" => "path",
         other => other,
     };
