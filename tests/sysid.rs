@@ -66,7 +66,7 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
 /// On the realistic board (deadband, backlash, pulse frame, tilt offset, dents, dust, a webcam's
 /// latency and exposure), three boards, each excited for `sysid`'s default 180 s: the servo's
 /// a, bK, K₂, its lag and its backlash within 10 % on both axes. (Seed 5's inner axis misses by
-/// 15 %: a dent near where the excitation holds the ball; see the README.)
+/// 15 %, for a reason not found; see the README.)
 #[test]
 fn identification_on_the_realistic_board_recovers_servo_and_play_within_ten_percent() {
     let level = find_level("flat-sine").unwrap();

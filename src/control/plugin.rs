@@ -106,40 +106,40 @@ fn control(
     let learned = learning.learner.as_ref().map_or([None, None], |l| {
         l.command(state.velocity, state.position, target.velocity)
     });
-    let mut pid_u = [0.0; 2];
-    for (i, pid) in controllers.pid.iter_mut().enumerate() {
-        // Position error toward the path (the look-ahead point sets the direction of the desired
-        // velocity), so that the ball moves at the planner's speed rather than chasing the point.
-        pid_u[i] = pid.update(
-            &gains,
-            target.nearest[i] - state.position[i],
-            target.velocity[i] - state.velocity[i],
-            dt,
-        );
-    }
-    // The LQR, when chosen, stands where the PID would: on its own, under the teacher, and
-    // wherever a learner is not confident.
-    let base_u = match controllers.lqr {
-        Some(lqr) => [0, 1].map(|i| {
-            lqr[i].command(
-                state.position[i] - target.nearest[i],
-                state.velocity[i] - target.velocity[i],
-                state.tilt[i],
-                state.tilt_rate[i],
-                state.tilt_offset[i],
-            )
-        }),
-        None => pid_u,
+    // The traditional controller: the LQR when chosen, else the PID. It plays on its own, under
+    // the teacher, and wherever a learner is not confident.
+    let (base_u, base_actor) = match controllers.lqr {
+        Some(lqr) => {
+            let u = [0, 1].map(|i| {
+                lqr[i].command(
+                    state.position[i] - target.nearest[i],
+                    state.velocity[i] - target.velocity[i],
+                    state.tilt[i],
+                    state.tilt_rate[i],
+                    state.tilt_offset[i],
+                )
+            });
+            (u, Actor::Lqr)
+        }
+        None => {
+            let mut u = [0.0; 2];
+            for (i, pid) in controllers.pid.iter_mut().enumerate() {
+                // Position error toward the path (the look-ahead point sets the direction of the
+                // desired velocity), so that the ball moves at the planner's speed rather than
+                // chasing the point.
+                u[i] = pid.update(
+                    &gains,
+                    target.nearest[i] - state.position[i],
+                    target.velocity[i] - state.velocity[i],
+                    dt,
+                );
+            }
+            (u, Actor::Pid)
+        }
     };
-    let base_actor = if controllers.lqr.is_some() {
-        Actor::Lqr
-    } else {
-        Actor::Pid
-    };
-    let pid_u = base_u;
     controllers.axis_ticks += 2;
     if let Some(teacher) = controllers.teacher.filter(|t| t.plays(log.runs.len())) {
-        let u = teacher.correct(pid_u, state.position, controllers.depth);
+        let u = teacher.correct(base_u, state.position, controllers.depth);
         *signal = ControlSignal {
             u,
             actor: Actor::Teacher,
@@ -156,7 +156,7 @@ fn control(
         }
         Some((PlayMode::Pid, _)) => {
             *signal = ControlSignal {
-                u: pid_u,
+                u: base_u,
                 actor: base_actor,
             };
             return;
@@ -165,7 +165,7 @@ fn control(
     }
     let dither = controllers.exploration.offsets();
     let u = [0, 1].map(|i| {
-        learned[i].map_or(pid_u[i], |v| {
+        learned[i].map_or(base_u[i], |v| {
             (v + dither[i]).clamp(-gains.limit, gains.limit)
         })
     });

@@ -15,6 +15,7 @@ const HOLD_DAMPING: f64 = 0.5;
 
 /// Share of the plate's size either side of the centre that the hold's target wanders over,
 /// and the periods of its two axes' sweeps, seconds (incommensurate: a Lissajous figure).
+/// 0.2 rather than 0.3, at which the ball rolled off the flat plate about once in 90 s.
 const WANDER_SHARE: f64 = 0.2;
 const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 

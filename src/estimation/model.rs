@@ -136,7 +136,7 @@ impl AxisModel {
         };
         let gamma_play = match how {
             Discretisation::ForwardDifference => play_input * period_s,
-            Discretisation::ZeroOrderHold => hold_input(&a, &play_input, period_s),
+            Discretisation::ZeroOrderHold => self::hold(&a, &play_input, period_s).1,
         };
         DiscreteModel {
             phi,
@@ -171,10 +171,6 @@ fn hold(a: &Matrix5, b: &State, t: f64) -> (Matrix5, State) {
         e.fixed_view::<5, 5>(0, 0).into_owned(),
         e.fixed_view::<5, 1>(0, 5).into_owned(),
     )
-}
-
-fn hold_input(a: &Matrix5, b: &State, t: f64) -> State {
-    hold(a, b, t).1
 }
 
 impl DiscreteModel {
