@@ -248,3 +248,43 @@ fn the_filter_carries_the_plate_through_the_play_on_a_reversal() {
     settle(&mut plain, 0.05);
     assert_eq!(plain.plate_angle(), plain.state()[2]);
 }
+
+/// A ball that bounces off a wall (its velocity reversed in an instant, which the model does
+/// not know) leaves the filter's gate; the filter finds it again within a few ticks instead of
+/// gating it for ever.
+#[test]
+fn the_filter_finds_a_ball_again_after_it_bounced_off_a_wall() {
+    use labyrinth::estimation::MeasurementOutcome;
+    let model = AxisModel::default().discretise(T, Discretisation::ZeroOrderHold);
+    let tuning = FilterTuning::default();
+    let mut rng = SplitMix64::new(3);
+    let (mut y, mut v) = (0.0, 0.2);
+    let mut filter = AxisFilter::new(model, tuning, y, 2);
+    let mut outcomes = Vec::new();
+    let mut error_after = Vec::new();
+    for k in 0..150 {
+        filter.predict(0.0);
+        y += v * T;
+        if k == 50 {
+            // The wall: back at 70 % of the speed.
+            v = -0.7 * v;
+        }
+        let z = y + tuning.measurement_sigma * rng.gauss();
+        let outcome = filter.update(z, filter.tick());
+        if k > 50 {
+            outcomes.push(outcome);
+            error_after.push((filter.state()[0] - y).abs());
+        }
+    }
+    assert!(
+        outcomes.contains(&MeasurementOutcome::Gated),
+        "the bounce must leave the gate: {outcomes:?}"
+    );
+    assert!(outcomes.contains(&MeasurementOutcome::Reacquired));
+    let worst_late = error_after[20..].iter().cloned().fold(0.0, f64::max);
+    assert!(
+        worst_late < 0.002,
+        "0.4 s after the bounce the estimate is {worst_late} m off"
+    );
+    assert!(!filter.is_stale());
+}

@@ -210,7 +210,7 @@ fn a_session_moves_to_another_level_and_plays_its_path() {
 
 #[test]
 fn runs_are_scored_on_the_measured_positions() {
-    use labyrinth::planning::{PathFollower, PlannerConfig};
+    use labyrinth::planning::{PathFollower, PathTracker, PlannerConfig};
     use labyrinth::record::{Header, RecordPlugin, Recorder, RecordingWriter, read_recording};
     use labyrinth::sim::SensingConfig;
     let level = find_level("flat-sine").unwrap();
@@ -247,11 +247,21 @@ fn runs_are_scored_on_the_measured_positions() {
     let rec = read_recording(&path).unwrap();
 
     let follower = PathFollower::new(&level.path, PlannerConfig::default());
-    let rmsoe_mm = |points: &mut dyn Iterator<Item = [f64; 2]>| {
+    let dt = 1.0 / rec.header.loop_hz;
+    // Ticks with their measurement, if any; each measurement placed on the path as the run
+    // follows it.
+    let rmsoe_mm = |points: &mut dyn Iterator<Item = Option<[f64; 2]>>| {
         let (mut sq, mut n) = (0.0, 0.0);
+        let mut tracker = PathTracker::default();
         for p in points {
-            sq += follower.plan(p, run.direction).deviation.powi(2);
-            n += 1.0;
+            tracker.advance(dt);
+            if let Some(p) = p {
+                sq += tracker
+                    .locate(&follower, p, run.direction)
+                    .deviation
+                    .powi(2);
+                n += 1.0;
+            }
         }
         1e3 * (sq / n).sqrt()
     };
@@ -260,9 +270,17 @@ fn runs_are_scored_on_the_measured_positions() {
             .records
             .iter()
             .filter(|r| r.run == 0)
-            .filter_map(|r| r.measured),
+            .map(|r| r.measured),
     );
-    let truth = rmsoe_mm(&mut run.trajectory.iter().map(|p| [p[0] as f64, p[1] as f64]));
+    assert_eq!(
+        run.trajectory.len(),
+        rec.records
+            .iter()
+            .filter(|r| r.run == 0 && r.measured.is_some())
+            .count(),
+        "the trajectory is the measured positions"
+    );
+    let truth = rmsoe_mm(&mut run.truth.iter().map(|p| Some([p[0] as f64, p[1] as f64])));
     eprintln!(
         "RMSOE scored {:.3} mm; of the recorded measurements {measured:.3} mm; of the true \
          positions {truth:.3} mm",

@@ -44,11 +44,32 @@ pub enum MeasurementOutcome {
     Accepted,
     /// Rejected by the gate (an outlier).
     Gated,
+    /// Beyond the gate again and again: taken as the ball's position, its velocity forgotten.
+    Reacquired,
     /// Older than the filter's memory.
     TooLate,
     /// Not finite: ignored.
     Invalid,
 }
+
+impl MeasurementOutcome {
+    /// Whether the measurement went into the estimate.
+    pub fn is_used(self) -> bool {
+        matches!(
+            self,
+            MeasurementOutcome::Accepted | MeasurementOutcome::Reacquired
+        )
+    }
+}
+
+/// Gated measurements in a row after which the filter takes the next as the ball's position:
+/// an outlier of the camera lasts a frame, but a ball that hit a wall or was nudged stays
+/// where the model does not expect it, and a filter that gated it forever would never find it
+/// again (seen on the realistic board: a ball bouncing off the border, the estimate 10 cm
+/// behind and the run lost).
+const GATED_BEFORE_REACQUIRING: u32 = 3;
+/// Velocity uncertainty after reacquiring, m/s (a ball rolls at most about this fast).
+const REACQUIRED_VELOCITY_SIGMA: f64 = 0.3;
 
 #[derive(Debug, Clone, Copy)]
 struct Snapshot {
@@ -77,6 +98,8 @@ pub struct AxisFilter {
     play: f64,
     max_latency: usize,
     since_accepted: u32,
+    /// Measurements gated one after another.
+    gated_in_a_row: u32,
     last_innovation: Option<f64>,
     /// The innovation's predicted variance at that update.
     last_innovation_variance: f64,
@@ -123,6 +146,7 @@ impl AxisFilter {
             play: 0.0,
             max_latency,
             since_accepted: 0,
+            gated_in_a_row: 0,
             last_innovation: None,
             last_innovation_variance: tuning.measurement_sigma.powi(2),
         }
@@ -213,7 +237,7 @@ impl AxisFilter {
             let (x, p, outcome) = self.correct(&x0, &p0, z);
             self.x = x;
             self.p = p;
-            if outcome == MeasurementOutcome::Accepted {
+            if outcome.is_used() {
                 self.since_accepted = 0;
             }
             return outcome;
@@ -224,7 +248,7 @@ impl AxisFilter {
         };
         let s = self.history[at];
         let (mut x, mut p, outcome) = self.correct(&s.x, &s.p, z);
-        if outcome != MeasurementOutcome::Accepted {
+        if !outcome.is_used() {
             return outcome;
         }
         let mut play = s.play;
@@ -264,8 +288,25 @@ impl AxisFilter {
         let s = p[(0, 0)] + r;
         self.last_innovation_variance = s;
         if innovation * innovation > self.tuning.gate_sigmas.powi(2) * s {
-            return (*x, *p, MeasurementOutcome::Gated);
+            self.gated_in_a_row += 1;
+            if self.gated_in_a_row < GATED_BEFORE_REACQUIRING {
+                return (*x, *p, MeasurementOutcome::Gated);
+            }
+            self.gated_in_a_row = 0;
+            let mut x = *x;
+            let mut p = *p;
+            x[0] = z;
+            for k in 0..5 {
+                for row in [0, 1] {
+                    p[(row, k)] = 0.0;
+                    p[(k, row)] = 0.0;
+                }
+            }
+            p[(0, 0)] = r;
+            p[(1, 1)] = REACQUIRED_VELOCITY_SIGMA.powi(2);
+            return (x, p, MeasurementOutcome::Reacquired);
         }
+        self.gated_in_a_row = 0;
         let k: State = p.column(0) / s;
         let mut i_kh = Matrix5::identity();
         for row in 0..5 {

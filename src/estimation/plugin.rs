@@ -182,7 +182,7 @@ fn estimate(
             tilt: [axes[0].plate_angle(), axes[1].plate_angle()],
             tilt_offset: [a[4], b[4]],
             tilt_rate: [a[3], b[3]],
-            stale: axes[0].is_stale(),
+            stale: axes.iter().any(SignTolerantFilter::is_stale),
         };
     }
 }

@@ -66,19 +66,58 @@ pub fn segment_segment_distance(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> f64 {
 
 /// The nearest point of a polyline to `p`: (point, distance, arc length from the path's start).
 pub fn nearest_on_polyline(p: Vec2, path: &[Vec2]) -> Option<(Vec2, f64, f64)> {
-    if path.len() == 1 {
-        return Some((path[0], distance(p, path[0]), 0.0));
-    }
+    nearest_on_polyline_within(p, path, f64::NEG_INFINITY, f64::INFINITY)
+}
+
+/// The nearest point to `p` of the part of a polyline between arc lengths `from` and `to`
+/// (clamped to the path): (point, distance, arc length from the path's start).
+pub fn nearest_on_polyline_within(
+    p: Vec2,
+    path: &[Vec2],
+    from: f64,
+    to: f64,
+) -> Option<(Vec2, f64, f64)> {
+    let first = *path.first()?;
     let mut best: Option<(Vec2, f64, f64)> = None;
-    let mut walked = 0.0;
-    for seg in path.windows(2) {
-        let (q, t) = nearest_on_segment(p, seg[0], seg[1]);
-        let len = distance(seg[0], seg[1]);
+    let consider = |best: &mut Option<(Vec2, f64, f64)>, q: Vec2, s: f64| {
         let d = distance(p, q);
         if best.is_none_or(|(_, bd, _)| d < bd) {
-            best = Some((q, d, walked + t * len));
+            *best = Some((q, d, s));
+        }
+    };
+    let mut walked = 0.0;
+    for seg in path.windows(2) {
+        let len = distance(seg[0], seg[1]);
+        // The part of this segment inside the window, as parameters along it.
+        let (t0, t1) = if len > 0.0 {
+            (
+                ((from - walked) / len).clamp(0.0, 1.0),
+                ((to - walked) / len).clamp(0.0, 1.0),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        if from <= walked + len && to >= walked {
+            let at = |t: f64| {
+                [
+                    seg[0][0] + t * (seg[1][0] - seg[0][0]),
+                    seg[0][1] + t * (seg[1][1] - seg[0][1]),
+                ]
+            };
+            let (_, t) = nearest_on_segment(p, seg[0], seg[1]);
+            let t = t.clamp(t0, t1);
+            consider(&mut best, at(t), walked + t * len);
         }
         walked += len;
+    }
+    if best.is_none() {
+        // A window outside the path (or a path of one point): its nearer end.
+        let end = if from >= walked {
+            (*path.last()?, walked)
+        } else {
+            (first, 0.0)
+        };
+        consider(&mut best, end.0, end.1);
     }
     best
 }
@@ -137,5 +176,30 @@ mod tests {
         assert!((s - 1.5).abs() < 1e-12);
         assert_eq!(point_at_arc_length(&path, 1.5), Some([1.0, 0.5]));
         assert_eq!(point_at_arc_length(&path, 9.0), Some([1.0, 1.0]));
+    }
+
+    #[test]
+    fn nearest_point_within_a_window_of_arc_length() {
+        // A U: the two legs pass 0.2 apart; a point near the second leg, looked for on the
+        // first leg only, is placed on the first.
+        let path = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.2], [0.0, 0.2]];
+        let p = [0.5, 0.18];
+        let (_, _, s) = nearest_on_polyline(p, &path).unwrap();
+        assert!((s - 1.7).abs() < 1e-12, "globally on the second leg: {s}");
+        let (q, d, s) = nearest_on_polyline_within(p, &path, 0.4, 0.6).unwrap();
+        assert_eq!(q, [0.5, 0.0]);
+        assert!((d - 0.18).abs() < 1e-12 && (s - 0.5).abs() < 1e-12);
+        // The window's end when the nearest point lies beyond it.
+        let (q, _, s) = nearest_on_polyline_within([0.9, 0.0], &path, 0.0, 0.3).unwrap();
+        assert_eq!(q, [0.3, 0.0]);
+        assert!((s - 0.3).abs() < 1e-12);
+        // A window past the end: the end.
+        let (q, _, s) = nearest_on_polyline_within([0.9, 0.0], &path, 5.0, 6.0).unwrap();
+        assert_eq!(q, [0.0, 0.2]);
+        assert!((s - 2.2).abs() < 1e-12);
+        assert_eq!(
+            nearest_on_polyline_within([3.0, 4.0], &[[0.0, 0.0]], 0.0, 1.0),
+            Some(([0.0, 0.0], 5.0, 0.0))
+        );
     }
 }

@@ -4,5 +4,5 @@
 pub mod path;
 pub mod plugin;
 
-pub use path::{Direction, PathFollower, Plan, PlannerConfig};
+pub use path::{Direction, Located, PathFollower, PathTracker, Plan, PlannerConfig};
 pub use plugin::{Planner, PlanningPlugin};

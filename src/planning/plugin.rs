@@ -3,16 +3,18 @@
 
 use bevy::prelude::*;
 
-use super::path::{Direction, PathFollower, PlannerConfig};
+use super::path::{Direction, PathFollower, PathTracker, PlannerConfig};
 use crate::level::ActiveLevel;
-use crate::schedule::LoopSystems;
+use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallState, Target};
 
-/// The path being followed, and which way (the run protocol sets the direction).
+/// The path being followed, which way (the run protocol sets the direction), and how far the
+/// ball has come along it this run.
 #[derive(Resource, Debug, Clone)]
 pub struct Planner {
     pub follower: PathFollower,
     pub direction: Direction,
+    pub tracker: PathTracker,
 }
 
 impl Planner {
@@ -20,6 +22,12 @@ impl Planner {
     pub fn set_path(&mut self, path: &[[f64; 2]]) {
         self.follower = PathFollower::new(path, self.follower.config);
         self.direction = Direction::Forward;
+        self.tracker.reset();
+    }
+
+    /// A new run (in the direction set): the ball is looked for from its start again.
+    pub fn new_run(&mut self) {
+        self.tracker.reset();
     }
 
     /// Where a run in the current direction starts.
@@ -43,14 +51,27 @@ impl Plugin for PlanningPlugin {
         app.insert_resource(Planner {
             follower: PathFollower::new(&path, self.config),
             direction: Direction::Forward,
+            tracker: PathTracker::default(),
         })
         .init_resource::<Target>()
         .add_systems(FixedUpdate, plan.in_set(LoopSystems::Plan));
     }
 }
 
-fn plan(planner: Res<Planner>, state: Res<BallState>, mut target: ResMut<Target>) {
-    let p = planner.follower.plan(state.position, planner.direction);
+fn plan(
+    mut planner: ResMut<Planner>,
+    state: Res<BallState>,
+    config: Res<LoopConfig>,
+    mut target: ResMut<Target>,
+) {
+    let planner = &mut *planner;
+    planner.tracker.advance(config.period_s());
+    let at = planner
+        .tracker
+        .locate(&planner.follower, state.position, planner.direction);
+    let p = planner
+        .follower
+        .plan_at(state.position, planner.direction, at);
     *target = Target {
         point: p.target,
         nearest: p.nearest,

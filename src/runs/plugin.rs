@@ -11,7 +11,7 @@ use super::rules::{RunRules, RunScore, RunTracker};
 use crate::control::Controllers;
 use crate::estimation::plugin::Estimator;
 use crate::learning::Learning;
-use crate::planning::{Direction, Planner};
+use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallMeasurement, BallState};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
@@ -36,8 +36,10 @@ pub struct RunRecord {
     pub learner_share: f64,
     /// Receptive fields of the learner (both axes) when the run ended.
     pub receptive_fields: usize,
-    /// The ball's true position each tick, metres (board frame).
+    /// The measured positions the run was scored on, metres (board frame).
     pub trajectory: Vec<[f32; 2]>,
+    /// The ball's true position each tick where a simulator knows it (else empty).
+    pub truth: Vec<[f32; 2]>,
 }
 
 /// The runs so far.
@@ -59,6 +61,11 @@ pub struct RunProtocol {
     /// current run ends unscored and the next waits until the hold is lifted.
     pub held: bool,
     trajectory: Vec<[f32; 2]>,
+    truth: Vec<[f32; 2]>,
+    /// The run's progress along the path: of the true ball (the estimate's on a real board),
+    /// which decides when it finished, and of the measurements, which are scored.
+    progress: PathTracker,
+    scored: PathTracker,
 }
 
 impl RunProtocol {
@@ -92,6 +99,9 @@ impl Plugin for RunsPlugin {
             restart: false,
             held: false,
             trajectory: Vec::new(),
+            truth: Vec::new(),
+            progress: PathTracker::default(),
+            scored: PathTracker::default(),
         })
         .init_resource::<RunLog>()
         .add_systems(Startup, start_first_run)
@@ -165,16 +175,29 @@ fn score(
                 Direction::Forward
             };
         }
+        planner.new_run();
     }
-    let plan = planner.follower.plan(truth, planner.direction);
-    let deviation = measurement
-        .position
-        .map(|p| planner.follower.plan(p, planner.direction).deviation);
-    protocol.trajectory.push([truth[0] as f32, truth[1] as f32]);
+    // Each on the part of the path it is on, as the planner follows it: where legs pass close,
+    // a cut corner is not scored against another leg.
+    let dt = config.period_s();
+    protocol.progress.advance(dt);
+    protocol.scored.advance(dt);
+    let progress = protocol
+        .progress
+        .locate(&planner.follower, truth, planner.direction)
+        .progress;
+    let deviation = measurement.position.map(|p| {
+        protocol.trajectory.push([p[0] as f32, p[1] as f32]);
+        protocol
+            .scored
+            .locate(&planner.follower, p, planner.direction)
+            .deviation
+    });
+    if stages.board.is_some() {
+        protocol.truth.push([truth[0] as f32, truth[1] as f32]);
+    }
     let restart = std::mem::take(&mut protocol.restart);
-    let score = protocol
-        .tracker
-        .tick(config.period_s(), deviation, plan.progress, lost);
+    let score = protocol.tracker.tick(dt, deviation, progress, lost);
     if score.is_none() && !restart {
         return;
     }
@@ -189,6 +212,7 @@ fn score(
                 .as_ref()
                 .map_or(0, |l| l.receptive_fields()),
             trajectory: std::mem::take(&mut protocol.trajectory),
+            truth: std::mem::take(&mut protocol.truth),
         });
         if protocol.alternate {
             planner.direction = match planner.direction {
@@ -198,6 +222,10 @@ fn score(
         }
     }
     protocol.trajectory.clear();
+    protocol.truth.clear();
+    protocol.progress.reset();
+    protocol.scored.reset();
+    planner.new_run();
     protocol.tracker = RunTracker::new(
         protocol.rules,
         planner.follower.length(),
