@@ -267,7 +267,7 @@ fn the_filter_finds_a_ball_again_after_it_bounced_off_a_wall() {
         y += v * T;
         if k == 50 {
             // The wall: back at 70 % of the speed.
-            v = -0.7 * v;
+            v *= -0.7;
         }
         let z = y + tuning.measurement_sigma * rng.gauss();
         let outcome = filter.update(z, filter.tick());
