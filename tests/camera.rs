@@ -214,3 +214,81 @@ fn a_corrupt_frame_is_counted_and_skipped() {
     assert_eq!((s.frames, s.decode_errors), (10, 10), "{s:?}");
     assert!(s.last_error.unwrap().contains("MJPEG"));
 }
+
+/// A camera served as MJPEG over HTTP (as an IP-webcam app serves one) reaches the loop through
+/// the capture thread; a stream that freezes counts as a lost camera after the stall time, and
+/// when the server comes back on its port the capture reconnects and frames flow again.
+#[test]
+fn an_http_mjpeg_camera_streams_stalls_and_reconnects() {
+    use labyrinth::camera::{HttpCamera, MjpegServer};
+    let stream = std::fs::read(data("testsrc2_422.mjpeg")).unwrap();
+    let jpegs: Vec<Vec<u8>> = mjpeg_frames(&stream).iter().map(|f| f.to_vec()).collect();
+    let server = MjpegServer::bind("127.0.0.1:0").unwrap();
+    let (address, url) = (server.address(), server.url());
+    let publishing = Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let done = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let server = Arc::new(std::sync::Mutex::new(Some(server)));
+    let feeder = {
+        let (server, publishing, jpegs) = (server.clone(), publishing.clone(), jpegs.clone());
+        let done = done.clone();
+        std::thread::spawn(move || {
+            for k in 0.. {
+                if done.load(Ordering::SeqCst) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+                if publishing.load(Ordering::SeqCst)
+                    && let Some(s) = server.lock().unwrap().as_ref()
+                {
+                    s.publish(jpegs[k % jpegs.len()].clone());
+                }
+            }
+        })
+    };
+    let capture = Capture::spawn(
+        Box::new(move || {
+            HttpCamera::open(&url, Duration::from_millis(300)).map(|c| Box::new(c) as Box<dyn Grab>)
+        }),
+        Duration::from_millis(50),
+    );
+    wait_for("frames over HTTP", Duration::from_secs(10), || {
+        capture.status().frames >= 10
+    });
+    let frame = capture.take_new().unwrap().frame;
+    assert_eq!(
+        (frame.width, frame.height),
+        (
+            decode_mjpeg(&jpegs[0], 0.0).unwrap().width,
+            decode_mjpeg(&jpegs[0], 0.0).unwrap().height
+        )
+    );
+    // Frozen: no frames, and after the stall the capture counts the camera lost and reopens.
+    publishing.store(false, Ordering::SeqCst);
+    wait_for("the stall noticed", Duration::from_secs(10), || {
+        capture.status().opens >= 2
+    });
+    assert!(
+        capture
+            .status()
+            .last_error
+            .unwrap_or_default()
+            .contains("no frame"),
+        "{:?}",
+        capture.status()
+    );
+    publishing.store(true, Ordering::SeqCst);
+    // The server goes away and comes back on the same port.
+    *server.lock().unwrap() = None;
+    std::thread::sleep(Duration::from_millis(200));
+    let before = capture.status().frames;
+    *server.lock().unwrap() = Some(MjpegServer::bind(&address.to_string()).unwrap());
+    wait_for(
+        "frames after the server came back",
+        Duration::from_secs(10),
+        || capture.status().frames >= before + 10,
+    );
+    assert_eq!(capture.status().decode_errors, 0);
+    drop(capture);
+    done.store(true, Ordering::SeqCst);
+    feeder.join().unwrap();
+}

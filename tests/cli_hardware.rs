@@ -135,6 +135,11 @@ fn a_headless_run_levels_first_commands_within_range_and_levels_on_exit() {
     args.extend(["--record".into(), record.to_string_lossy().into_owned()]);
     let out = labyrinth_ok(&args);
     assert!(out.starts_with("run,direction,rmsoe_mm"), "{out}");
+    let last = out.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("finished ") && last.ends_with(" runs"),
+        "the last line counts the runs: {out}"
+    );
     board.settle();
     let commands = board.commands();
     assert!(commands.len() > 20, "{} commands", commands.len());

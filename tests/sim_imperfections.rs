@@ -130,9 +130,11 @@ fn the_camera_reports_the_mean_over_its_exposure_two_ticks_late() {
     let v = sim.ball().velocity[0];
     let now = sim.ball().position[0];
     let mean = sim.mean_position(0.01)[0];
-    // The mean of the last ten steps' positions: half of nine steps behind.
+    // The mean of the last n steps' positions (10 ms of them): (n − 1)/2 steps behind.
+    let n = (0.01 / dt).round();
+    assert!(n >= 2.0, "the exposure spans several physics steps");
     assert!(
-        (now - mean - v * 4.5 * dt).abs() < 2e-6,
+        (now - mean - v * (n - 1.0) / 2.0 * dt).abs() < 2e-6,
         "now {now}, mean {mean}, v {v}"
     );
     let mut sensor = SimSensor::new(SensingConfig {

@@ -110,7 +110,7 @@ fn servo_step_matches_the_model_integrated_alone() {
     let mut sim = sim(&flat());
     let config = SimConfig::default();
     let u = 0.03;
-    let dt = 1e-5;
+    let dt = sim.physics_dt() / 100.0;
     let (mut angle, mut rate) = (0.0f64, 0.0f64);
     for k in 1..=300 {
         sim.step([u, -u]);

@@ -1,9 +1,11 @@
 //! Camera frames: what Sense takes from a camera, and the sources that make them — a synthetic
-//! camera that renders the simulated board, a folder of image files, and a webcam (feature
-//! `webcam`) on a capture thread.
+//! camera that renders the simulated board, a folder of image files, an MJPEG stream over HTTP,
+//! and a webcam (feature `webcam`) on a capture thread.
 
 pub mod capture;
 pub mod folder;
+pub mod http;
+pub mod mjpeg_server;
 pub mod pinhole;
 pub mod raw;
 pub mod synthetic;
@@ -12,6 +14,8 @@ pub mod webcam;
 
 pub use capture::{Capture, CaptureStatus, Captured, Grab, GrabError};
 pub use folder::{FolderCamera, ImageFolder};
+pub use http::HttpCamera;
+pub use mjpeg_server::MjpegServer;
 pub use pinhole::{CameraPose, Intrinsics};
 pub use raw::{PixelFormat, RawFrame};
 pub use synthetic::{BoardView, SyntheticCamera, SyntheticConfig};

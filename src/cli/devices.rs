@@ -9,14 +9,15 @@ use anyhow::bail;
 use clap::Args;
 #[cfg(feature = "webcam")]
 use labyrinth::camera::PixelFormat;
-use labyrinth::camera::{Capture, FolderCamera, Grab};
+use labyrinth::camera::{Capture, FolderCamera, Grab, HttpCamera};
 use labyrinth::hardware::{Calibration, Port, Protocol, ServoLink};
 
 /// Which camera, and in which mode.
 #[derive(Args, Debug, Clone)]
 pub struct CameraArgs {
-    /// Webcam index or path (0, /dev/video0; see `labyrinth cameras`), or a folder of PNG/JPEG
-    /// frames played as a camera.
+    /// Webcam index or path (0, /dev/video0; see `labyrinth cameras`), an MJPEG stream over HTTP
+    /// (http://HOST:PORT/PATH, as IP-webcam apps and network cameras serve), or a folder of
+    /// PNG/JPEG frames played as a camera.
     #[arg(long, value_name = "DEV")]
     pub camera: String,
     /// Frame size, e.g. 640x480 (default: the offered size nearest 640x480).
@@ -54,6 +55,9 @@ impl CameraFormat {
         }
     }
 }
+
+/// A stream that sends no frame for this long counts as a lost camera (and is reopened).
+const HTTP_STALL: Duration = Duration::from_secs(2);
 
 fn parse_resolution(s: &str) -> anyhow::Result<(u32, u32)> {
     let parsed = s
@@ -100,7 +104,22 @@ impl CameraArgs {
             None => (None, None),
         };
         let dir = PathBuf::from(&self.camera);
-        let opener: labyrinth::camera::capture::Opener = if dir.is_dir() {
+        let is_url = self.camera.contains("://");
+        let opener: labyrinth::camera::capture::Opener = if is_url {
+            if !self.camera.starts_with("http://") {
+                bail!(
+                    "camera {}: only http:// streams are supported (MJPEG over plain HTTP)",
+                    self.camera
+                );
+            }
+            if width.is_some() || self.format.is_some() || self.fps.is_some() {
+                bail!("--resolution, --fps and --format are for webcams; a stream sends its own");
+            }
+            let url = self.camera.clone();
+            Box::new(move || {
+                HttpCamera::open(&url, HTTP_STALL).map(|c| Box::new(c) as Box<dyn Grab>)
+            })
+        } else if dir.is_dir() {
             if width.is_some() || self.format.is_some() {
                 bail!("--resolution and --format are for webcams, not a folder of frames");
             }

@@ -10,11 +10,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use labyrinth::control::exploration::LEARNER_EXPLORATION;
 use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::plots;
 use labyrinth::eval::{
-    EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
-    parse_seeds, pooled,
+    EvalOptions, Evaluation, Scenario, Summary, evaluate, fresh_learner, parse_seeds, pooled,
 };
 use labyrinth::runs::SensingMode;
 
@@ -22,7 +22,7 @@ use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use super::train::Controller;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::level::find_level;
+use labyrinth::level::{Level, find_level};
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -60,7 +60,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 40)]
     teacher_runs: usize,
     /// Random exploration added to the learner's commands, radians, held 8 ticks (default:
-    /// 0.01 for a taught learner, else 0).
+    /// the learners' one setting, 0.01).
     #[arg(long)]
     explore: Option<f64>,
     /// Start from a learner saved by `--save-model` (not with `--table`).
@@ -143,8 +143,7 @@ impl EvalArgs {
         options.exploration = match self.explore {
             Some(e) if e.is_finite() && (0.0..=0.1).contains(&e) => e,
             Some(_) => bail!("--explore must be between 0 and 0.1 rad"),
-            None if options.teacher.is_some() || !self.pretrain.is_empty() => TAUGHT_EXPLORATION,
-            None => 0.0,
+            None => LEARNER_EXPLORATION,
         };
         Ok(options)
     }
@@ -355,32 +354,48 @@ fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         Controller::Lwpr2,
         Controller::Lwpr4,
     ];
-    // One identification per level and seed, on all cores.
-    let mut levels: Vec<&str> = Vec::new();
+    // One identification per board and seed, on all cores: levels that differ only in their
+    // perturbations (and name) are one board, identified without its perturbations anyway.
+    let board_of = |level: &Level| Level {
+        name: String::new(),
+        description: String::new(),
+        perturbations: Vec::new(),
+        ..level.clone()
+    };
+    let mut boards: Vec<Level> = Vec::new();
+    let mut board_index = Vec::new();
     for s in Scenario::ALL {
-        if !levels.contains(&s.level_name()) {
-            levels.push(s.level_name());
-        }
+        let board = board_of(&find_level(s.level_name())?);
+        let k = match boards.iter().position(|b| *b == board) {
+            Some(k) => k,
+            None => {
+                boards.push(board);
+                boards.len() - 1
+            }
+        };
+        board_index.push(k);
     }
-    let pairs: Vec<(&str, u64)> = levels
-        .iter()
-        .flat_map(|l| seeds.iter().map(move |s| (*l, *s)))
+    let pairs: Vec<(usize, u64)> = (0..boards.len())
+        .flat_map(|b| seeds.iter().map(move |s| (b, *s)))
         .collect();
     let identified = in_parallel(pairs.len(), |k| {
-        let (name, seed) = pairs[k];
-        let level = find_level(name)?;
-        args.model.estimator(&args.board, &level, seed)
+        let (board, seed) = pairs[k];
+        args.model.estimator(&args.board, &boards[board], seed)
     })?;
-    for ((name, seed), (_, line)) in pairs.iter().zip(&identified) {
-        println!("{name}, seed {seed}: {line}");
-    }
     let model_of = |s: Scenario, seed: u64| {
+        let board = board_index[Scenario::ALL.iter().position(|x| *x == s).expect("listed")];
         let k = pairs
             .iter()
-            .position(|p| *p == (s.level_name(), seed))
+            .position(|p| *p == (board, seed))
             .expect("identified above");
-        &identified[k].0
+        &identified[k]
     };
+    for s in Scenario::ALL {
+        for &seed in &seeds {
+            println!("{}, seed {seed}: {}", s.level_name(), model_of(s, seed).1);
+        }
+    }
+    let model_of = |s: Scenario, seed: u64| &model_of(s, seed).0;
     let mut jobs: Vec<(Scenario, Controller, u64)> = Vec::new();
     for s in Scenario::ALL {
         for c in controllers {

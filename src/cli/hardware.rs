@@ -233,8 +233,15 @@ fn finish_on_exit(world: &mut World) {
     }
 }
 
-/// Levels the board, stops the threads, closes the recording and saves the learner.
+/// Levels the board, stops the threads, closes the recording, saves the learner, and ends the
+/// runs' lines with how many finished.
 fn finish(world: &mut World, save_model: Option<&std::path::Path>) -> anyhow::Result<()> {
+    let runs = &world.resource::<RunLog>().runs;
+    let finished = runs
+        .iter()
+        .filter(|r| r.score.outcome == Outcome::Finished)
+        .count();
+    println!("finished {finished} of {} runs", runs.len());
     if let Some(mut out) = world.remove_resource::<ServoOutput>()
         && let Some(mut link) = out.0.take()
     {

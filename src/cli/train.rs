@@ -6,7 +6,6 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::Mapping;
-use labyrinth::eval::TAUGHT_EXPLORATION;
 use labyrinth::record::{RecordPlugin, Recorder};
 use labyrinth::runs::{Outcome, RunLog, RunSetup, runs_app};
 
@@ -79,7 +78,6 @@ pub struct TrainArgs {
 }
 
 pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
-    let taught = args.learner.taught();
     let level = find_level(&args.level)?;
     let learner = args.learner.learner(args.controller.mapping(), &level)?;
     let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
@@ -90,7 +88,6 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         sensing: args.board.sensing(args.seed),
         model,
         learner,
-        exploration: if taught { TAUGHT_EXPLORATION } else { 0.0 },
         lqr: args.controller.lqr(),
         ..RunSetup::default()
     };

@@ -83,7 +83,15 @@ impl LearnerConfig {
     /// linear fields average away), and LWPR's own confidence to act. Measured in 2b after 40
     /// teacher runs, with exploration 0.01 rad (RMSOE of runs 171–200, finished): 2.2 mm 28/30,
     /// seeds 2 and 3 1.9 mm 30/30 and 2.7 mm 30/30; wide fields (1 m) 32.7 mm 0/30; y at 0.05 m
-    /// 9.3 mm 6/30; without exploration 23 mm 0/30.
+    /// 9.3 mm 6/30; without exploration 23 mm 0/30. On the realistic board's tuning seeds
+    /// 101–105: 3.90 mm, 145/150 (wide fields with the data rule: 0/150).
+    ///
+    /// One set-up for both is still wanted (issue 17). Tried on those seeds, none held in both
+    /// scenario 1 (untaught) and 2b (taught): these fine fields untaught, acting on LWPR's
+    /// confidence, 0/150 in 1 (it acts on the first tick's fields and never recovers); with the
+    /// data rule 12/150 in 1 and 57/150 in 2b; with fields needing 1000 samples and no data
+    /// region 99/150 and 3/150; acting only after 12 000 training ticks, 90/150 in 1 (it drifts
+    /// once it plays alone) and 145/150 in 2b.
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],

@@ -24,12 +24,17 @@ pub struct EstimatorModel {
     /// Ticks between a position and its measurement.
     pub latency_ticks: usize,
     /// Run each axis as a sign-tolerant pair of filters (the command may act negated on part
-    /// of the board, as in scenario 2b).
-    #[serde(default)]
+    /// of the board, as in scenario 2b). On by default everywhere: one estimator for every
+    /// level (model files without the field get it too).
+    #[serde(default = "sign_tolerant_by_default")]
     pub sign_tolerant: bool,
 }
 
 const FORMAT: &str = "labyrinth-estimator";
+
+fn sign_tolerant_by_default() -> bool {
+    true
+}
 
 impl Default for EstimatorModel {
     fn default() -> Self {
@@ -40,7 +45,7 @@ impl Default for EstimatorModel {
             inner: AxisModel::default(),
             tuning: FilterTuning::default(),
             latency_ticks: 1,
-            sign_tolerant: false,
+            sign_tolerant: true,
         }
     }
 }

@@ -5,6 +5,5 @@ pub mod plots;
 pub mod scenario;
 
 pub use scenario::{
-    EvalOptions, Evaluation, Scenario, Summary, TAUGHT_EXPLORATION, evaluate, fresh_learner,
-    parse_seeds, pooled,
+    EvalOptions, Evaluation, Scenario, Summary, evaluate, fresh_learner, parse_seeds, pooled,
 };

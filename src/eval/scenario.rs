@@ -4,6 +4,7 @@
 use anyhow::{Context, bail};
 
 use crate::StepTicks;
+use crate::control::exploration::LEARNER_EXPLORATION;
 use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
@@ -62,18 +63,17 @@ impl Scenario {
             runs: 40,
         })
     }
+}
 
-    /// The estimator the scenario is run with. Under 2b's reversal a filter that trusts the
-    /// command's sign estimates the velocity wrongly in the bottom half (the reversal-aware
-    /// teacher then loses the ball in every run); the sign-tolerant pair follows it. Elsewhere
-    /// the plain filter is better: the offset of 2a makes the pair switch falsely (LWPR-4 in
-    /// 2a: 1.4 mm plain, 2.2 mm with the pair).
-    pub fn estimator(self) -> EstimatorModel {
-        EstimatorModel {
-            sign_tolerant: self == Scenario::S2b,
-            ..EstimatorModel::default()
-        }
-    }
+/// A new learner of `mapping`, set up for having been taught first (by a teacher or from
+/// recordings) or for starting from nothing beside the PID (see [`LearnerConfig::taught`]).
+pub fn fresh_learner(mapping: Mapping, taught: bool) -> Learner {
+    let config = if taught {
+        LearnerConfig::taught()
+    } else {
+        LearnerConfig::default()
+    };
+    Learner::with_config(mapping, config)
 }
 
 /// Everything about an evaluation but the scenario and the controller.
@@ -95,35 +95,15 @@ pub struct EvalOptions {
     pub lqr: Option<crate::control::LqrWeights>,
 }
 
-/// Exploration for a learner that was taught first: without it, training only on its own
-/// commands it drifts (see `control::exploration`).
-pub const TAUGHT_EXPLORATION: f64 = 0.01;
-
-/// A new learner of `mapping`, set up for having been taught first (by a teacher or from
-/// recordings) or for starting from nothing beside the PID.
-pub fn fresh_learner(mapping: Mapping, taught: bool) -> Learner {
-    let config = if taught {
-        LearnerConfig::taught()
-    } else {
-        LearnerConfig::default()
-    };
-    Learner::with_config(mapping, config)
-}
-
 impl EvalOptions {
-    /// The scenario's own protocol: its teacher, and exploration when a learner is taught.
+    /// The scenario's own protocol: its teacher.
     pub fn for_scenario(scenario: Scenario, runs: usize, seed: u64) -> EvalOptions {
-        let teacher = scenario.teacher();
         EvalOptions {
             runs,
             seed,
             sensing: SensingMode::Sim,
-            teacher,
-            exploration: if teacher.is_some() {
-                TAUGHT_EXPLORATION
-            } else {
-                0.0
-            },
+            teacher: scenario.teacher(),
+            exploration: LEARNER_EXPLORATION,
             board: BoardKind::Ideal,
             model: None,
             lqr: None,
@@ -138,7 +118,7 @@ impl Default for EvalOptions {
             seed: 1,
             sensing: SensingMode::Sim,
             teacher: None,
-            exploration: 0.0,
+            exploration: LEARNER_EXPLORATION,
             board: BoardKind::Ideal,
             model: None,
             lqr: None,
@@ -257,13 +237,7 @@ pub fn evaluate(
     progress: &dyn Fn(usize),
 ) -> anyhow::Result<Evaluation> {
     let level = find_level(scenario.level_name())?;
-    let model = match &options.model {
-        Some(m) => EstimatorModel {
-            sign_tolerant: scenario.estimator().sign_tolerant,
-            ..m.clone()
-        },
-        None => scenario.estimator(),
-    };
+    let model = options.model.clone().unwrap_or_default();
     let setup = RunSetup {
         sim: options.board.sim(options.seed, &level),
         sensing: options.board.sensing(options.seed),

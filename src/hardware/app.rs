@@ -72,6 +72,6 @@ pub fn add_hardware_plugins(app: &mut App, level: &Level, setup: HardwareSetup) 
             rules: setup.rules,
             learner: setup.learner,
             teacher: None,
-            exploration: 0.0,
+            exploration: crate::control::exploration::LEARNER_EXPLORATION,
         });
 }

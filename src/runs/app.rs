@@ -2,6 +2,7 @@
 //! planning, the controller and the servos, with the run protocol. What `labyrinth train` runs,
 //! and what tests and tools build on.
 
+use crate::control::exploration::LEARNER_EXPLORATION;
 use bevy::prelude::*;
 
 use super::plugin::{RunLog, RunProtocol, RunsPlugin};
@@ -31,7 +32,7 @@ pub enum SensingMode {
 }
 
 /// How a headless run session is set up.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunSetup {
     pub sim: SimConfig,
     pub sensing: SensingConfig,
@@ -48,6 +49,24 @@ pub struct RunSetup {
     pub exploration: f64,
     /// The LQR baseline in the PID's place, designed on `model` with these weights.
     pub lqr: Option<LqrWeights>,
+}
+
+impl Default for RunSetup {
+    fn default() -> Self {
+        RunSetup {
+            sim: SimConfig::default(),
+            sensing: SensingConfig::default(),
+            sensing_mode: SensingMode::default(),
+            model: EstimatorModel::default(),
+            planner: PlannerConfig::default(),
+            gains: PidGains::default(),
+            rules: RunRules::default(),
+            learner: None,
+            teacher: None,
+            exploration: LEARNER_EXPLORATION,
+            lqr: None,
+        }
+    }
 }
 
 /// A headless app that plays runs on `level`; step it with `StepTicks` and read `RunLog`.

@@ -16,7 +16,10 @@ pub(super) const GRAVITY: f64 = 9.81;
 /// Physical settings of the simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
-    /// Physics steps per second (independent of the loop rate).
+    /// Physics steps per second (independent of the loop rate). 500 Hz: 0.6 mm of travel a
+    /// step at the fastest the ball rolls here (0.3 m/s), a tenth of its radius, and half the
+    /// cost of 1000 Hz, which gave the same scores (PID, scenario 1, seed 101: 1.99 mm at
+    /// 1000 Hz, 2.05 mm at 500 Hz; the wall time 12.5 s against 7.8 s).
     pub physics_hz: f64,
     pub servo: ServoParams,
     /// Rolling resistance coefficient of steel on wood.
@@ -54,7 +57,7 @@ fn default_friction() -> f64 {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
-            physics_hz: 1000.0,
+            physics_hz: 500.0,
             servo: ServoParams::default(),
             rolling_resistance: 0.0012,
             ball_radius: 0.006,
