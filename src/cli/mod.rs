@@ -2,6 +2,8 @@
 
 mod board;
 #[cfg(feature = "servo")]
+mod board_sim;
+#[cfg(feature = "servo")]
 mod calibrate;
 mod cameras;
 #[cfg(feature = "servo")]
@@ -66,6 +68,10 @@ pub enum Command {
     /// Calibrate the real board's servos and check its markers (window, or --check).
     #[cfg(feature = "servo")]
     Calibrate(calibrate::CalibrateArgs),
+    /// The simulated board behind the real interfaces: servos on a pseudo-terminal, a camera
+    /// over HTTP, in real time (a dry rehearsal for `hardware`).
+    #[cfg(feature = "servo")]
+    BoardSim(board_sim::BoardSimArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -90,6 +96,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Hardware(args)) => hardware::run(args),
         #[cfg(feature = "servo")]
         Some(Command::Calibrate(args)) => calibrate::run(args),
+        #[cfg(feature = "servo")]
+        Some(Command::BoardSim(args)) => board_sim::run(args),
         Some(Command::Play(args)) => play::run(args),
         None => play::run(play::PlayArgs::default()),
     }

@@ -5,6 +5,7 @@
 
 pub mod app;
 pub mod config;
+pub mod decode;
 pub mod link;
 pub mod plugin;
 pub mod protocol;
