@@ -386,3 +386,41 @@ fn the_lqr_on_the_identified_model_follows_the_sine_path() {
         assert!(run.score.rmsoe_mm < 3.5, "run {k}: {:?}", run.score);
     }
 }
+
+/// On a maze with holes every run goes from start to goal (a fall ends it, the next starts at
+/// the start); on a flat board they alternate; the rules can say otherwise.
+#[test]
+fn runs_on_a_maze_go_forward_and_on_a_flat_board_alternate() {
+    use labyrinth::runs::{Directions, RunRules};
+    let directions_of = |name: &str, rules: RunRules| {
+        let level = find_level(name).unwrap();
+        let mut app = runs_app(
+            &level,
+            RunSetup {
+                rules,
+                ..RunSetup::default()
+            },
+        )
+        .unwrap();
+        let mut ticks = 0;
+        while app.world().resource::<RunLog>().runs.len() < 4 && ticks < 200 * 50 {
+            app.step_ticks(50);
+            ticks += 50;
+        }
+        let runs = &app.world().resource::<RunLog>().runs;
+        assert!(runs.len() >= 4, "{name}: {} runs", runs.len());
+        runs.iter().map(|r| r.direction).collect::<Vec<_>>()
+    };
+    let maze = directions_of("brio-easy", RunRules::default());
+    assert!(maze.iter().all(|d| *d == Direction::Forward), "{maze:?}");
+    let flat = directions_of("flat-sine", RunRules::default());
+    assert!(flat.contains(&Direction::Reverse), "{flat:?}");
+    let told = directions_of(
+        "flat-sine",
+        RunRules {
+            directions: Some(Directions::Forward),
+            ..RunRules::default()
+        },
+    );
+    assert!(told.iter().all(|d| *d == Direction::Forward), "{told:?}");
+}

@@ -14,6 +14,7 @@ mod hardware;
 mod levels;
 mod lwpr;
 mod play;
+mod race;
 mod recording;
 mod replay;
 mod sim;
@@ -58,6 +59,9 @@ pub enum Command {
     Train(train::TrainArgs),
     /// The paper's evaluation on the simulated board (scenario × controller, RMSOE).
     Eval(eval::EvalArgs),
+    /// Start to goal against the clock: the top speed rises after finished runs, falls after
+    /// falls, the learner training all along.
+    Race(race::RaceArgs),
     /// What a recording holds (`--summary`): runs, times, falls, RMSOE.
     Replay(replay::ReplayArgs),
     /// List the webcams and the modes they offer.
@@ -90,6 +94,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Some(Command::Vision(args)) => vision::run(args),
         Some(Command::Train(args)) => train::run(args),
         Some(Command::Eval(args)) => eval::run(args),
+        Some(Command::Race(args)) => race::run(args),
         Some(Command::Replay(args)) => replay::run(args),
         Some(Command::Cameras) => cameras::run(),
         #[cfg(feature = "servo")]

@@ -138,3 +138,43 @@ pub fn learner_from_flags(flags: LearnerFlags, level: &Level) -> anyhow::Result<
     }
     Ok(Some(learner))
 }
+
+/// Records every tick of a headless session into `path` (at most `runs` runs).
+pub fn record_session(
+    app: &mut bevy::prelude::App,
+    path: &Path,
+    level: &Level,
+    scenario: &str,
+    controller: &str,
+    force: bool,
+    runs: usize,
+) -> anyhow::Result<()> {
+    let writer = start(path, level, scenario, "sim", controller, force)?;
+    app.add_plugins(labyrinth::record::RecordPlugin::new(writer));
+    app.world_mut()
+        .resource_mut::<labyrinth::record::Recorder>()
+        .max_runs = Some(runs as u32);
+    Ok(())
+}
+
+/// Ends a headless session: closes its recording and saves the learner where asked.
+pub fn end_session(app: &mut bevy::prelude::App, save_model: Option<&Path>) -> anyhow::Result<()> {
+    if let Some(recorder) = app
+        .world_mut()
+        .remove_resource::<labyrinth::record::Recorder>()
+    {
+        let path = recorder.writer.path().to_path_buf();
+        let rows = recorder.writer.finish()?;
+        eprintln!("recorded {rows} ticks to {}", path.display());
+    }
+    if let Some(path) = save_model
+        && let Some(learner) = &app
+            .world()
+            .resource::<labyrinth::learning::Learning>()
+            .learner
+    {
+        learner.save(path)?;
+        eprintln!("saved the learner to {}", path.display());
+    }
+    Ok(())
+}

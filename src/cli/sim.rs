@@ -29,7 +29,7 @@ pub enum SimAction {
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
         /// Physics steps per second.
-        #[arg(long, default_value_t = 500.0)]
+        #[arg(long, default_value_t = 1000.0)]
         physics_hz: f64,
         /// Control loop ticks per second.
         #[arg(long, default_value_t = 50.0)]

@@ -6,8 +6,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::Mapping;
-use labyrinth::record::{RecordPlugin, Recorder};
-use labyrinth::runs::{Outcome, RunLog, RunSetup, runs_app};
+use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
@@ -69,6 +68,10 @@ pub struct TrainArgs {
     model: ModelArgs,
     #[command(flatten)]
     learner: recording::LearnerArgs,
+    /// Which way runs go (default: forward only on a maze with holes, as a person plays it;
+    /// alternating on a flat board, as the paper's protocol).
+    #[arg(long, value_enum)]
+    directions: Option<Directions>,
     /// Record every tick of the session.
     #[arg(long, value_name = "FILE")]
     record: Option<std::path::PathBuf>,
@@ -89,14 +92,24 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         model,
         learner,
         lqr: args.controller.lqr(),
+        rules: RunRules {
+            directions: args.directions,
+            ..RunRules::default()
+        },
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
     if let Some(path) = &args.record {
         let controller = format!("{:?}", args.controller).to_lowercase();
-        let writer = recording::start(path, &level, "-", "sim", &controller, args.force)?;
-        app.add_plugins(RecordPlugin::new(writer));
-        app.world_mut().resource_mut::<Recorder>().max_runs = Some(args.runs as u32);
+        recording::record_session(
+            &mut app,
+            path,
+            &level,
+            "-",
+            &controller,
+            args.force,
+            args.runs,
+        )?;
     }
     println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
     let mut printed = 0;
@@ -120,17 +133,6 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no run ended in a simulated day");
         }
     }
-    if let Some(recorder) = app.world_mut().remove_resource::<Recorder>() {
-        let path = recorder.writer.path().to_path_buf();
-        let rows = recorder.writer.finish()?;
-        eprintln!("recorded {rows} ticks to {}", path.display());
-    }
-    if let Some(path) = &args.learner.save_model {
-        let learning = app.world().resource::<labyrinth::learning::Learning>();
-        if let Some(learner) = &learning.learner {
-            learner.save(path)?;
-            eprintln!("saved the learner to {}", path.display());
-        }
-    }
+    recording::end_session(&mut app, args.learner.save_model.as_deref())?;
     Ok(ExitCode::SUCCESS)
 }

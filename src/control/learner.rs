@@ -36,7 +36,10 @@ const CONFIDENT: f64 = 0.2;
 /// Ticks between a command and the velocity it is learned to produce ("the next state"): a
 /// command shows in the ball's velocity only after the servo's lag and the sensing latency, so
 /// the velocity one tick later says little about it. Measured on flat-sine (RMSOE of runs 31–60,
-/// LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10; the PID gets 1.57.
+/// LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10; the PID gets 1.57. Checked on the
+/// realistic board's tuning seeds 101–105 (runs 171–200; physics at 500 Hz): LWPR-2 in
+/// scenario 1 2.31 mm at 5 ticks, 2.44 at 8, 3.27 at 11; LWPR-4 in 2b finished 49, 87 and 60 of
+/// 150. 8 is kept.
 pub const HORIZON_TICKS: usize = 8;
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;

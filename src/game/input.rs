@@ -180,7 +180,9 @@ pub fn set_mode(
         learning.learner = Some(learning.others.swap_remove(k));
         learning.others.push(current);
     }
-    protocol.alternate = mode != PlayMode::Human;
+    // A person plays from the start; the controllers the way the level's runs go.
+    protocol.alternate =
+        mode != PlayMode::Human && protocol.directions == crate::runs::Directions::Alternate;
     who.mode = mode;
 }
 

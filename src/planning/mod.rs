@@ -1,8 +1,10 @@
-//! Planning: the desired point and velocity on the level's path (`path`, plain Rust) and the
-//! Plan stage that runs it (`plugin`).
+//! Planning: the desired point and velocity on the level's path (`path`, plain Rust), race
+//! mode's top speed (`race`), and the Plan stage that runs them (`plugin`).
 
 pub mod path;
 pub mod plugin;
+pub mod race;
 
 pub use path::{Direction, Located, PathFollower, PathTracker, Plan, PlannerConfig};
 pub use plugin::{Planner, PlanningPlugin};
+pub use race::TopSpeed;

@@ -171,7 +171,11 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
     world
         .resource_mut::<Controllers>()
         .set_depth(level.surface[1]);
-    world.resource_mut::<RunProtocol>().restart = true;
+    {
+        let mut protocol = world.resource_mut::<RunProtocol>();
+        protocol.restart = true;
+        protocol.follow_level(level);
+    }
     world.resource_mut::<Estimator>().reset();
     world.resource_mut::<RunLog>().runs.clear();
     if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {

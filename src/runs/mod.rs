@@ -8,4 +8,4 @@ pub mod rules;
 
 pub use app::{PlayPlugins, RunSetup, SensingMode, add_run_plugins, runs_app, switch_level};
 pub use plugin::{BallPresence, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns};
-pub use rules::{Outcome, RunRules, RunScore, RunTracker};
+pub use rules::{Directions, Outcome, RunRules, RunScore, RunTracker};

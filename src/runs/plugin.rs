@@ -7,10 +7,11 @@
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 
-use super::rules::{RunRules, RunScore, RunTracker};
+use super::rules::{Directions, RunRules, RunScore, RunTracker};
 use crate::control::Controllers;
 use crate::estimation::plugin::Estimator;
 use crate::learning::Learning;
+use crate::level::ActiveLevel;
 use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallMeasurement, BallState};
@@ -53,8 +54,11 @@ pub struct RunLog {
 pub struct RunProtocol {
     tracker: RunTracker,
     rules: RunRules,
-    /// Alternate forward and reverse runs (the paper's protocol); otherwise always forward.
+    /// Alternate forward and reverse runs (the paper's protocol); otherwise always forward (a
+    /// maze, from start to goal, or a person playing).
     pub alternate: bool,
+    /// The way the rules, else the level, say runs go (see `Directions`).
+    pub directions: Directions,
     /// Set to end the current run unscored and start it again.
     pub restart: bool,
     /// The board is held level on purpose (a real board paused, or without camera frames): the
@@ -69,6 +73,16 @@ pub struct RunProtocol {
 }
 
 impl RunProtocol {
+    /// Runs go the rules' way, else `level`'s (forward only on a maze with holes).
+    pub fn follow_level(&mut self, level: &crate::level::Level) {
+        let directions = self
+            .rules
+            .directions
+            .unwrap_or_else(|| Directions::for_level(level));
+        self.directions = directions;
+        self.alternate = directions == Directions::Alternate;
+    }
+
     /// Seconds into the current run.
     pub fn elapsed_s(&self) -> f64 {
         self.tracker.elapsed_s()
@@ -92,10 +106,19 @@ impl Plugin for RunsPlugin {
             planner.follower.length(),
             planner.follower.config.speed,
         );
+        let level = app
+            .world()
+            .get_resource::<ActiveLevel>()
+            .expect("RunsPlugin needs the ActiveLevel");
+        let directions = self
+            .rules
+            .directions
+            .unwrap_or_else(|| Directions::for_level(&level.0));
         app.insert_resource(RunProtocol {
             tracker,
             rules: self.rules,
-            alternate: true,
+            alternate: directions == Directions::Alternate,
+            directions,
             restart: false,
             held: false,
             trajectory: Vec::new(),

@@ -14,6 +14,29 @@ pub struct RunRules {
     pub max_off_path_s: f64,
     /// The run is finished within this arc length of the path's end, metres.
     pub finish_within: f64,
+    /// Which way runs go; `None`: the level's way (see [`Directions::for_level`]).
+    #[serde(default)]
+    pub directions: Option<Directions>,
+}
+
+/// Which way the runs go along the path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Directions {
+    /// Every run from the start to the goal, as a person plays a maze.
+    Forward,
+    /// Forward and reverse in turn (the paper's protocol on its flat board).
+    Alternate,
+}
+
+impl Directions {
+    /// A maze with holes is played from start to goal; a flat board both ways.
+    pub fn for_level(level: &crate::level::Level) -> Directions {
+        if level.holes.is_empty() {
+            Directions::Alternate
+        } else {
+            Directions::Forward
+        }
+    }
 }
 
 impl Default for RunRules {
@@ -23,6 +46,7 @@ impl Default for RunRules {
             max_deviation: 0.03,
             max_off_path_s: 1.0,
             finish_within: 0.005,
+            directions: None,
         }
     }
 }

@@ -16,10 +16,10 @@ pub(super) const GRAVITY: f64 = 9.81;
 /// Physical settings of the simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
-    /// Physics steps per second (independent of the loop rate). 500 Hz: 0.6 mm of travel a
-    /// step at the fastest the ball rolls here (0.3 m/s), a tenth of its radius, and half the
-    /// cost of 1000 Hz, which gave the same scores (PID, scenario 1, seed 101: 1.99 mm at
-    /// 1000 Hz, 2.05 mm at 500 Hz; the wall time 12.5 s against 7.8 s).
+    /// Physics steps per second (independent of the loop rate). 1000 Hz: the contact spring
+    /// (200 Hz) is resolved by five steps a period. 500 Hz halves the cost and gives the PID the
+    /// same scores (scenario 1, seed 101: 2.05 against 1.99 mm), but it is another board: LWPR-4
+    /// in 2b finished 87 of 150 late runs on the tuning seeds 101–105 there, 145 at 1000 Hz.
     pub physics_hz: f64,
     pub servo: ServoParams,
     /// Rolling resistance coefficient of steel on wood.
@@ -57,7 +57,7 @@ fn default_friction() -> f64 {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
-            physics_hz: 500.0,
+            physics_hz: 1000.0,
             servo: ServoParams::default(),
             rolling_resistance: 0.0012,
             ball_radius: 0.006,

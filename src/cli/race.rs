@@ -1,0 +1,141 @@
+//! `labyrinth race`: runs from start to goal on the simulated board, the learner training run
+//! after run, the planner's top speed rising after finished runs and falling after failed ones;
+//! a line per run and the best time.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Args;
+use labyrinth::StepTicks;
+use labyrinth::level::find_level;
+use labyrinth::planning::{Planner, PlannerConfig, TopSpeed};
+use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app};
+
+use super::board::{BoardArgs, ModelArgs};
+use super::recording;
+use super::train::Controller;
+
+#[derive(Args, Debug)]
+pub struct RaceArgs {
+    #[arg(long, default_value = "brio-easy")]
+    level: String,
+    #[arg(long, value_enum, default_value_t = Controller::Lwpr4)]
+    controller: Controller,
+    #[arg(long, default_value_t = 100)]
+    runs: usize,
+    /// Seed of the board (its drawn imperfections) and of the sensor's noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The first run's top speed, m/s (default: the planner's usual speed).
+    #[arg(long, value_name = "M/S")]
+    speed: Option<f64>,
+    #[command(flatten)]
+    board: BoardArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    learner: recording::LearnerArgs,
+    /// Record every tick of the session.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+    /// Replace an existing recording.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
+    if args.runs == 0 {
+        anyhow::bail!("--runs must be at least 1");
+    }
+    let planner = PlannerConfig::default();
+    let first = args.speed.unwrap_or(planner.speed);
+    if !(first.is_finite() && (0.02..=0.5).contains(&first)) {
+        anyhow::bail!("--speed must be between 0.02 and 0.5 m/s, got {first}");
+    }
+    let mut top = TopSpeed::starting_at(first);
+    let level = find_level(&args.level)?;
+    let learner = args.learner.learner(args.controller.mapping(), &level)?;
+    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    eprintln!("{line}");
+    let setup = RunSetup {
+        sim: args.board.sim(args.seed, &level),
+        sensing: args.board.sensing(args.seed),
+        model,
+        learner,
+        lqr: args.controller.lqr(),
+        planner: PlannerConfig {
+            speed: top.speed,
+            ..planner
+        },
+        // A race goes from start to goal, whatever the board.
+        rules: RunRules {
+            directions: Some(Directions::Forward),
+            ..RunRules::default()
+        },
+        ..RunSetup::default()
+    };
+    let mut app = runs_app(&level, setup).context("building the simulated board")?;
+    if let Some(path) = &args.record {
+        let controller = format!("{:?}", args.controller).to_lowercase();
+        recording::record_session(
+            &mut app,
+            path,
+            &level,
+            "race",
+            &controller,
+            args.force,
+            args.runs,
+        )?;
+    }
+    println!("run,seconds,finished,top_speed_mps,rmsoe_mm");
+    let (mut printed, mut ticks) = (0, 0u64);
+    let mut best: Option<(f64, usize)> = None;
+    let mut finished_runs = 0;
+    while printed < args.runs {
+        app.step_ticks(25);
+        ticks += 25;
+        let ended: Vec<_> = app.world().resource::<RunLog>().runs[printed..]
+            .iter()
+            .take(args.runs - printed)
+            .map(|r| {
+                (
+                    r.score.outcome == Outcome::Finished,
+                    r.score.duration_s,
+                    r.score.rmsoe_mm,
+                )
+            })
+            .collect();
+        for (finished, seconds, rmsoe) in ended {
+            printed += 1;
+            println!(
+                "{printed},{seconds:.2},{finished},{:.3},{rmsoe:.3}",
+                top.speed
+            );
+            if finished {
+                finished_runs += 1;
+                if best.is_none_or(|(b, _)| seconds < b) {
+                    best = Some((seconds, printed));
+                }
+            }
+            let next = top.after_run(finished);
+            app.world_mut()
+                .resource_mut::<Planner>()
+                .follower
+                .config
+                .speed = next;
+        }
+        if ticks > 50 * 3600 * 24 {
+            anyhow::bail!("no run ended in a simulated day");
+        }
+    }
+    match best {
+        Some((seconds, run)) => println!(
+            "best time: {seconds:.2} s (run {run}), finished {finished_runs}/{}",
+            args.runs
+        ),
+        None => println!("best time: none, finished 0/{}", args.runs),
+    }
+    recording::end_session(&mut app, args.learner.save_model.as_deref())?;
+    Ok(ExitCode::SUCCESS)
+}
