@@ -115,7 +115,10 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         if let Some(wait) = due.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
         }
-        if !cut_done && args.drop_serial_at.is_some_and(|s| t >= s) {
+        // Faults by the wall clock: a simulation catching up after a stall must not shorten
+        // them.
+        let wall = start.elapsed().as_secs_f64();
+        if !cut_done && args.drop_serial_at.is_some_and(|s| wall >= s) {
             cut.store(true, Ordering::SeqCst);
             cut_done = true;
         }
@@ -131,8 +134,11 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         }
         let frozen = args
             .freeze_camera_at
-            .is_some_and(|s| (s..s + OUTAGE_S).contains(&t));
-        if !frozen {
+            .is_some_and(|s| (s..s + OUTAGE_S).contains(&wall));
+        // Behind by more than a frame (a loaded machine): skip this frame and catch up, as a
+        // camera drops frames, rather than fall further behind.
+        let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
+        if !frozen && !late {
             let b = sim.ball();
             let view = BoardView {
                 tilt: sim.tilt(),

@@ -5,7 +5,6 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
@@ -13,16 +12,16 @@ use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::exploration::LEARNER_EXPLORATION;
 use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::plots;
-use labyrinth::eval::{
-    EvalOptions, Evaluation, Scenario, Summary, evaluate, fresh_learner, parse_seeds, pooled,
-};
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
+
+mod table;
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use super::train::Controller;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::level::{Level, find_level};
+use labyrinth::level::find_level;
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -214,7 +213,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     if args.table {
-        return table(&args);
+        return table::table(&args);
     }
     let (scenario, controller) = (
         args.scenario.expect("clap requires it"),
@@ -335,173 +334,4 @@ fn one_seed(
         s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of
     );
     Ok(result)
-}
-
-fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
-    for (flag, given) in [
-        ("--load-model", args.load_model.is_some()),
-        ("--pretrain", !args.pretrain.is_empty()),
-        ("--record", args.record.is_some()),
-    ] {
-        if given {
-            bail!("{flag} is for one scenario and controller, not --table");
-        }
-    }
-    let seeds = args.seed_list()?;
-    let controllers = [
-        Controller::Pid,
-        Controller::Lqr,
-        Controller::Lwpr2,
-        Controller::Lwpr4,
-    ];
-    // One identification per board and seed, on all cores: levels that differ only in their
-    // perturbations (and name) are one board, identified without its perturbations anyway.
-    let board_of = |level: &Level| Level {
-        name: String::new(),
-        description: String::new(),
-        perturbations: Vec::new(),
-        ..level.clone()
-    };
-    let mut boards: Vec<Level> = Vec::new();
-    let mut board_index = Vec::new();
-    for s in Scenario::ALL {
-        let board = board_of(&find_level(s.level_name())?);
-        let k = match boards.iter().position(|b| *b == board) {
-            Some(k) => k,
-            None => {
-                boards.push(board);
-                boards.len() - 1
-            }
-        };
-        board_index.push(k);
-    }
-    let pairs: Vec<(usize, u64)> = (0..boards.len())
-        .flat_map(|b| seeds.iter().map(move |s| (b, *s)))
-        .collect();
-    let identified = in_parallel(pairs.len(), |k| {
-        let (board, seed) = pairs[k];
-        args.model.estimator(&args.board, &boards[board], seed)
-    })?;
-    let model_of = |s: Scenario, seed: u64| {
-        let board = board_index[Scenario::ALL.iter().position(|x| *x == s).expect("listed")];
-        let k = pairs
-            .iter()
-            .position(|p| *p == (board, seed))
-            .expect("identified above");
-        &identified[k]
-    };
-    for s in Scenario::ALL {
-        for &seed in &seeds {
-            println!("{}, seed {seed}: {}", s.level_name(), model_of(s, seed).1);
-        }
-    }
-    let model_of = |s: Scenario, seed: u64| &model_of(s, seed).0;
-    let mut jobs: Vec<(Scenario, Controller, u64)> = Vec::new();
-    for s in Scenario::ALL {
-        for c in controllers {
-            for seed in &seeds {
-                jobs.push((s, c, *seed));
-            }
-        }
-    }
-    let options: Vec<EvalOptions> = jobs
-        .iter()
-        .map(|(s, c, seed)| args.options(*s, *c, *seed, model_of(*s, *seed)))
-        .collect::<anyhow::Result<_>>()?;
-    let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
-    let progress = bar(args.runs * jobs.len());
-    progress.set_message("table");
-    let results = in_parallel(jobs.len(), |k| {
-        let (s, c, _) = jobs[k];
-        let options = &options[k];
-        let taught = options.teacher.is_some();
-        let learner = c.mapping().map(|m| fresh_learner(m, taught));
-        evaluate(s, learner, options, None, &|n| {
-            done[k].store(n, Ordering::Relaxed);
-            let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();
-            progress.set_position(total as u64);
-        })
-    });
-    progress.finish_and_clear();
-    let results = results?;
-    if let Some(dir) = &args.save_model {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let several = seeds.len() > 1;
-    let mut csv = String::from("scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
-    println!("| scenario | PID | LQR | LWPR-2 | LWPR-4 |\n|---|---|---|---|---|");
-    for s in Scenario::ALL {
-        let mut cells = Vec::new();
-        for c in controllers {
-            let mine: Vec<&Evaluation> = jobs
-                .iter()
-                .zip(&results)
-                .filter(|((js, jc, _), _)| *js == s && *jc == c)
-                .map(|(_, r)| r)
-                .collect();
-            cells.push(cell(&pooled(&mine)));
-            for ((_, _, seed), r) in jobs
-                .iter()
-                .zip(&results)
-                .filter(|((js, jc, _), _)| *js == s && *jc == c)
-            {
-                let stem = if several {
-                    format!("{}_{c:?}_seed{seed}", s.name()).to_lowercase()
-                } else {
-                    format!("{}_{c:?}", s.name()).to_lowercase()
-                };
-                write_runs(&args.out.join(format!("runs_{stem}.csv")), r)?;
-                if let (Some(dir), Some(learner)) = (&args.save_model, &r.learner) {
-                    learner.save(&dir.join(format!("model_{stem}.ron")))?;
-                }
-                let m = r.summary();
-                writeln!(
-                    csv,
-                    "{},{c:?},{seed},{:.3},{:.3},{},{}",
-                    s.name(),
-                    m.mean_mm,
-                    m.sd_mm,
-                    m.finished,
-                    m.of
-                )?;
-            }
-        }
-        println!("| {} | {} |", s.name(), cells.join(" | "));
-    }
-    labyrinth::ron_file::write_atomic(&args.out.join("table.csv"), csv.as_bytes())
-        .with_context(|| format!("writing {}", args.out.join("table.csv").display()))?;
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Runs `job(0..n)` on all cores; the results in order, or the first error.
-fn in_parallel<T: Send>(
-    n: usize,
-    job: impl Fn(usize) -> anyhow::Result<T> + Sync,
-) -> anyhow::Result<Vec<T>> {
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(n.max(1));
-    let next = AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<Option<anyhow::Result<T>>>> =
-        std::sync::Mutex::new((0..n).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= n {
-                        break;
-                    }
-                    let r = job(k);
-                    results.lock().expect("no worker panicked")[k] = Some(r);
-                }
-            });
-        }
-    });
-    results
-        .into_inner()
-        .expect("no worker panicked")
-        .into_iter()
-        .map(|r| r.expect("every job ran"))
-        .collect()
 }
