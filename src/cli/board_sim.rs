@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use clap::Args;
 use image::codecs::jpeg::JpegEncoder;
-use labyrinth::camera::{BoardView, Frame, MjpegServer, SyntheticCamera, SyntheticConfig};
+use labyrinth::camera::{Frame, MjpegServer, SyntheticCamera, SyntheticConfig};
 use labyrinth::hardware::decode::Decoder;
 use labyrinth::hardware::{Calibration, Protocol};
 use labyrinth::level::find_level;
@@ -139,18 +139,7 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         // camera drops frames, rather than fall further behind.
         let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
         if !frozen && !late {
-            let b = sim.ball();
-            let view = BoardView {
-                tilt: sim.tilt(),
-                ball: (sim.status() != RunStatus::Lost).then_some([
-                    b.position[0],
-                    b.position[1],
-                    b.height,
-                ]),
-                ball_radius: sim.config().ball_radius,
-                time_s: sim.time(),
-            };
-            server.publish(jpeg(&camera.render(&view))?);
+            server.publish(jpeg(&camera.render(&sim.camera_view()))?);
         }
     }
     stop.store(true, Ordering::SeqCst);

@@ -14,7 +14,7 @@ use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app}
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
-use super::train::Controller;
+use super::train::{Controller, session_setup};
 
 #[derive(Args, Debug)]
 pub struct RaceArgs {
@@ -55,15 +55,15 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
     }
     let mut top = TopSpeed::starting_at(first);
     let level = find_level(&args.level)?;
-    let learner = args.learner.learner(args.controller.mapping(), &level)?;
-    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
-    eprintln!("{line}");
+    let base = session_setup(
+        &level,
+        args.controller,
+        args.seed,
+        &args.board,
+        &args.model,
+        &args.learner,
+    )?;
     let setup = RunSetup {
-        sim: args.board.sim(args.seed, &level),
-        sensing: args.board.sensing(args.seed),
-        model,
-        learner,
-        lqr: args.controller.lqr(),
         planner: PlannerConfig {
             speed: top.speed,
             ..planner
@@ -73,7 +73,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
             directions: Some(Directions::Forward),
             ..RunRules::default()
         },
-        ..RunSetup::default()
+        ..base
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
     if let Some(path) = &args.record {

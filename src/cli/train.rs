@@ -10,7 +10,7 @@ use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app}
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
-use labyrinth::level::find_level;
+use labyrinth::level::{Level, find_level};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Controller {
@@ -80,23 +80,47 @@ pub struct TrainArgs {
     force: bool,
 }
 
-pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
-    let level = find_level(&args.level)?;
-    let learner = args.learner.learner(args.controller.mapping(), &level)?;
-    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
-    // stdout is the runs' CSV.
+/// A headless session on the simulated board of `seed` with `controller`: the board, its
+/// sensing, the estimator (identified first unless a model file is given; the line saying which
+/// goes to stderr, stdout being the runs' lines) and the learner the flags ask for. `train` and
+/// `race` add their rules.
+pub fn session_setup(
+    level: &Level,
+    controller: Controller,
+    seed: u64,
+    board: &BoardArgs,
+    model: &ModelArgs,
+    learner: &recording::LearnerArgs,
+) -> anyhow::Result<RunSetup> {
+    let learner = learner.learner(controller.mapping(), level)?;
+    let (model, line) = model.estimator(board, level, seed)?;
     eprintln!("{line}");
-    let setup = RunSetup {
-        sim: args.board.sim(args.seed, &level),
-        sensing: args.board.sensing(args.seed),
+    Ok(RunSetup {
+        sim: board.sim(seed, level),
+        sensing: board.sensing(seed),
         model,
         learner,
-        lqr: args.controller.lqr(),
+        lqr: controller.lqr(),
+        ..RunSetup::default()
+    })
+}
+
+pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
+    let level = find_level(&args.level)?;
+    let base = session_setup(
+        &level,
+        args.controller,
+        args.seed,
+        &args.board,
+        &args.model,
+        &args.learner,
+    )?;
+    let setup = RunSetup {
         rules: RunRules {
             directions: args.directions,
             ..RunRules::default()
         },
-        ..RunSetup::default()
+        ..base
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
     if let Some(path) = &args.record {

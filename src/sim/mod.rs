@@ -8,6 +8,7 @@ pub mod plate;
 pub mod plugin;
 pub mod sensing;
 pub mod servo;
+mod view;
 mod world;
 
 pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};

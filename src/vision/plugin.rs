@@ -6,10 +6,10 @@ use bevy::prelude::*;
 
 use super::markers::MarkerState;
 use super::pipeline::{Vision, VisionConfig};
-use crate::camera::{BoardView, Frame, SyntheticCamera, SyntheticConfig};
+use crate::camera::{Frame, SyntheticCamera, SyntheticConfig};
 use crate::schedule::{LoopSystems, LoopTick};
 use crate::signals::BallMeasurement;
-use crate::sim::{RunStatus, SimBoard};
+use crate::sim::SimBoard;
 
 /// The frame Sense took this tick.
 #[derive(Resource, Default)]
@@ -78,16 +78,7 @@ impl Plugin for PerceivePlugin {
 }
 
 fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
-    let sim = &board.0;
-    let b = sim.ball();
-    let visible = sim.status() != RunStatus::Lost;
-    let view = BoardView {
-        tilt: sim.tilt(),
-        ball: visible.then_some([b.position[0], b.position[1], b.height]),
-        ball_radius: sim.config().ball_radius,
-        time_s: sim.time(),
-    };
-    latest.0 = Some(camera.0.render(&view));
+    latest.0 = Some(camera.0.render(&board.0.camera_view()));
 }
 
 fn perceive(
