@@ -12,6 +12,7 @@ fn decoding(c: &mut Criterion) {
     let frame = SyntheticCamera::new(&level, SyntheticConfig::default()).render(&BoardView {
         tilt: [0.0; 2],
         ball: Some([0.1, 0.1, 0.006]),
+        ball_exposure_start: None,
         ball_radius: 0.006,
         time_s: 0.0,
     });

@@ -22,6 +22,21 @@ fn render_then_run_scores_the_detections() {
         out_dir.as_str(),
     ]);
     assert!(dir.path().join("frame_00039.png").exists() && dir.path().join("truth.csv").exists());
+    // The camera calibrated as a user calibrates a webcam: checkerboard pictures, then
+    // `calibrate camera`.
+    let boards = dir.path().join("checkerboard");
+    let boards = boards.to_str().unwrap();
+    common::labyrinth_ok(["vision", "render", "--checkerboard", "--out", boards]);
+    let calibration = format!("{out_dir}/my-camera.ron");
+    let said = common::labyrinth_ok([
+        "calibrate",
+        "camera",
+        "--frames",
+        boards,
+        "--out",
+        calibration.as_str(),
+    ]);
+    assert!(said.contains("reprojection error"), "{said}");
     let text = common::labyrinth_ok([
         "vision",
         "run",
@@ -29,6 +44,8 @@ fn render_then_run_scores_the_detections() {
         out_dir.as_str(),
         "--truth",
         truth.as_str(),
+        "--camera",
+        calibration.as_str(),
     ]);
     assert!(text.starts_with("frame,x_m,y_m,confidence,markers_seen,homography_age\n"));
     assert_eq!(
@@ -65,4 +82,71 @@ fn run_without_frames_or_level_says_so() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--level"));
+}
+
+/// The number after `key` in the calibration file (`key: value,`).
+fn ron_number(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(&format!("{key}:"))
+        .unwrap_or_else(|| panic!("no {key} in {text}"));
+    text[at + key.len() + 1..]
+        .trim_start()
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn calibration_recovers_the_renderers_focal_length_and_distortion() {
+    let dir = tempfile::tempdir().unwrap();
+    let boards = dir.path().to_str().unwrap();
+    common::labyrinth_ok([
+        "vision",
+        "render",
+        "--checkerboard",
+        "--seed",
+        "4",
+        "--out",
+        boards,
+    ]);
+    let out = dir.path().join("calibration.ron");
+    common::labyrinth_ok([
+        "calibrate",
+        "camera",
+        "--frames",
+        boards,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // What rendered the views (the pipeline never reads this), against what was found.
+    let truth = std::fs::read_to_string(dir.path().join("camera.ron")).unwrap();
+    let found = std::fs::read_to_string(&out).unwrap();
+    let (f, f_true) = (ron_number(&found, "fx"), ron_number(&truth, "fx"));
+    let (k1, k1_true) = (ron_number(&found, "k1"), ron_number(&truth, "k1"));
+    assert!(
+        (f - f_true).abs() < 0.01 * f_true,
+        "fx {f} against {f_true}"
+    );
+    assert!(
+        (k1 - k1_true).abs() < 0.1 * k1_true.abs(),
+        "k1 {k1} against {k1_true}"
+    );
+}
+
+#[test]
+fn calibrating_a_folder_without_a_checkerboard_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().to_str().unwrap();
+    common::labyrinth_ok(["vision", "render", "--frames", "3", "--out", frames]);
+    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(["calibrate", "camera", "--frames", frames, "--out"])
+        .arg(dir.path().join("c.ron"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("usable views"), "{err}");
+    assert!(!dir.path().join("c.ron").exists());
 }

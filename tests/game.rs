@@ -263,3 +263,57 @@ fn the_real_board_windows_show_the_camera_and_the_rectified_plate() {
         );
     }
 }
+
+/// `vision render --renderer bevy`: the game's scene seen from the webcam, then the pipeline
+/// with no camera file at all (the focal length from the markers), as a user would.
+#[test]
+fn the_pipeline_finds_the_ball_in_frames_of_the_3d_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_labyrinth"))
+        .args([
+            "vision",
+            "render",
+            "--renderer",
+            "bevy",
+            "--level",
+            "brio-medium",
+        ])
+        .args(["--frames", "40", "--seed", "5", "--out"])
+        .arg(dir.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("xvfb-run runs (install xvfb)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_file(dir.path().join("camera.ron")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(["vision", "run", "--level", "brio-medium", "--frames"])
+        .arg(dir.path())
+        .arg("--truth")
+        .arg(dir.path().join("truth.csv"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let value = |key: &str| -> f64 {
+        let line = text.lines().find(|l| l.starts_with(key)).unwrap();
+        line[key.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(value("# detection rate: ") >= 99.0, "{text}");
+    assert!(value("# RMS error: ") < 0.5, "{text}");
+    assert_eq!(value("# false detections: "), 0.0, "{text}");
+    assert!(
+        text.contains("# focal length estimated from the markers"),
+        "{text}"
+    );
+}

@@ -191,6 +191,7 @@ impl Grab for Rendered {
         let f = self.camera.render(&BoardView {
             tilt: [0.0; 2],
             ball: (!hidden).then_some(self.ball),
+            ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: self.n as f64 * 0.02,
         });

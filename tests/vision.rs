@@ -1,11 +1,25 @@
-//! The vision pipeline on synthetic frames of a simulated run: accuracy, detection, no ghost
-//! detections after a fall, a hidden marker, a ball that stands still.
+//! The vision pipeline on synthetic frames of a simulated run (a webcam's lens distortion and
+//! exposure, the camera calibrated from rendered checkerboard views as a user would): accuracy,
+//! detection, no ghost detections after a fall, a hidden marker, a ball that stands still.
 
 use labyrinth::camera::{BoardView, Frame, SyntheticCamera, SyntheticConfig};
 use labyrinth::level::{Level, find_level};
 use labyrinth::rng::SplitMix64;
-use labyrinth::sim::{BoardSim, RunStatus, SimConfig};
+use labyrinth::sim::{BoardSim, RunStatus, SensingConfig, SimConfig};
+use labyrinth::vision::corners::calibrate_synthetic;
 use labyrinth::vision::{MarkerState, Vision, VisionConfig};
+
+/// A webcam's exposure, seconds (the realistic board's camera).
+const EXPOSURE_S: f64 = 0.01;
+
+/// The default pipeline with the synthetic camera calibrated from rendered checkerboards.
+fn calibrated() -> VisionConfig {
+    let c = calibrate_synthetic(&SyntheticConfig::default()).unwrap();
+    VisionConfig {
+        intrinsics: Some(c.intrinsics),
+        ..VisionConfig::default()
+    }
+}
 
 struct Scored {
     visible: usize,
@@ -31,7 +45,7 @@ fn run(
             ..SyntheticConfig::default()
         },
     );
-    let mut vision = Vision::new(VisionConfig::default(), level.surface, &level.markers);
+    let mut vision = Vision::new(calibrated(), level.surface, &level.markers);
     let mut sim = BoardSim::new(level, SimConfig::default()).unwrap();
     let mut rng = SplitMix64::new(seed);
     let mut u = [0.0f64; 2];
@@ -45,13 +59,13 @@ fn run(
     for k in 0..frames {
         let placed = k >= 5;
         let visible = placed && sim.status() != RunStatus::Lost;
-        let b = sim.ball();
-        let mut frame = camera.render(&BoardView {
-            tilt: sim.tilt(),
-            ball: visible.then_some([b.position[0], b.position[1], b.height]),
-            ball_radius: 0.006,
-            time_s: k as f64 * 0.02,
-        });
+        let mut view = sim.camera_view(EXPOSURE_S);
+        if !placed {
+            (view.ball, view.ball_exposure_start) = (None, None);
+        }
+        // A perfect camera sees the ball where it was on average over the exposure.
+        let b = sim.mean_position(EXPOSURE_S);
+        let mut frame = camera.render(&view);
         edit(k, &mut frame);
         let d = vision.process(&frame);
         check(k, &d);
@@ -60,7 +74,7 @@ fn run(
             s.visible += 1;
             if let Some(p) = d.position {
                 s.detected += 1;
-                se += (p[0] - b.position[0]).powi(2) + (p[1] - b.position[1]).powi(2);
+                se += (p[0] - b[0]).powi(2) + (p[1] - b[1]).powi(2);
             }
         } else if k > 0 && d.position.is_some() {
             s.false_detections += 1;
@@ -211,29 +225,44 @@ fn a_bad_marker_detection_is_rejected() {
 }
 
 #[test]
-fn a_ball_standing_still_is_not_swallowed_by_the_background() {
+fn a_ball_still_from_the_first_frame_is_found_and_never_swallowed() {
     let level = find_level("flat-sine").unwrap();
     let mut camera = SyntheticCamera::new(&level, SyntheticConfig::default());
-    let mut vision = Vision::new(VisionConfig::default(), level.surface, &level.markers);
-    for k in 0..600 {
-        // The ball rolls in over 40 frames, then stands still for the rest.
-        let x = 0.05 + 0.002 * (k.min(40) as f64);
-        let ball = (k >= 5).then_some([x, 0.1, 0.006]);
+    let mut vision = Vision::new(calibrated(), level.surface, &level.markers);
+    for k in 0..300 {
+        // The ball lies still from the first frame for 150 frames, then rolls away and stops.
+        let x = 0.08 + 0.002 * (k.clamp(150, 190) - 150) as f64;
         let d = vision.process(&camera.render(&BoardView {
             tilt: [0.0, 0.0],
-            ball,
+            ball: Some([x, 0.1, 0.006]),
+            ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: 0.0,
         }));
-        if k > 6 {
-            let p = d
-                .position
-                .unwrap_or_else(|| panic!("frame {k}: ball not seen"));
-            assert!(
-                (p[0] - x).abs() < 0.001 && (p[1] - 0.1).abs() < 0.001,
-                "frame {k}: {p:?}"
-            );
-        }
+        let p = d
+            .position
+            .unwrap_or_else(|| panic!("frame {k}: ball not seen"));
+        assert!(
+            (p[0] - x).abs() < 0.001 && (p[1] - 0.1).abs() < 0.001,
+            "frame {k}: {p:?}"
+        );
+    }
+}
+
+#[test]
+fn an_empty_board_gives_no_ball_at_the_start() {
+    let level = find_level("brio-medium").unwrap();
+    let mut camera = SyntheticCamera::new(&level, SyntheticConfig::default());
+    let mut vision = Vision::new(calibrated(), level.surface, &level.markers);
+    for k in 0..30 {
+        let d = vision.process(&camera.render(&BoardView {
+            tilt: [0.01 * (k as f64 * 0.2).sin(), 0.0],
+            ball: None,
+            ball_exposure_start: None,
+            ball_radius: 0.006,
+            time_s: 0.0,
+        }));
+        assert_eq!(d.position, None, "frame {k}");
     }
 }
 
@@ -252,10 +281,14 @@ fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
     board.place_ball([0.08, 0.1], [0.05, 0.02]);
     let mut app = headless_app(LoopConfig::default());
     app.add_plugins(SimPlugin::new(board, None))
-        .add_plugins(VisionPlugin {
-            camera: SyntheticConfig::default(),
-            vision: VisionConfig::default(),
-        })
+        .add_plugins(
+            // No latency: the measurement is compared with the board of the same tick.
+            VisionPlugin::calibrated(&SensingConfig {
+                latency_ticks: 0,
+                ..SensingConfig::default()
+            })
+            .unwrap(),
+        )
         .init_resource::<Errors>()
         .add_systems(
             FixedUpdate,
@@ -270,16 +303,9 @@ fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
     app.world_mut().resource_mut::<ControlSignal>().u = [0.01, 0.0];
     app.step_ticks(30);
     let errors = &app.world().resource::<Errors>().0;
-    // The ball is on the board from the first frame, so the background model needs a few
-    // frames (while the ball rolls off its first place) before it can see it.
-    assert!(
-        errors.len() >= 22,
-        "measured in {} of 30 ticks",
-        errors.len()
-    );
-    // While the ball still overlaps its first place the blob is a crescent; then it is exact.
-    assert!(errors.iter().all(|e| *e < 0.004), "{errors:?}");
-    assert!(errors[8..].iter().all(|e| *e < 0.0008), "{errors:?}");
+    // The ball is on the board from the first frame: found by its look, then by the background.
+    assert_eq!(errors.len(), 30, "measured in {} of 30 ticks", errors.len());
+    assert!(errors.iter().all(|e| *e < 0.0008), "{errors:?}");
     assert_eq!(
         app.world().resource::<MarkerStatus>().markers,
         [MarkerState::Seen; 4]

@@ -2,12 +2,15 @@
 //! camera that renders the simulated board, a folder of image files, an MJPEG stream over HTTP,
 //! and a webcam (feature `webcam`) on a capture thread.
 
+pub mod board_texture;
 pub mod capture;
+pub mod checkerboard;
 pub mod folder;
 pub mod http;
 pub mod mjpeg_server;
 pub mod pinhole;
 pub mod raw;
+pub mod rays;
 pub mod synthetic;
 #[cfg(feature = "webcam")]
 pub mod webcam;

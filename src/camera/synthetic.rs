@@ -1,31 +1,19 @@
-//! A software renderer of the simulated board as a camera above it sees it: the light plate,
-//! dark walls (their footprints), black holes, the four coloured markers, the steel ball as a
-//! shaded sphere, the frame around the plate, uneven lighting, sensor noise and a little camera
-//! shake. CPU only, deterministic per seed.
+//! A software renderer of the simulated board as a webcam above it sees it: the board painted
+//! once ([`BoardTexture`]) and warped per frame onto the tilted plate's plane, the steel ball as
+//! a shaded sphere with a highlight and a shadow, blurred over the exposure, seen through a lens
+//! with radial distortion, with uneven lighting, sensor noise and a little camera shake. CPU
+//! only, deterministic per seed.
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::Frame;
+use super::board_texture::BoardTexture;
+pub use super::board_texture::{MARKER_COLOURS, MARKER_HEIGHT, MARKER_RADIUS};
 use super::pinhole::{CameraPose, Intrinsics};
+use super::rays::{PlaneView, Rays};
 use crate::level::Level;
 use crate::rng::SplitMix64;
-
-/// Colours of the red, green, blue and yellow markers.
-pub const MARKER_COLOURS: [[u8; 3]; 4] =
-    [[215, 35, 35], [35, 170, 60], [40, 70, 215], [235, 205, 35]];
-/// Radius of a printed marker, metres.
-pub const MARKER_RADIUS: f64 = 0.005;
-
-/// Texture resolution of the plate, metres per texel.
-const TEXEL: f64 = 0.00025;
-const PLATE: [u8; 3] = [222, 192, 142];
-const WALL: [u8; 3] = [92, 62, 38];
-const HOLE: [u8; 3] = [12, 10, 8];
-const FRAME_WOOD: [u8; 3] = [120, 82, 50];
-const FLOOR: [u8; 3] = [40, 40, 44];
-/// Width of the wooden frame around the surface, metres.
-const FRAME: f64 = crate::level::validate::FRAME_WIDTH;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SyntheticConfig {
@@ -41,9 +29,10 @@ pub struct SyntheticConfig {
 }
 
 impl Default for SyntheticConfig {
+    /// A typical webcam (its lens distortion included) half a metre above the board.
     fn default() -> Self {
         SyntheticConfig {
-            intrinsics: Intrinsics::default(),
+            intrinsics: Intrinsics::webcam(),
             pose: CameraPose::default(),
             noise: 3.0,
             shake: 0.0005,
@@ -57,96 +46,43 @@ impl Default for SyntheticConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoardView {
     pub tilt: [f64; 2],
-    /// Ball centre in the board frame, including its height above the plate.
+    /// Ball centre in the board frame, including its height above the plate, at the end of the
+    /// exposure.
     pub ball: Option<[f64; 3]>,
+    /// Ball centre at the start of the exposure (`None`: an instant; the ball is drawn sharp).
+    pub ball_exposure_start: Option<[f64; 3]>,
     pub ball_radius: f64,
     pub time_s: f64,
 }
 
+/// Sub-frames the ball is drawn at over an exposure.
+const BLUR_SAMPLES: usize = 6;
+/// Direction toward the light, room frame.
+const LIGHT: [f64; 3] = [-0.3, 0.4, 1.0];
+
 pub struct SyntheticCamera {
     config: SyntheticConfig,
     surface: [f64; 2],
-    texture: Vec<[u8; 3]>,
-    tex_w: usize,
-    tex_h: usize,
-    noise: Vec<f32>,
+    texture: BoardTexture,
+    markers: Vec<[f64; 2]>,
+    rays: Rays,
     rng: SplitMix64,
 }
 
 impl SyntheticCamera {
     pub fn new(level: &Level, config: SyntheticConfig) -> SyntheticCamera {
-        let [w, d] = level.surface;
-        // The texture covers the frame around the surface too (the markers sit there).
-        let (tex_w, tex_h) = (
-            ((w + 2.0 * FRAME) / TEXEL).ceil() as usize,
-            ((d + 2.0 * FRAME) / TEXEL).ceil() as usize,
-        );
-        let mut texture = vec![PLATE; tex_w * tex_h];
-        let mut rng = SplitMix64::new(config.seed);
-        // Wood grain: faint stripes along x.
-        for ty in 0..tex_h {
-            let grain = (8.0 * ((ty as f64 * 0.05).sin() + (ty as f64 * 0.013).sin())) as i32;
-            for tx in 0..tex_w {
-                let (x, y) = (tx as f64 * TEXEL - FRAME, ty as f64 * TEXEL - FRAME);
-                let on_surface = x >= 0.0 && y >= 0.0 && x < w && y < d;
-                texture[ty * tex_w + tx] = if on_surface {
-                    shade(PLATE, 1.0, grain)
-                } else {
-                    FRAME_WOOD
-                };
-            }
-        }
-        let mut paint =
-            |centre: [f64; 2], radius: f64, colour: [u8; 3], inside: &dyn Fn(f64, f64) -> bool| {
-                let (x0, x1) = (
-                    ((centre[0] - radius + FRAME) / TEXEL).floor().max(0.0) as usize,
-                    (((centre[0] + radius + FRAME) / TEXEL).ceil() as usize).min(tex_w),
-                );
-                let (y0, y1) = (
-                    ((centre[1] - radius + FRAME) / TEXEL).floor().max(0.0) as usize,
-                    (((centre[1] + radius + FRAME) / TEXEL).ceil() as usize).min(tex_h),
-                );
-                for ty in y0..y1 {
-                    for tx in x0..x1 {
-                        let (x, y) = (
-                            (tx as f64 + 0.5) * TEXEL - FRAME,
-                            (ty as f64 + 0.5) * TEXEL - FRAME,
-                        );
-                        if inside(x, y) {
-                            texture[ty * tex_w + tx] = colour;
-                        }
-                    }
-                }
-            };
-        for wall in &level.walls {
-            let (a, b, half) = (wall.from, wall.to, wall.thickness / 2.0);
-            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
-            let centre = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-            paint(centre, len / 2.0 + half, WALL, &|x, y| {
-                crate::level::geometry::point_segment_distance([x, y], a, b) <= half
-            });
-        }
-        for hole in &level.holes {
-            let (c, r) = (hole.centre, hole.radius);
-            paint(c, r, HOLE, &|x, y| {
-                (x - c[0]).powi(2) + (y - c[1]).powi(2) <= r * r
-            });
-        }
-        for (m, colour) in level.markers.iter().zip(MARKER_COLOURS) {
-            let c = *m;
-            paint(c, MARKER_RADIUS, colour, &|x, y| {
-                (x - c[0]).powi(2) + (y - c[1]).powi(2) <= MARKER_RADIUS * MARKER_RADIUS
-            });
-        }
-        let noise = (0..65_536).map(|_| rng.gauss() as f32).collect();
         SyntheticCamera {
             config,
             surface: level.surface,
-            texture,
-            tex_w,
-            tex_h,
-            noise,
-            rng,
+            texture: BoardTexture::paint(level),
+            markers: level.markers.clone(),
+            rays: Rays::new(
+                &config.intrinsics,
+                config.vignette,
+                config.noise,
+                config.seed,
+            ),
+            rng: SplitMix64::new(config.seed),
         }
     }
 
@@ -167,81 +103,179 @@ impl SyntheticCamera {
         let room_from_camera = cfg.pose.room_from_camera() * shake;
         let eye = Vector3::from(cfg.pose.position);
         // Plate pose: room = R·(board − pivot), R = R_y(outer)·R_x(−inner), as in the simulation.
-        let rot = Rotation3::from_axis_angle(&Vector3::y_axis(), view.tilt[0])
+        let plate = Rotation3::from_axis_angle(&Vector3::y_axis(), view.tilt[0])
             * Rotation3::from_axis_angle(&Vector3::x_axis(), -view.tilt[1]);
         let pivot = Vector3::new(self.surface[0] / 2.0, self.surface[1] / 2.0, 0.0);
-        let normal = rot * Vector3::z();
-        let ball = view.ball.map(|b| rot * (Vector3::from(b) - pivot));
-        let r2 = view.ball_radius * view.ball_radius;
-        let light = Vector3::new(-0.3, 0.4, 1.0).normalize();
-        let offset = (self.rng.next_u64() % 65_536) as usize;
-        let (w, h) = (k.width as usize, k.height as usize);
-        for py in 0..h {
-            for px in 0..w {
-                let dir_cam = Vector3::new(
-                    (px as f64 + 0.5 - k.cx) / k.fx,
-                    (py as f64 + 0.5 - k.cy) / k.fy,
-                    1.0,
-                );
-                let dir = (room_from_camera * dir_cam).normalize();
-                let mut colour = FLOOR;
-                let mut hit_ball = false;
-                if let Some(c) = ball {
-                    let oc = eye - c;
-                    let b = oc.dot(&dir);
-                    let disc = b * b - (oc.norm_squared() - r2);
-                    if disc > 0.0 {
-                        let t = -b - disc.sqrt();
-                        let n = (eye + dir * t - c) / view.ball_radius;
-                        let lambert = n.dot(&light).max(0.0);
-                        let reflect = dir - n * 2.0 * dir.dot(&n);
-                        let spec = reflect.dot(&light).max(0.0).powi(40);
-                        let v = 70.0 + 120.0 * lambert + 200.0 * spec;
-                        colour = [
-                            v.min(255.0) as u8,
-                            v.min(255.0) as u8,
-                            (v * 1.05).min(255.0) as u8,
-                        ];
-                        hit_ball = true;
-                    }
-                }
-                if !hit_ball {
-                    let denom = dir.dot(&normal);
-                    if denom.abs() > 1e-9 {
-                        let t = -eye.dot(&normal) / denom;
-                        if t > 0.0 {
-                            let p = rot.inverse() * (eye + dir * t) + pivot;
-                            colour = self.surface_colour(p.x, p.y);
-                        }
-                    }
-                }
-                // Light falls off toward the image corners.
-                let (u, v) = ((px as f64 / w as f64) - 0.4, (py as f64 / h as f64) - 0.45);
-                let light_level = 1.0 - cfg.vignette * (u * u + v * v) * 2.0;
-                let n = self.noise[(offset + (py * w + px) * 7919) % 65_536] as f64 * cfg.noise;
-                let i = (py * w + px) * 3;
-                for (out, c) in frame.rgb[i..i + 3].iter_mut().zip(colour) {
-                    *out = (c as f64 * light_level + n).clamp(0.0, 255.0) as u8;
-                }
-            }
+        let plate_view = PlaneView {
+            m: (plate.inverse() * room_from_camera).matrix().cast::<f32>(),
+            eye: (plate.inverse() * eye).cast::<f32>().into(),
+            offset: [pivot.x as f32, pivot.y as f32],
+        };
+        let noise_offset = (self.rng.next_u64() % super::rays::NOISE_LEN as u64) as usize;
+        let texture = &self.texture;
+        self.rays.fill(&mut frame, noise_offset, |x, y| {
+            plate_view
+                .board_point(x, y)
+                .map_or(super::board_texture::FLOOR, |p| texture.at(p[0], p[1]))
+        });
+        self.draw_markers(&mut frame, &plate_view, noise_offset);
+        if let Some(end) = view.ball {
+            let ball = BallDraw {
+                samples: exposure_samples(view.ball_exposure_start.unwrap_or(end), end)
+                    .map(|b| plate * (Vector3::from(b) - pivot)),
+                radius: view.ball_radius,
+                board_end: end,
+                eye,
+                room_from_camera: *room_from_camera.matrix(),
+                light: Vector3::from(LIGHT).normalize(),
+            };
+            self.draw_ball(&mut frame, &ball, &plate_view, noise_offset);
         }
         frame
     }
 
-    fn surface_colour(&self, x: f64, y: f64) -> [u8; 3] {
-        let [w, d] = self.surface;
-        if x > -FRAME && y > -FRAME && x < w + FRAME && y < d + FRAME {
-            let (tx, ty) = (
-                (((x + FRAME) / TEXEL) as usize).min(self.tex_w - 1),
-                (((y + FRAME) / TEXEL) as usize).min(self.tex_h - 1),
-            );
-            self.texture[ty * self.tex_w + tx]
-        } else {
-            FLOOR
+    /// The markers, on the frame's top: a plane `MARKER_HEIGHT` above the surface.
+    fn draw_markers(&self, frame: &mut Frame, plate: &PlaneView, noise_offset: usize) {
+        let k = self.config.intrinsics;
+        let h = MARKER_HEIGHT as f32;
+        let raised = PlaneView {
+            m: plate.m,
+            eye: [plate.eye[0], plate.eye[1], plate.eye[2] - h],
+            offset: plate.offset,
+        };
+        let r = MARKER_RADIUS as f32;
+        for (m, colour) in self.markers.iter().zip(MARKER_COLOURS) {
+            let (mx, my) = (m[0] as f32, m[1] as f32);
+            // The marker's image box: where the plane's rays hit within reach of it.
+            let Some(centre) = self.pixel_of(plate, [m[0], m[1], MARKER_HEIGHT]) else {
+                continue;
+            };
+            let reach = (3.0 * k.fx * MARKER_RADIUS / 0.3) + 3.0;
+            let clamp = |v: f64, n: u32| v.clamp(0.0, n as f64) as usize;
+            for py in clamp(centre[1] - reach, k.height)..clamp(centre[1] + reach, k.height) {
+                for px in clamp(centre[0] - reach, k.width)..clamp(centre[0] + reach, k.width) {
+                    let [x, y] = self.rays.normalised(px, py);
+                    if let Some(p) = raised.board_point(x, y)
+                        && (p[0] - mx).powi(2) + (p[1] - my).powi(2) <= r * r
+                    {
+                        self.rays.put(frame, px, py, colour, noise_offset);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The pixel a point in the plate's frame (board metres, z above the surface) is seen at.
+    fn pixel_of(&self, plate: &PlaneView, p: [f64; 3]) -> Option<[f64; 2]> {
+        // Plate frame → camera ray: M maps camera rays into the plate frame, so Mᵀ back.
+        let m = plate.m.cast::<f64>();
+        let eye = Vector3::new(
+            plate.eye[0] as f64,
+            plate.eye[1] as f64,
+            plate.eye[2] as f64,
+        );
+        let offset = Vector3::new(plate.offset[0] as f64, plate.offset[1] as f64, 0.0);
+        let d = m.transpose() * (Vector3::from(p) - offset - eye);
+        (d.z > 1e-6).then(|| {
+            self.config
+                .intrinsics
+                .project_normalised([d.x / d.z, d.y / d.z])
+        })
+    }
+
+    /// Redraws the pixels around the ball: its shadow on the plate, and the sphere averaged
+    /// over the exposure's sub-frames (motion blur).
+    fn draw_ball(
+        &self,
+        frame: &mut Frame,
+        ball: &BallDraw,
+        plate: &PlaneView,
+        noise_offset: usize,
+    ) {
+        let k = self.config.intrinsics;
+        let camera_from_room = ball.room_from_camera.transpose();
+        // The image box the ball and its shadow can cover.
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for c in &ball.samples {
+            let p = camera_from_room * (c - ball.eye);
+            if p.z <= ball.radius {
+                return;
+            }
+            let px = k.project_normalised([p.x / p.z, p.y / p.z]);
+            let reach = 2.5 * k.fx * ball.radius / p.z + 3.0;
+            (x0, y0) = (x0.min(px[0] - reach), y0.min(px[1] - reach));
+            (x1, y1) = (x1.max(px[0] + reach), y1.max(px[1] + reach));
+        }
+        let (w, h) = (k.width as f64, k.height as f64);
+        let clamp = |v: f64, n: f64| v.clamp(0.0, n) as usize;
+        let (x0, x1, y0, y1) = (clamp(x0, w), clamp(x1, w), clamp(y0, h), clamp(y1, h));
+        let r2 = ball.radius * ball.radius;
+        // The shadow falls away from the light, about a radius from the contact point.
+        let lz = ball.light.z.max(0.2);
+        let shadow = [
+            (ball.board_end[0] - ball.light.x / lz * ball.board_end[2]) as f32,
+            (ball.board_end[1] - ball.light.y / lz * ball.board_end[2]) as f32,
+        ];
+        let shadow_r = (1.1 * ball.radius) as f32;
+        for py in y0..y1 {
+            for px in x0..x1 {
+                let [x, y] = self.rays.normalised(px, py);
+                let surface = match plate.board_point(x, y) {
+                    Some(p) => {
+                        let c = self.texture.at(p[0], p[1]);
+                        let d = ((p[0] - shadow[0]).powi(2) + (p[1] - shadow[1]).powi(2)).sqrt()
+                            / shadow_r;
+                        let dark = 0.45 * (1.0 - ((d - 0.7) / 0.6).clamp(0.0, 1.0));
+                        c.map(|v| (v as f32 * (1.0 - dark)) as u8)
+                    }
+                    None => super::board_texture::FLOOR,
+                };
+                let dir =
+                    (ball.room_from_camera * Vector3::new(x as f64, y as f64, 1.0)).normalize();
+                let mut sum = [0.0f64; 3];
+                for c in &ball.samples {
+                    let oc = ball.eye - c;
+                    let b = oc.dot(&dir);
+                    let disc = b * b - (oc.norm_squared() - r2);
+                    let colour = if disc > 0.0 {
+                        let t = -b - disc.sqrt();
+                        let n = (ball.eye + dir * t - c) / ball.radius;
+                        let lambert = n.dot(&ball.light).max(0.0);
+                        let reflect = dir - n * 2.0 * dir.dot(&n);
+                        let spec = reflect.dot(&ball.light).max(0.0).powi(40);
+                        // Polished steel: grey, a bright highlight, no tint.
+                        let v = (60.0 + 120.0 * lambert + 220.0 * spec).min(255.0);
+                        [v; 3]
+                    } else {
+                        surface.map(f64::from)
+                    };
+                    for (s, v) in sum.iter_mut().zip(colour) {
+                        *s += v;
+                    }
+                }
+                let n = ball.samples.len() as f64;
+                let colour = sum.map(|s| (s / n) as u8);
+                self.rays.put(frame, px, py, colour, noise_offset);
+            }
         }
     }
 }
 
-fn shade(c: [u8; 3], f: f64, add: i32) -> [u8; 3] {
-    c.map(|v| ((v as f64 * f) as i32 + add).clamp(0, 255) as u8)
+struct BallDraw {
+    /// Ball centres over the exposure, room frame.
+    samples: [Vector3<f64>; BLUR_SAMPLES],
+    radius: f64,
+    /// The ball's centre at the exposure's end, board frame (for its shadow).
+    board_end: [f64; 3],
+    eye: Vector3<f64>,
+    room_from_camera: Matrix3<f64>,
+    light: Vector3<f64>,
+}
+
+/// Ball centres spread evenly from the exposure's start to its end.
+fn exposure_samples(start: [f64; 3], end: [f64; 3]) -> [[f64; 3]; BLUR_SAMPLES] {
+    std::array::from_fn(|i| {
+        let s = (i as f64 + 0.5) / BLUR_SAMPLES as f64;
+        [0, 1, 2].map(|k| start[k] + s * (end[k] - start[k]))
+    })
 }

@@ -83,6 +83,8 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             ..SyntheticConfig::default()
         },
     );
+    // The board's camera exposure (its latency is the real one of encoding, HTTP and decoding).
+    let exposure_s = args.board.sensing(args.seed).exposure_s;
     let server = MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
         .with_context(|| format!("serving the camera on port {}", args.camera_http))?;
     let dir = std::env::temp_dir().join(format!("labyrinth-board-sim-{}", std::process::id()));
@@ -139,7 +141,7 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         // camera drops frames, rather than fall further behind.
         let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
         if !frozen && !late {
-            server.publish(jpeg(&camera.render(&sim.camera_view()))?);
+            server.publish(jpeg(&camera.render(&sim.camera_view(exposure_s)))?);
         }
     }
     stop.store(true, Ordering::SeqCst);

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use clap::Args;
+use clap::{Args, Subcommand};
 use labyrinth::level::find_level;
 use labyrinth::vision::{MarkerState, Vision};
 
@@ -14,10 +14,14 @@ use super::hardware::load_config;
 
 #[derive(Args, Debug)]
 pub struct CalibrateArgs {
+    #[command(subcommand)]
+    action: Option<CalibrateAction>,
+    // Optional only so that `calibrate camera` needs neither; without the subcommand clap
+    // requires their flags.
     #[command(flatten)]
-    camera: CameraArgs,
+    camera: Option<CameraArgs>,
     #[command(flatten)]
-    servo: ServoArgs,
+    servo: Option<ServoArgs>,
     /// The level on the board (where its markers are).
     #[arg(long, default_value = "brio-easy")]
     level: String,
@@ -34,18 +38,46 @@ pub struct CalibrateArgs {
     window: super::play::WindowArgs,
 }
 
+#[derive(Subcommand, Debug)]
+pub enum CalibrateAction {
+    /// The camera's intrinsics and lens distortion from pictures of a printed checkerboard
+    /// (PNG files in a folder, the board held at different angles, filling the corners too).
+    Camera {
+        #[arg(long, value_name = "DIR")]
+        frames: PathBuf,
+        /// Side of one printed square, millimetres.
+        #[arg(long, default_value_t = 20.0)]
+        square_mm: f64,
+        /// Where to write the calibration (default: camera.ron beside hardware.ron in your
+        /// config folder, where `labyrinth hardware` finds it).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
+}
+
 pub fn run(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
+    if let Some(CalibrateAction::Camera {
+        frames,
+        square_mm,
+        out,
+    }) = &args.action
+    {
+        return camera(frames, *square_mm, out.clone());
+    }
+    let (Some(camera_args), Some(servo_args)) = (&args.camera, &args.servo) else {
+        anyhow::bail!("calibrate needs --camera and --servo (or the subcommand `camera`)");
+    };
     let level = find_level(&args.level)?;
     let (size, screenshot) = args.window.parse()?;
     let (config, path) = load_config(args.config.clone())?;
     let retry = Duration::from_secs_f64(config.retry_s);
     if args.check {
-        let capture = args.camera.open(retry)?;
+        let capture = camera_args.open(retry)?;
         return check(&level, &config, capture, args.plate.as_deref());
     }
     labyrinth::hardware::safety::install_panic_hook();
-    let servos = args.servo.open(config.calibration, retry)?;
-    let capture = args.camera.open(retry)?;
+    let servos = servo_args.open(config.calibration, retry)?;
+    let capture = camera_args.open(retry)?;
     window(screenshot, level, config, path, capture, servos, size)
 }
 
@@ -146,4 +178,58 @@ fn check(
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// `calibrate camera`: finds the checkerboard in every PNG of `dir` and calibrates.
+fn camera(dir: &std::path::Path, square_mm: f64, out: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+    use labyrinth::camera::{FrameSource, ImageFolder};
+    use labyrinth::vision::calibration::calibrate;
+    use labyrinth::vision::corners::checkerboard_view;
+    if !(square_mm.is_finite() && square_mm > 0.0) {
+        anyhow::bail!("--square-mm must be a positive number of millimetres");
+    }
+    let Some(out) = out.or_else(labyrinth::hardware::HardwareConfig::camera_path) else {
+        anyhow::bail!("no config folder: say where to write the calibration with --out FILE");
+    };
+    let mut source = ImageFolder::open(dir, 1.0)?;
+    if source.is_empty() {
+        anyhow::bail!("{}: no PNG images", dir.display());
+    }
+    let (mut views, mut size, mut seen) = (Vec::new(), None, 0);
+    while let Some(frame) = source.next_frame() {
+        seen += 1;
+        if size.is_some_and(|s| s != (frame.width, frame.height)) {
+            anyhow::bail!(
+                "{}: the images are not all of one size (image {seen} is {}x{})",
+                dir.display(),
+                frame.width,
+                frame.height
+            );
+        }
+        size = Some((frame.width, frame.height));
+        match checkerboard_view(&frame, square_mm / 1000.0) {
+            Some(v) => {
+                println!("image {seen}: {} corners", v.board.len());
+                views.push(v);
+            }
+            None => println!("image {seen}: no checkerboard found"),
+        }
+    }
+    let size = size.expect("at least one image");
+    let c = calibrate(&views, size).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let k = c.intrinsics;
+    println!(
+        "fx {:.2} px, fy {:.2} px, centre ({:.1}, {:.1}) px, k1 {:.4}, k2 {:.4}",
+        k.fx, k.fy, k.cx, k.cy, k.k1, k.k2
+    );
+    println!(
+        "reprojection error {:.3} px RMS over {} corners in {} views",
+        c.rms_px, c.corners, c.views
+    );
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)?;
+    }
+    c.save(&out)?;
+    println!("wrote {}", out.display());
+    Ok(ExitCode::SUCCESS)
 }

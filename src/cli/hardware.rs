@@ -64,7 +64,20 @@ pub fn load_config(path: Option<PathBuf>) -> anyhow::Result<(HardwareConfig, Opt
         eprintln!("no config folder: using the default calibration");
         return Ok((HardwareConfig::default(), None));
     };
-    let (config, found) = HardwareConfig::load(&path)?;
+    let (mut config, found) = HardwareConfig::load(&path)?;
+    // The camera's calibration from `calibrate camera`, beside the servo calibration.
+    let camera = path.with_file_name("camera.ron");
+    if camera.exists() {
+        let c = labyrinth::vision::calibration::Calibration::load(&camera)?;
+        config.vision.intrinsics = Some(c.intrinsics);
+        eprintln!("camera calibration: {}", camera.display());
+    } else if config.vision.intrinsics.is_none() {
+        eprintln!(
+            "no camera calibration at {}: the focal length is estimated from the markers; \
+             `labyrinth calibrate camera` makes one",
+            camera.display()
+        );
+    }
     if found {
         eprintln!("calibration: {}", path.display());
     } else {

@@ -69,8 +69,10 @@ pub enum Command {
     /// The whole loop on a real board: webcam, vision, control, learning, servos.
     #[cfg(feature = "servo")]
     Hardware(hardware::HardwareArgs),
-    /// Calibrate the real board's servos and check its markers (window, or --check).
+    /// Calibrate the real board's servos and check its markers (window, or --check); or the
+    /// camera from checkerboard pictures (`calibrate camera`).
     #[cfg(feature = "servo")]
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Calibrate(calibrate::CalibrateArgs),
     /// The simulated board behind the real interfaces: servos on a pseudo-terminal, a camera
     /// over HTTP, in real time (a dry rehearsal for `hardware`).

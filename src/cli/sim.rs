@@ -6,11 +6,10 @@ use std::time::Instant;
 use anyhow::Context;
 use bevy::prelude::*;
 use clap::{Args, Subcommand};
-use labyrinth::camera::SyntheticConfig;
 use labyrinth::level::find_level;
 use labyrinth::signals::{Actor, ControlSignal};
 use labyrinth::sim::{BallLost, BoardSim, GoalReached, ResetRun, SimConfig, SimPlugin, SimSensor};
-use labyrinth::vision::{VisionConfig, VisionPlugin};
+use labyrinth::vision::VisionPlugin;
 use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
 #[derive(Args, Debug)]
@@ -80,12 +79,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
             board,
             Some(SimSensor::new(board_args.sensing(seed))),
         )),
-        Sensing::Vision => app
-            .add_plugins(SimPlugin::new(board, None))
-            .add_plugins(VisionPlugin {
-                camera: SyntheticConfig::default(),
-                vision: VisionConfig::default(),
-            }),
+        Sensing::Vision => app.add_plugins(SimPlugin::new(board, None)).add_plugins(
+            VisionPlugin::calibrated(&board_args.sensing(seed))
+                .context("calibrating the synthetic camera")?,
+        ),
     };
     app.init_resource::<Tally>()
         .add_systems(FixedUpdate, tilt_pattern.in_set(LoopSystems::Control))

@@ -8,11 +8,13 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
-use labyrinth::camera::{BoardView, FrameSource, ImageFolder, SyntheticCamera, SyntheticConfig};
+use labyrinth::camera::checkerboard::{Checkerboard, render_views};
+use labyrinth::camera::{FrameSource, ImageFolder, SyntheticCamera, SyntheticConfig};
 use labyrinth::level::find_level;
-use labyrinth::rng::SplitMix64;
-use labyrinth::sim::{BoardSim, RunStatus};
+use labyrinth::sim::BoardSim;
+use labyrinth::sim::wander::{FrameTruth, Wander};
 use labyrinth::table::read_table;
+use labyrinth::vision::calibration::Calibration;
 use labyrinth::vision::{MarkerState, Vision, VisionConfig};
 use serde::{Deserialize, Serialize};
 
@@ -25,12 +27,22 @@ pub struct VisionArgs {
 #[derive(Subcommand, Debug)]
 pub enum VisionAction {
     /// Render synthetic camera frames of a sim run with random tilt: DIR/frame_NNNNN.png,
-    /// DIR/truth.csv and DIR/camera.ron.
+    /// DIR/truth.csv and DIR/camera.ron (the renderer's camera, for checking a calibration).
     Render {
         #[arg(long, default_value = "brio-medium")]
         level: String,
-        #[arg(long, default_value_t = 1000)]
-        frames: usize,
+        /// Frames to render (default 1000; 40 views with --checkerboard).
+        #[arg(long)]
+        frames: Option<usize>,
+        /// Render views of a printed checkerboard (9 × 7 squares of 20 mm) instead, for
+        /// `labyrinth calibrate camera`: DIR/checker_NNN.png.
+        #[arg(long)]
+        checkerboard: bool,
+        /// Which renderer draws the frames: the synthetic camera (fast, a webcam's lens and
+        /// exposure), or the game's 3D scene (its lights, shadows and highlights; a window's
+        /// screenshots, so run it under Xvfb without a display; a pinhole camera).
+        #[arg(long, value_enum, default_value_t = Renderer::Synthetic)]
+        renderer: Renderer,
         #[arg(long, default_value_t = 1)]
         seed: u64,
         #[command(flatten)]
@@ -48,11 +60,18 @@ pub enum VisionAction {
         /// Level (marker positions); default: the one named in DIR/camera.ron.
         #[arg(long)]
         level: Option<String>,
+        /// The camera's calibration (`labyrinth calibrate camera`); without it the focal
+        /// length is estimated from the markers and the lens taken as undistorted.
+        #[arg(long, value_name = "FILE")]
+        camera: Option<PathBuf>,
     },
 }
 
-/// Frames before the ball is put on the board.
-const EMPTY_FRAMES: usize = 10;
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Renderer {
+    Synthetic,
+    Bevy,
+}
 
 /// What `render` used, so that `run` can read the frames back.
 #[derive(Serialize, Deserialize)]
@@ -67,15 +86,39 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
         VisionAction::Render {
             level,
             frames,
+            checkerboard: true,
+            seed,
+            out,
+            ..
+        } => render_checkerboard(&level, frames.unwrap_or(40), seed, &out),
+        VisionAction::Render {
+            level,
+            frames,
             seed,
             board,
             out,
-        } => render(&level, frames, seed, &board, &out),
+            renderer: Renderer::Bevy,
+            ..
+        } => render_bevy(&level, frames.unwrap_or(1000), seed, &board, &out),
+        VisionAction::Render {
+            level,
+            frames,
+            seed,
+            board,
+            out,
+            ..
+        } => render(&level, frames.unwrap_or(1000), seed, &board, &out),
         VisionAction::Run {
             frames,
             truth,
             level,
-        } => run_pipeline(&frames, truth.as_deref(), level.as_deref()),
+            camera,
+        } => run_pipeline(
+            &frames,
+            truth.as_deref(),
+            level.as_deref(),
+            camera.as_deref(),
+        ),
     }
 }
 
@@ -93,61 +136,19 @@ fn render(
         ..SyntheticConfig::default()
     };
     let mut camera = SyntheticCamera::new(&level, config);
-    let mut sim = BoardSim::new(&level, board.sim(seed, &level))?;
-    let mut rng = SplitMix64::new(seed);
+    let sim = BoardSim::new(&level, board.sim(seed, &level))?;
     let fps = 50.0;
-    let mut u = [0.0f64; 2];
-    let mut truth = String::from("frame,time_s,x_m,y_m,visible,tilt_outer,tilt_inner\n");
-    let mut after_fall = 0;
+    let mut run = Wander::new(sim, seed, fps, board.sensing(seed).exposure_s);
+    let mut truth = format!("{}\n", FrameTruth::CSV_HEADER);
     for k in 0..frames {
-        let time_s = k as f64 / fps;
-        let ball = sim.ball();
-        // The camera first sees the empty board, as when the ball is put on after the camera
-        // started; the background model starts from that.
-        let placed = k >= EMPTY_FRAMES;
-        let visible = placed && sim.status() != RunStatus::Lost;
-        let view = BoardView {
-            tilt: sim.tilt(),
-            ball: visible.then_some([ball.position[0], ball.position[1], ball.height]),
-            ball_radius: sim.config().ball_radius,
-            time_s,
-        };
+        let (view, row) = run.next_frame();
         camera
             .render(&view)
             .save_png(&out.join(format!("frame_{k:05}.png")))?;
-        let t = sim.tilt();
-        writeln!(
-            truth,
-            "{k},{time_s},{},{},{},{},{}",
-            ball.position[0], ball.position[1], visible as u8, t[0], t[1]
-        )?;
-        // A slowly wandering random tilt of a few degrees.
-        for v in &mut u {
-            *v = (0.97 * *v + 0.012 * rng.gauss()).clamp(-0.09, 0.09);
-        }
-        if !placed {
-            continue;
-        }
-        sim.advance(u, 1.0 / fps);
-        if sim.status() != RunStatus::Rolling {
-            after_fall += 1;
-            // Some frames with the ball gone (or at the goal), then a new run.
-            if after_fall > 25 {
-                sim.reset();
-                after_fall = 0;
-            }
-        }
+        writeln!(truth, "{}", row.csv_row())?;
     }
     std::fs::write(out.join("truth.csv"), truth)?;
-    let scene = Scene {
-        level: level.name.clone(),
-        camera: config,
-        fps,
-    };
-    std::fs::write(
-        out.join("camera.ron"),
-        ron::ser::to_string_pretty(&scene, ron::ser::PrettyConfig::default())?,
-    )?;
+    write_scene(out, &level.name, &config, fps)?;
     println!(
         "wrote {frames} frames, truth.csv and camera.ron to {}",
         out.display()
@@ -155,7 +156,102 @@ fn render(
     Ok(ExitCode::SUCCESS)
 }
 
-fn run_pipeline(dir: &Path, truth: Option<&Path>, level: Option<&str>) -> anyhow::Result<ExitCode> {
+#[cfg(feature = "render")]
+fn render_bevy(
+    level_name: &str,
+    frames: usize,
+    seed: u64,
+    board: &super::board::BoardArgs,
+    out: &Path,
+) -> anyhow::Result<ExitCode> {
+    use labyrinth::camera::{CameraPose, Intrinsics};
+    use labyrinth::game::webcam_render::{WebcamRenderOptions, run};
+    let level = find_level(level_name)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let sim = BoardSim::new(&level, board.sim(seed, &level))?;
+    let fps = 50.0;
+    // The 3D scene is drawn at an instant: no exposure blur, so none in the truth either.
+    let wander = Wander::new(sim, seed, fps, 0.0);
+    let camera = SyntheticConfig {
+        intrinsics: Intrinsics::default(),
+        pose: CameraPose::default(),
+        noise: 0.0,
+        shake: 0.0,
+        vignette: 0.0,
+        seed,
+    };
+    run(WebcamRenderOptions {
+        level: level.clone(),
+        run: wander,
+        frames,
+        out: out.to_path_buf(),
+        intrinsics: camera.intrinsics,
+        pose: camera.pose,
+    })?;
+    write_scene(out, &level.name, &camera, fps)?;
+    println!(
+        "wrote {frames} frames of the 3D scene, truth.csv and camera.ron to {}",
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "render"))]
+fn render_bevy(
+    _: &str,
+    _: usize,
+    _: u64,
+    _: &super::board::BoardArgs,
+    _: &Path,
+) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("built without the `render` feature: only the synthetic renderer works")
+}
+
+fn render_checkerboard(
+    level: &str,
+    frames: usize,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<ExitCode> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let config = SyntheticConfig {
+        seed,
+        ..SyntheticConfig::default()
+    };
+    let views = render_views(&config, &Checkerboard::default(), frames);
+    for (k, frame) in views.iter().enumerate() {
+        frame.save_png(&out.join(format!("checker_{k:03}.png")))?;
+    }
+    write_scene(out, level, &config, 50.0)?;
+    println!(
+        "wrote {} checkerboard views (9 x 7 squares of 20 mm) and camera.ron to {}",
+        views.len(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes DIR/camera.ron: what rendered the frames (for checking a calibration against; the
+/// pipeline never reads it).
+fn write_scene(out: &Path, level: &str, camera: &SyntheticConfig, fps: f64) -> anyhow::Result<()> {
+    let scene = Scene {
+        level: level.to_string(),
+        camera: *camera,
+        fps,
+    };
+    std::fs::write(
+        out.join("camera.ron"),
+        ron::ser::to_string_pretty(&scene, ron::ser::PrettyConfig::default())?,
+    )?;
+    Ok(())
+}
+
+fn run_pipeline(
+    dir: &Path,
+    truth: Option<&Path>,
+    level: Option<&str>,
+    camera: Option<&Path>,
+) -> anyhow::Result<ExitCode> {
     let scene: Option<Scene> = std::fs::read_to_string(dir.join("camera.ron"))
         .ok()
         .and_then(|t| ron::from_str(&t).ok());
@@ -170,8 +266,20 @@ fn run_pipeline(dir: &Path, truth: Option<&Path>, level: Option<&str>) -> anyhow
     };
     let level = find_level(&level_name)?;
     let mut config = VisionConfig::default();
-    if let Some(s) = &scene {
-        config.intrinsics = s.camera.intrinsics;
+    match camera {
+        Some(path) => {
+            let c = Calibration::load(path)?;
+            config.intrinsics = Some(c.intrinsics);
+            eprintln!(
+                "camera: {} (fx {:.1} px, k1 {:.3})",
+                path.display(),
+                c.intrinsics.fx,
+                c.intrinsics.k1
+            );
+        }
+        None => eprintln!(
+            "camera: no calibration (--camera FILE); the focal length is estimated from the markers, the lens taken as undistorted"
+        ),
     }
     let truth = match truth {
         Some(path) => Some(read_table(path)?),
@@ -231,6 +339,9 @@ fn run_pipeline(dir: &Path, truth: Option<&Path>, level: Option<&str>) -> anyhow
             1e3 * (se / scored.max(1) as f64).sqrt()
         );
         println!("# false detections: {false_detections}");
+    }
+    if let Some(f) = vision.estimated_focal_length() {
+        println!("# focal length estimated from the markers: {f:.1} px");
     }
     println!("# pipeline: {:.3} ms per frame", 1e3 * seconds / k as f64);
     Ok(ExitCode::SUCCESS)

@@ -18,6 +18,7 @@ pub mod replay;
 pub mod scene;
 mod session;
 mod speed;
+pub mod webcam_render;
 
 use std::path::PathBuf;
 

@@ -344,9 +344,10 @@ fn spawn_board(
         for (m, colour) in level.markers.iter().zip(colours) {
             let on_rim =
                 m[0] < 0.0 || m[1] < 0.0 || m[0] > level.surface[0] || m[1] > level.surface[1];
-            let z = if on_rim { rim_z } else { 0.0 } + 0.0006;
+            // Thin, lying on the rim's top (where the vision expects the markers' plane).
+            let z = if on_rim { rim_z } else { 0.0 } + 0.0002;
             c.spawn((
-                Mesh3d(meshes.add(Cylinder::new(0.006, 0.001))),
+                Mesh3d(meshes.add(Cylinder::new(0.006, 0.0004))),
                 MeshMaterial3d(materials.add(StandardMaterial {
                     base_color: colour,
                     perceptual_roughness: 0.6,

@@ -40,6 +40,11 @@ impl HardwareConfig {
         dirs::config_dir().map(|d| d.join("labyrinth").join("hardware.ron"))
     }
 
+    /// Where `labyrinth calibrate camera` writes the camera's calibration by default.
+    pub fn camera_path() -> Option<PathBuf> {
+        dirs::config_dir().map(|d| d.join("labyrinth").join("camera.ron"))
+    }
+
     /// Reads `path`; a missing file gives the defaults (and says so), a broken one an error that
     /// names file, line and column.
     pub fn load(path: &Path) -> anyhow::Result<(HardwareConfig, bool)> {
@@ -67,6 +72,9 @@ impl HardwareConfig {
 
     /// Values that would make the board unsafe or the loop meaningless.
     pub fn check(&self) -> Result<(), String> {
+        if let Some(k) = &self.vision.intrinsics {
+            k.check().map_err(|e| format!("vision.intrinsics: {e}"))?;
+        }
         for (name, a) in [
             ("outer", self.calibration.outer),
             ("inner", self.calibration.inner),

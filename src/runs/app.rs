@@ -8,7 +8,6 @@ use bevy::prelude::*;
 use super::plugin::{RunLog, RunProtocol, RunsPlugin};
 use super::rules::RunRules;
 use crate::app::headless_app;
-use crate::camera::SyntheticConfig;
 use crate::control::{ControlPlugin, Controllers, Learner, LqrAxis, LqrWeights, PidGains, Teacher};
 use crate::estimation::plugin::Estimator;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
@@ -19,7 +18,7 @@ use crate::schedule::LoopConfig;
 use crate::sim::{
     BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensing, SimSensor,
 };
-use crate::vision::{VisionConfig, VisionPlugin};
+use crate::vision::VisionPlugin;
 
 /// Where the loop's ball measurements come from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -86,14 +85,11 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
             app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(setup.sensing))));
         }
         SensingMode::Vision => {
-            app.add_plugins(SimPlugin::new(board, None))
-                .add_plugins(VisionPlugin {
-                    camera: SyntheticConfig {
-                        seed: setup.sensing.seed,
-                        ..SyntheticConfig::default()
-                    },
-                    vision: VisionConfig::default(),
-                });
+            app.add_plugins(SimPlugin::new(board, None)).add_plugins(
+                VisionPlugin::calibrated(&setup.sensing).map_err(|e| {
+                    SimError::Config(format!("calibrating the synthetic camera: {e}"))
+                })?,
+            );
         }
     }
     let lqr = match &setup.lqr {

@@ -313,6 +313,12 @@ impl BoardSim {
         [sum[0] / n as f64, sum[1] / n as f64]
     }
 
+    /// The ball's position `seconds` ago (at most the ring's length of physics steps).
+    pub fn position_ago(&self, seconds: f64) -> [f64; 2] {
+        let n = ((seconds * self.config.physics_hz).round() as usize).min(RECENT - 1);
+        self.recent[(self.recent_next + RECENT - 1 - n) % RECENT]
+    }
+
     pub fn servos(&self) -> [Servo; 2] {
         self.servos
     }

@@ -9,6 +9,7 @@ pub mod plugin;
 pub mod sensing;
 pub mod servo;
 mod view;
+pub mod wander;
 mod world;
 
 pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};

@@ -2,6 +2,9 @@
 //! image per frame. Pixels under the ball are not updated, so a ball that stands still is never
 //! swallowed into the background (the problem the paper's design must solve).
 
+/// Updates during which the model adapts fast, to start from the scene.
+pub const FAST_START_FRAMES: u32 = 20;
+
 #[derive(Debug, Clone)]
 pub struct Background {
     pub width: usize,
@@ -35,13 +38,27 @@ impl Background {
     /// Steps toward `image`, except inside the circle (x, y, radius) in pixels, if any. Until
     /// the model has seen a few frames it adapts faster so that it starts from the scene.
     pub fn update(&mut self, image: &[u8], keep_out: Option<(f64, f64, f64)>) {
-        self.frames += 1;
+        self.update_rows(image, 0..self.height, keep_out);
+    }
+
+    /// As [`Background::update`], for `rows` only (the rest of `image` is not read).
+    pub fn update_rows(
+        &mut self,
+        image: &[u8],
+        rows: std::ops::Range<usize>,
+        keep_out: Option<(f64, f64, f64)>,
+    ) {
+        self.frames = self.frames.saturating_add(1);
         if self.model.is_empty() {
             self.model = image.to_vec();
             return;
         }
-        let step = if self.frames < 20 { 8 } else { 1 };
-        for y in 0..self.height {
+        let step = if self.frames < FAST_START_FRAMES {
+            8
+        } else {
+            1
+        };
+        for y in rows.start..rows.end.min(self.height) {
             let row = y * self.width;
             let skip = keep_out.and_then(|(cx, cy, r)| {
                 let dy = y as f64 + 0.5 - cy;

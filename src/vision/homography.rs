@@ -56,6 +56,32 @@ impl Homography {
         self.0.try_inverse().map(Homography)
     }
 
+    /// The focal length (pixels) of a camera with square pixels and its principal point at
+    /// `centre` that sees the board through this homography: the board's x and y axes are
+    /// orthogonal and equally long in the camera's frame (Zhang's two constraints, one view).
+    /// `None` when the view is too close to head-on for the perspective to tell.
+    pub fn focal_length(&self, centre: [f64; 2]) -> Option<f64> {
+        let shift = Matrix3::new(1.0, 0.0, -centre[0], 0.0, 1.0, -centre[1], 0.0, 0.0, 1.0);
+        let m = shift * self.0;
+        let (a, b) = (m.column(0), m.column(1));
+        // With w = 1/f²: w·(a₀b₀ + a₁b₁) + a₂b₂ = 0 and w·(|a|² − |b|²)₀₁ + (a₂² − b₂²) = 0.
+        let eqs = [
+            (a[0] * b[0] + a[1] * b[1], a[2] * b[2]),
+            (
+                a[0] * a[0] + a[1] * a[1] - b[0] * b[0] - b[1] * b[1],
+                a[2] * a[2] - b[2] * b[2],
+            ),
+        ];
+        let (num, den) = eqs
+            .iter()
+            .fold((0.0, 0.0), |(n, d), (p, q)| (n - p * q, d + p * p));
+        // How strongly the perspective terms speak, against the in-plane ones.
+        let perspective = eqs.iter().map(|(_, q)| q * q).sum::<f64>().sqrt();
+        let scale = (a[0] * a[0] + a[1] * a[1]).max(1e-300);
+        let w = num / den;
+        (w.is_finite() && w > 0.0 && perspective / scale > 1e-12).then(|| 1.0 / w.sqrt())
+    }
+
     /// The camera's centre in the board frame (metres, z toward the camera), from intrinsics K.
     pub fn camera_centre(&self, k: &Matrix3<f64>) -> Option<Vector3<f64>> {
         let m = k.try_inverse()? * self.0;
@@ -119,5 +145,31 @@ mod tests {
             assert!((a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6);
         }
         assert!(Homography::from_points(&board[..3], &image[..3]).is_none());
+    }
+}
+
+#[cfg(test)]
+mod focal_tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn the_focal_length_is_recovered_from_one_oblique_view() {
+        let f = 820.0;
+        let k = Matrix3::new(f, 0.0, 320.0, 0.0, f, 240.0, 0.0, 0.0, 1.0);
+        // A plane seen 20° off head-on from half a metre.
+        let r = Rotation3::from_euler_angles(0.35, 0.1, 0.05);
+        let t = Vector3::new(-0.1, -0.1, 0.5);
+        let m = k * Matrix3::from_columns(&[
+            r.matrix().column(0).into_owned(),
+            r.matrix().column(1).into_owned(),
+            t,
+        ]);
+        let h = Homography(m / m[(2, 2)]);
+        let estimate = h.focal_length([320.0, 240.0]).unwrap();
+        assert!((estimate - f).abs() < 1e-6 * f, "{estimate}");
+        // Head-on, the perspective cannot tell.
+        let flat = k * Matrix3::new(1.0, 0.0, -0.1, 0.0, 1.0, -0.1, 0.0, 0.0, 0.5);
+        assert!(Homography(flat).focal_length([320.0, 240.0]).is_none());
     }
 }

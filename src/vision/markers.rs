@@ -23,7 +23,9 @@ pub fn classify(p: [u8; 3]) -> Option<usize> {
         Some(1)
     } else if b > 110 && b > r + 65 && b > g + 45 {
         Some(2)
-    } else if r > 140 && g > 120 && r > b + 100 && g > b + 90 {
+    } else if r > 150 && g > 140 && r > b + 60 && g > b + 60 {
+        // Yellow: a strongly lit yellow marker washes out toward (240, 230, 160); the light
+        // wood of the plate has far less green over blue.
         Some(3)
     } else {
         None

@@ -2,12 +2,16 @@
 //! Rust: `markers`, `homography`, `background` and `pipeline`.
 
 pub mod background;
+pub mod ball;
+pub mod calibration;
+pub mod corners;
 pub mod homography;
 pub mod markers;
 pub mod pipeline;
 pub mod plugin;
+pub mod rectify;
 
 pub use homography::Homography;
 pub use markers::MarkerState;
 pub use pipeline::{Detection, Vision, VisionConfig};
-pub use plugin::{LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, VisionPlugin};
+pub use plugin::{FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, VisionPlugin};

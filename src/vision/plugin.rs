@@ -2,14 +2,18 @@
 //! board, or from a webcam), Perceive runs the pipeline and writes the same `BallMeasurement` that
 //! simulated sensing writes, so a run switches between the two by which plugin it adds.
 
+use std::collections::VecDeque;
+
 use bevy::prelude::*;
 
+use super::calibration::CalibrationError;
+use super::corners::calibrate_synthetic;
 use super::markers::MarkerState;
 use super::pipeline::{Vision, VisionConfig};
 use crate::camera::{Frame, SyntheticCamera, SyntheticConfig};
 use crate::schedule::{LoopSystems, LoopTick};
 use crate::signals::BallMeasurement;
-use crate::sim::SimBoard;
+use crate::sim::{SensingConfig, SimBoard};
 
 /// The frame Sense took this tick.
 #[derive(Resource, Default)]
@@ -27,14 +31,53 @@ pub struct MarkerStatus {
 #[derive(Resource)]
 pub struct Pipeline(pub Vision);
 
+/// The synthetic camera and the frames it took that have not reached the application yet.
 #[derive(Resource)]
-struct Camera(SyntheticCamera);
+struct Camera {
+    camera: SyntheticCamera,
+    in_flight: VecDeque<Frame>,
+    latency_ticks: usize,
+    exposure_s: f64,
+}
+
+/// Ticks between the moment a frame in `LatestFrame` was exposed and this tick (a webcam's
+/// transfer and decoding delay); the measurement is stamped with the exposure's tick.
+#[derive(Resource, Default, Clone, Copy)]
+pub struct FrameLatency(pub u64);
 
 /// Sense by the synthetic camera, Perceive by the vision pipeline (the simulated board must be
 /// in the app; do not add simulated sensing alongside).
 pub struct VisionPlugin {
     pub camera: SyntheticConfig,
     pub vision: VisionConfig,
+    /// Ticks from a frame's exposure to the application.
+    pub latency_ticks: usize,
+    /// Exposure time, seconds: the ball blurs over it.
+    pub exposure_s: f64,
+}
+
+impl VisionPlugin {
+    /// A camera with the latency and exposure of `sensing` (its seed too), calibrated as a user
+    /// calibrates a webcam (rendered checkerboard views), seen by the default pipeline.
+    pub fn calibrated(sensing: &SensingConfig) -> Result<VisionPlugin, CalibrationError> {
+        let mut plugin = VisionPlugin::like(sensing, VisionConfig::default());
+        let c = calibrate_synthetic(&plugin.camera)?;
+        plugin.vision.intrinsics = Some(c.intrinsics);
+        Ok(plugin)
+    }
+
+    /// A camera with the latency and exposure of `sensing` (its seed too), seen by `vision`.
+    pub fn like(sensing: &SensingConfig, vision: VisionConfig) -> VisionPlugin {
+        VisionPlugin {
+            camera: SyntheticConfig {
+                seed: sensing.seed,
+                ..SyntheticConfig::default()
+            },
+            vision,
+            latency_ticks: sensing.latency_ticks,
+            exposure_s: sensing.exposure_s,
+        }
+    }
 }
 
 impl Plugin for VisionPlugin {
@@ -44,13 +87,19 @@ impl Plugin for VisionPlugin {
             .get_resource::<SimBoard>()
             .map(|b| b.0.level().clone())
             .expect("VisionPlugin needs the SimPlugin first");
-        app.insert_resource(Camera(SyntheticCamera::new(&level, self.camera)))
-            .add_plugins(PerceivePlugin {
-                vision: self.vision,
-                surface: level.surface,
-                markers: level.markers.clone(),
-            })
-            .add_systems(FixedUpdate, capture.in_set(LoopSystems::Sense));
+        app.insert_resource(Camera {
+            camera: SyntheticCamera::new(&level, self.camera),
+            in_flight: VecDeque::new(),
+            latency_ticks: self.latency_ticks,
+            exposure_s: self.exposure_s,
+        })
+        .insert_resource(FrameLatency(self.latency_ticks as u64))
+        .add_plugins(PerceivePlugin {
+            vision: self.vision,
+            surface: level.surface,
+            markers: level.markers.clone(),
+        })
+        .add_systems(FixedUpdate, capture.in_set(LoopSystems::Sense));
     }
 }
 
@@ -78,20 +127,29 @@ impl Plugin for PerceivePlugin {
 }
 
 fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
-    latest.0 = Some(camera.0.render(&board.0.camera_view()));
+    let view = board.0.camera_view(camera.exposure_s);
+    let frame = camera.camera.render(&view);
+    camera.in_flight.push_back(frame);
+    latest.0 = if camera.in_flight.len() > camera.latency_ticks {
+        camera.in_flight.pop_front()
+    } else {
+        None
+    };
 }
 
 fn perceive(
     mut pipeline: ResMut<Pipeline>,
     latest: Res<LatestFrame>,
     tick: Res<LoopTick>,
+    latency: Option<Res<FrameLatency>>,
     mut measurement: ResMut<BallMeasurement>,
     mut status: ResMut<MarkerStatus>,
 ) {
+    let exposed = tick.0.saturating_sub(latency.map_or(0, |l| l.0));
     let Some(frame) = &latest.0 else {
         *measurement = BallMeasurement {
             position: None,
-            tick: tick.0,
+            tick: exposed,
             confidence: 0.0,
         };
         return;
@@ -105,7 +163,7 @@ fn perceive(
     let position = d.position.filter(|p| p.iter().all(|v| v.is_finite()));
     *measurement = BallMeasurement {
         position,
-        tick: tick.0,
+        tick: exposed,
         confidence: d.confidence,
     };
 }

@@ -1,0 +1,116 @@
+//! The board as the synthetic camera's texture: the light plate with a faint grain, dark wall
+//! footprints, black holes and the wooden frame around the plate, painted once per level (the
+//! markers stand higher, on the frame's top, and are drawn apart).
+
+use crate::level::Level;
+
+/// Colours of the red, green, blue and yellow markers.
+pub const MARKER_COLOURS: [[u8; 3]; 4] =
+    [[215, 35, 35], [35, 170, 60], [40, 70, 215], [235, 205, 35]];
+/// Radius of a printed marker, metres.
+pub const MARKER_RADIUS: f64 = 0.005;
+/// Height of the markers above the playing surface, metres: they sit on the board's frame,
+/// whose top stands this much above the surface (as the game's scene draws it).
+pub const MARKER_HEIGHT: f64 = 0.012;
+
+/// Texture resolution, metres per texel.
+const TEXEL: f64 = 0.00025;
+const PLATE: [u8; 3] = [222, 192, 142];
+const WALL: [u8; 3] = [92, 62, 38];
+const HOLE: [u8; 3] = [12, 10, 8];
+const FRAME_WOOD: [u8; 3] = [120, 82, 50];
+/// What lies around the board (the table).
+pub const FLOOR: [u8; 3] = [40, 40, 44];
+/// Width of the wooden frame around the surface, metres.
+const FRAME: f64 = crate::level::validate::FRAME_WIDTH;
+
+/// The painted board, covering the frame around the surface too (the markers sit there).
+pub struct BoardTexture {
+    texels: Vec<[u8; 3]>,
+    width: usize,
+    height: usize,
+}
+
+impl BoardTexture {
+    pub fn paint(level: &Level) -> BoardTexture {
+        let [w, d] = level.surface;
+        let (width, height) = (
+            ((w + 2.0 * FRAME) / TEXEL).ceil() as usize,
+            ((d + 2.0 * FRAME) / TEXEL).ceil() as usize,
+        );
+        let mut texels = vec![PLATE; width * height];
+        for ty in 0..height {
+            // Wood grain: faint stripes along x.
+            let grain = (8.0 * ((ty as f64 * 0.05).sin() + (ty as f64 * 0.013).sin())) as i32;
+            for tx in 0..width {
+                let (x, y) = (tx as f64 * TEXEL - FRAME, ty as f64 * TEXEL - FRAME);
+                let on_surface = x >= 0.0 && y >= 0.0 && x < w && y < d;
+                texels[ty * width + tx] = if on_surface {
+                    PLATE.map(|v| (v as i32 + grain).clamp(0, 255) as u8)
+                } else {
+                    FRAME_WOOD
+                };
+            }
+        }
+        let mut texture = BoardTexture {
+            texels,
+            width,
+            height,
+        };
+        for wall in &level.walls {
+            let (a, b, half) = (wall.from, wall.to, wall.thickness / 2.0);
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let centre = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            texture.fill(centre, len / 2.0 + half, WALL, |p| {
+                crate::level::geometry::point_segment_distance(p, a, b) <= half
+            });
+        }
+        for hole in &level.holes {
+            let (c, r) = (hole.centre, hole.radius);
+            texture.fill(c, r, HOLE, |p| {
+                (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) <= r * r
+            });
+        }
+        texture
+    }
+
+    /// Paints `colour` where `inside` holds, within `radius` of `centre` (board metres).
+    fn fill(
+        &mut self,
+        centre: [f64; 2],
+        radius: f64,
+        colour: [u8; 3],
+        inside: impl Fn([f64; 2]) -> bool,
+    ) {
+        let range = |c: f64, n: usize| {
+            (
+                ((c - radius + FRAME) / TEXEL).floor().max(0.0) as usize,
+                (((c + radius + FRAME) / TEXEL).ceil() as usize).min(n),
+            )
+        };
+        let ((x0, x1), (y0, y1)) = (range(centre[0], self.width), range(centre[1], self.height));
+        for ty in y0..y1 {
+            for tx in x0..x1 {
+                let p = [
+                    (tx as f64 + 0.5) * TEXEL - FRAME,
+                    (ty as f64 + 0.5) * TEXEL - FRAME,
+                ];
+                if inside(p) {
+                    self.texels[ty * self.width + tx] = colour;
+                }
+            }
+        }
+    }
+
+    /// The colour at board point (x, y), metres; the floor beyond the frame.
+    #[inline]
+    pub fn at(&self, x: f32, y: f32) -> [u8; 3] {
+        let tx = (x + FRAME as f32) * (1.0 / TEXEL as f32);
+        let ty = (y + FRAME as f32) * (1.0 / TEXEL as f32);
+        if tx >= 0.0 && ty >= 0.0 && (tx as usize) < self.width && (ty as usize) < self.height {
+            self.texels[ty as usize * self.width + tx as usize]
+        } else {
+            FLOOR
+        }
+    }
+}
