@@ -13,8 +13,10 @@ pub const MARKER_RADIUS: f64 = 0.005;
 /// whose top stands this much above the surface (as the game's scene draws it).
 pub const MARKER_HEIGHT: f64 = 0.012;
 
-/// Texture resolution, metres per texel.
-const TEXEL: f64 = 0.00025;
+/// Texture resolution, metres per texel: a little finer than a camera pixel on the board
+/// (0.6 mm); finer costs render time in cache misses (0.25 mm: 4.0 ms a frame against 3.0,
+/// measured before the fixed-point stepping).
+const TEXEL: f64 = 0.0005;
 const PLATE: [u8; 3] = [222, 192, 142];
 const WALL: [u8; 3] = [92, 62, 38];
 const HOLE: [u8; 3] = [12, 10, 8];
@@ -102,8 +104,25 @@ impl BoardTexture {
         }
     }
 
+    /// Texel coordinates (continuous) of board point (x, y), metres.
+    #[inline(always)]
+    pub fn texel_of(&self, x: f32, y: f32) -> [f32; 2] {
+        let s = 1.0 / TEXEL as f32;
+        [(x + FRAME as f32) * s, (y + FRAME as f32) * s]
+    }
+
+    /// The colour of texel (tx, ty); the floor beyond the texture.
+    #[inline(always)]
+    pub fn texel(&self, tx: i32, ty: i32) -> [u8; 3] {
+        if (tx as u32) < self.width as u32 && (ty as u32) < self.height as u32 {
+            self.texels[ty as usize * self.width + tx as usize]
+        } else {
+            FLOOR
+        }
+    }
+
     /// The colour at board point (x, y), metres; the floor beyond the frame.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, x: f32, y: f32) -> [u8; 3] {
         let tx = (x + FRAME as f32) * (1.0 / TEXEL as f32);
         let ty = (y + FRAME as f32) * (1.0 / TEXEL as f32);

@@ -5,6 +5,7 @@
 use nalgebra::Matrix3;
 
 use super::Frame;
+use super::board_texture::{BoardTexture, FLOOR};
 use super::pinhole::Intrinsics;
 use crate::rng::SplitMix64;
 
@@ -16,10 +17,15 @@ pub struct Rays {
     height: usize,
     /// Normalised image point (z = 1) per pixel, row-major.
     normalised: Vec<[f32; 2]>,
-    /// Brightness factor per pixel.
-    light: Vec<f32>,
-    noise: Vec<f32>,
+    /// Brightness factor per pixel, 8-bit fixed point.
+    light: Vec<u16>,
+    /// Sensor noise, grey levels.
+    noise: Vec<i16>,
 }
+
+/// Pixels between exact ray casts along a row; the board point between them is interpolated
+/// (the plane's image is a homography bent a little by the lens: smooth over a few pixels).
+const SPAN: usize = 16;
 
 impl Rays {
     pub fn new(k: &Intrinsics, vignette: f64, noise_sigma: f64, seed: u64) -> Rays {
@@ -35,12 +41,13 @@ impl Rays {
                     (px as f64 / width as f64) - 0.4,
                     (py as f64 / height as f64) - 0.45,
                 );
-                light.push((1.0 - vignette * (u * u + v * v) * 2.0) as f32);
+                let level = (1.0 - vignette * (u * u + v * v) * 2.0).max(0.0);
+                light.push((level * 256.0).round() as u16);
             }
         }
         let mut rng = SplitMix64::new(seed ^ 0x006e_6f69_7365);
         let noise = (0..NOISE_LEN)
-            .map(|_| (rng.gauss() * noise_sigma) as f32)
+            .map(|_| (rng.gauss() * noise_sigma).round() as i16)
             .collect();
         Rays {
             width,
@@ -51,28 +58,13 @@ impl Rays {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn normalised(&self, px: usize, py: usize) -> [f32; 2] {
         self.normalised[py * self.width + px]
     }
 
     /// Fills the whole frame with `colour(x, y)` of each pixel's normalised point, lit and
-    /// noisy.
-    pub fn fill(
-        &self,
-        frame: &mut Frame,
-        noise_offset: usize,
-        colour: impl Fn(f32, f32) -> [u8; 3],
-    ) {
-        for py in 0..self.height {
-            for px in 0..self.width {
-                let [x, y] = self.normalised(px, py);
-                self.put(frame, px, py, colour(x, y), noise_offset);
-            }
-        }
-    }
-
-    /// As [`Rays::fill`], with each pixel the mean of `n` × `n` samples over its area (sharp
+    /// noisy, each pixel the mean of `n` × `n` samples over its area (sharp
     /// edges come out as a real sensor sees them, partly covered pixels grey).
     pub fn fill_supersampled(
         &self,
@@ -113,8 +105,76 @@ impl Rays {
         }
     }
 
+    /// Fills the whole frame with what `plane` shows: `colour` of the plane point each pixel
+    /// sees, `outside` where it sees none. Casts a ray every `SPAN` pixels and interpolates
+    /// between (the cost of a frame is then the texture look-ups).
+    pub(crate) fn fill_plane(
+        &self,
+        frame: &mut Frame,
+        noise_offset: usize,
+        plane: &PlaneView,
+        texture: &BoardTexture,
+    ) {
+        // Texel coordinates of each ray's board point; stepped in 16.16 fixed point between.
+        let cast = |px: usize, py: usize| {
+            let [x, y] = self.normalised(px, py);
+            plane
+                .board_point(x, y)
+                .map(|p| texture.texel_of(p[0], p[1]))
+        };
+        let fixed = |v: f32| (v * 65536.0) as i32;
+        let mask = NOISE_LEN - 1;
+        for py in 0..self.height {
+            let row = py * self.width;
+            let out = &mut frame.rgb[row * 3..(row + self.width) * 3];
+            let light = &self.light[row..row + self.width];
+            let mut noise_at = (noise_offset + row * 7919) & mask;
+            // A macro rather than a closure: the hot loop must not call out per pixel.
+            macro_rules! write {
+                ($px:expr, $c:expr) => {{
+                    let (px, c): (usize, [u8; 3]) = ($px, $c);
+                    let (l, n) = (light[px] as u32, self.noise[noise_at] as i32);
+                    noise_at = (noise_at + 7919) & mask;
+                    let o = &mut out[px * 3..px * 3 + 3];
+                    o[0] = (((c[0] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
+                    o[1] = (((c[1] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
+                    o[2] = (((c[2] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
+                }};
+            }
+            let mut x0 = 0;
+            let mut start = cast(0, py);
+            while x0 < self.width {
+                let x1 = (x0 + SPAN).min(self.width - 1);
+                let end = cast(x1, py);
+                let last = if x1 == self.width - 1 { x1 + 1 } else { x1 };
+                match (start, end) {
+                    (Some(a), Some(b)) if a.iter().chain(&b).all(|v| v.abs() < 30_000.0) => {
+                        let n = (x1 - x0).max(1) as f32;
+                        let step = [fixed((b[0] - a[0]) / n), fixed((b[1] - a[1]) / n)];
+                        let mut p = [fixed(a[0]), fixed(a[1])];
+                        for px in x0..last {
+                            write!(px, texture.texel(p[0] >> 16, p[1] >> 16));
+                            p = [p[0] + step[0], p[1] + step[1]];
+                        }
+                    }
+                    // The plane's horizon in this span (or far off): every ray on its own.
+                    _ => {
+                        for px in x0..last {
+                            let c = cast(px, py).map_or(FLOOR, |t| {
+                                texture.texel(t[0].floor() as i32, t[1].floor() as i32)
+                            });
+                            write!(px, c);
+                        }
+                    }
+                }
+                start = end;
+                x0 = last;
+            }
+        }
+    }
+
     /// Writes one pixel's colour, lit and with its noise.
-    #[inline]
+    #[inline(always)]
     pub fn put(
         &self,
         frame: &mut Frame,
@@ -124,12 +184,17 @@ impl Rays {
         noise_offset: usize,
     ) {
         let i = py * self.width + px;
-        let light = self.light[i];
-        let n = self.noise[(noise_offset + i * 7919) % NOISE_LEN];
-        let out = &mut frame.rgb[i * 3..i * 3 + 3];
-        for (o, c) in out.iter_mut().zip(colour) {
-            *o = (c as f32 * light + n).clamp(0.0, 255.0) as u8;
-        }
+        let light = self.light[i] as u32;
+        let n = self.noise[(noise_offset + i * 7919) & (NOISE_LEN - 1)] as i32;
+        lit(&mut frame.rgb[i * 3..i * 3 + 3], colour, light, n);
+    }
+}
+
+/// One pixel's colour under light `light` (8-bit fixed point) with noise `n`.
+#[inline(always)]
+fn lit(out: &mut [u8], colour: [u8; 3], light: u32, n: i32) {
+    for (o, c) in out.iter_mut().zip(colour) {
+        *o = (((c as u32 * light) >> 8) as i32 + n).clamp(0, 255) as u8;
     }
 }
 
@@ -143,7 +208,7 @@ pub(crate) struct PlaneView {
 
 impl PlaneView {
     /// Point on the plane (metres) the ray through normalised image point (x, y) meets, if any.
-    #[inline]
+    #[inline(always)]
     pub fn board_point(&self, x: f32, y: f32) -> Option<[f32; 2]> {
         let m = &self.m;
         let qz = m[(2, 0)] * x + m[(2, 1)] * y + m[(2, 2)];

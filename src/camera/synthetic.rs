@@ -113,11 +113,8 @@ impl SyntheticCamera {
         };
         let noise_offset = (self.rng.next_u64() % super::rays::NOISE_LEN as u64) as usize;
         let texture = &self.texture;
-        self.rays.fill(&mut frame, noise_offset, |x, y| {
-            plate_view
-                .board_point(x, y)
-                .map_or(super::board_texture::FLOOR, |p| texture.at(p[0], p[1]))
-        });
+        self.rays
+            .fill_plane(&mut frame, noise_offset, &plate_view, texture);
         self.draw_markers(&mut frame, &plate_view, noise_offset);
         if let Some(end) = view.ball {
             let ball = BallDraw {

@@ -157,6 +157,23 @@ fn finish(mut app: App) -> anyhow::Result<()> {
     }
 }
 
+/// Writes a captured screenshot as an RGB PNG.
+pub(crate) fn save_screenshot(
+    captured: &ScreenshotCaptured,
+    path: &std::path::Path,
+) -> Result<(), String> {
+    captured
+        .image
+        .clone()
+        .try_into_dynamic()
+        .map_err(|e| format!("the screenshot is not an image: {e}"))
+        .and_then(|img| {
+            img.to_rgb8()
+                .save(path)
+                .map_err(|e| format!("{}: {e}", path.display()))
+        })
+}
+
 fn take_screenshot(
     mut commands: Commands,
     mut plan: ResMut<ScreenshotPlan>,
@@ -170,16 +187,7 @@ fn take_screenshot(
         let outcome = plan.outcome.clone();
         commands.spawn(Screenshot::primary_window()).observe(
             move |captured: On<ScreenshotCaptured>, mut exit: MessageWriter<AppExit>| {
-                let saved = captured
-                    .image
-                    .clone()
-                    .try_into_dynamic()
-                    .map_err(|e| format!("the screenshot is not an image: {e}"))
-                    .and_then(|img| {
-                        img.to_rgb8()
-                            .save(&path)
-                            .map_err(|e| format!("{}: {e}", path.display()))
-                    });
+                let saved = save_screenshot(&captured, &path);
                 if let Ok(mut o) = outcome.lock() {
                     *o = Some(saved);
                 }

@@ -124,16 +124,7 @@ fn next_frame(
             let path = job.out.join(format!("frame_{:05}.png", job.saved));
             commands.spawn(Screenshot::primary_window()).observe(
                 move |captured: On<ScreenshotCaptured>, mut job: ResMut<Job>| {
-                    let saved = captured
-                        .image
-                        .clone()
-                        .try_into_dynamic()
-                        .map_err(|e| format!("the screenshot is not an image: {e}"))
-                        .and_then(|img| {
-                            img.to_rgb8()
-                                .save(&path)
-                                .map_err(|e| format!("{}: {e}", path.display()))
-                        });
+                    let saved = super::save_screenshot(&captured, &path);
                     if let Err(e) = saved
                         && let Ok(mut o) = job.outcome.lock()
                     {

@@ -150,24 +150,11 @@ fn closed_form(homographies: &[Homography], size: (u32, u32)) -> Option<Intrinsi
     k.check().is_ok().then_some(k)
 }
 
-/// The board's pose in the camera frame from its homography (K⁻¹H = λ[r₁ r₂ t]).
+/// The board's pose in the camera frame from its homography, the rotation made orthonormal.
 fn pose_from_homography(k: &Intrinsics, h: &Homography) -> Option<Pose> {
-    let m = k.matrix().try_inverse()? * h.0;
-    let (c1, c2, c3) = (
-        m.column(0).into_owned(),
-        m.column(1).into_owned(),
-        m.column(2).into_owned(),
-    );
-    let mut lambda = 2.0 / (c1.norm() + c2.norm());
-    // The board lies in front of the camera.
-    if c3.z * lambda < 0.0 {
-        lambda = -lambda;
-    }
-    let (r1, r2) = (c1 * lambda, c2 * lambda);
-    let r = Matrix3::from_columns(&[r1, r2, r1.cross(&r2)]);
+    let (r, translation) = h.pose(&k.matrix())?;
     let rotation = Rotation3::from_matrix_eps(&r, 1e-12, 100, Rotation3::identity());
-    let translation = c3 * lambda;
-    translation.iter().all(|v| v.is_finite()).then_some(Pose {
+    Some(Pose {
         rotation,
         translation,
     })

@@ -82,8 +82,9 @@ impl Homography {
         (w.is_finite() && w > 0.0 && perspective / scale > 1e-12).then(|| 1.0 / w.sqrt())
     }
 
-    /// The camera's centre in the board frame (metres, z toward the camera), from intrinsics K.
-    pub fn camera_centre(&self, k: &Matrix3<f64>) -> Option<Vector3<f64>> {
+    /// The board's pose in the camera frame, from intrinsics K (K⁻¹H = λ[r₁ r₂ t]): the
+    /// rotation's columns r₁, r₂, r₁ × r₂ (not yet orthonormalised) and the translation.
+    pub fn pose(&self, k: &Matrix3<f64>) -> Option<(Matrix3<f64>, Vector3<f64>)> {
         let m = k.try_inverse()? * self.0;
         let (c1, c2, c3) = (
             m.column(0).into_owned(),
@@ -96,8 +97,13 @@ impl Homography {
             lambda = -lambda;
         }
         let (r1, r2, t) = (c1 * lambda, c2 * lambda, c3 * lambda);
-        let r3 = r1.cross(&r2);
-        let r = Matrix3::from_columns(&[r1, r2, r3]);
+        let r = Matrix3::from_columns(&[r1, r2, r1.cross(&r2)]);
+        (r.iter().chain(t.iter()).all(|v| v.is_finite())).then_some((r, t))
+    }
+
+    /// The camera's centre in the board frame (metres, z toward the camera), from intrinsics K.
+    pub fn camera_centre(&self, k: &Matrix3<f64>) -> Option<Vector3<f64>> {
+        let (r, t) = self.pose(k)?;
         Some(-(r.transpose() * t))
     }
 }
