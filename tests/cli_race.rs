@@ -49,3 +49,32 @@ fn race_prints_a_line_per_run_and_the_best_time() {
         "{out}"
     );
 }
+
+#[test]
+fn race_out_draws_the_times_and_the_best_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let figures = dir.path().join("figures");
+    let out = labyrinth_ok([
+        "race",
+        "--level",
+        "flat-sine",
+        "--controller",
+        "pid",
+        "--runs",
+        "2",
+        "--board",
+        "ideal",
+        "--out",
+        figures.to_str().unwrap(),
+    ]);
+    assert!(
+        out.lines().last().unwrap().starts_with("best time: "),
+        "{out}"
+    );
+    for name in ["race_times.png", "best_run.png"] {
+        let img = image::open(figures.join(name)).unwrap().to_rgb8();
+        // Drawn on, not blank: the ball's blue path or the run's dots are there.
+        let blue = img.pixels().filter(|p| p[2] > 150 && p[0] < 60).count();
+        assert!(blue > 20, "{name}: {blue} blue pixels");
+    }
+}

@@ -42,6 +42,10 @@ pub struct RaceArgs {
     /// Replace an existing recording.
     #[arg(long)]
     force: bool,
+    /// Write the figures here: the time of every run (race_times.png) and the best run over
+    /// the board (best_run.png; the last run when none finished).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
@@ -136,6 +140,36 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
         ),
         None => println!("best time: none, finished 0/{}", args.runs),
     }
+    if let Some(dir) = &args.out {
+        let runs = &app.world().resource::<RunLog>().runs;
+        figures(dir, &level, &runs[..runs.len().min(args.runs)], best)?;
+    }
     recording::end_session(&mut app, args.learner.save_model.as_deref())?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn figures(
+    dir: &std::path::Path,
+    level: &labyrinth::level::Level,
+    runs: &[labyrinth::runs::RunRecord],
+    best: Option<(f64, usize)>,
+) -> anyhow::Result<()> {
+    use labyrinth::eval::race_plots::{race_times, run_over_board};
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    race_times(
+        &dir.join("race_times.png"),
+        &format!("{}: time per run", level.name),
+        runs,
+    )?;
+    let (k, title) = match best {
+        Some((seconds, k)) => (k, format!("{}: best run {k}, {seconds:.2} s", level.name)),
+        None => (
+            runs.len(),
+            format!("{}: run {} (none finished)", level.name, runs.len()),
+        ),
+    };
+    run_over_board(&dir.join("best_run.png"), &title, level, &runs[k - 1])?;
+    // On stderr: the best time stays the last line of the output.
+    eprintln!("wrote race_times.png and best_run.png to {}", dir.display());
+    Ok(())
 }

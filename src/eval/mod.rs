@@ -2,6 +2,7 @@
 //! (`plots`). It plays runs with `runs` and adds nothing to the loop.
 
 pub mod plots;
+pub mod race_plots;
 pub mod scenario;
 
 pub use scenario::{

@@ -24,7 +24,7 @@ fn register_font() {
 }
 
 /// Draws a white `SIZE` picture with `draw` and writes it to `path` as PNG.
-fn png(
+pub(crate) fn png(
     path: &Path,
     draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
@@ -42,7 +42,7 @@ fn png(
         .with_context(|| format!("writing {}", path.display()))
 }
 
-fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing the plot: {e:?}")
 }
 
