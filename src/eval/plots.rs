@@ -42,6 +42,29 @@ pub(crate) fn png(
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// The chart of every figure here: metres or seconds against metres or runs, as f64.
+pub(crate) type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The series' legend in a framed box at `position`.
+pub(crate) fn legend<'a>(
+    chart: &mut Chart<'a, 'a>,
+    position: SeriesLabelPosition,
+    font_px: u32,
+) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.9))
+        .label_font(("sans-serif", font_px))
+        .draw()
+        .map_err(plot_error)
+}
+
 pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing the plot: {e:?}")
 }
@@ -126,14 +149,7 @@ pub fn learning_curve(
                 .label(format!("{name} ({level:.2} mm)"))
                 .legend(|(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], BLACK));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.9))
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(plot_error)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 15)?;
         Ok(())
     })
 }
@@ -205,14 +221,7 @@ pub fn trajectories(
                 .map_err(plot_error)?
                 .label("desired path")
                 .legend(|(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], BLACK));
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .border_style(BLACK)
-                .background_style(WHITE.mix(0.9))
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(plot_error)?;
+            legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         }
         Ok(())
     })

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plots::{plot_error, png};
+use super::plots::{legend, plot_error, png};
 use crate::level::Level;
 use crate::runs::{Outcome, RunRecord};
 
@@ -52,14 +52,7 @@ pub fn race_times(path: &Path, title: &str, runs: &[RunRecord]) -> anyhow::Resul
             .map_err(plot_error)?
             .label("fell / timed out")
             .legend(|(x, y)| Cross::new((x, y), 4, RGBColor(200, 40, 40)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.9))
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(plot_error)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
         Ok(())
     })
 }
@@ -130,14 +123,7 @@ pub fn run_over_board(
             .map_err(plot_error)?
             .label("ball (measured)")
             .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], blue));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.9))
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(plot_error)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
         Ok(())
     })
 }
