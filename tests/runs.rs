@@ -246,7 +246,7 @@ fn runs_are_scored_on_the_measured_positions() {
     recorder.writer.finish().unwrap();
     let rec = read_recording(&path).unwrap();
 
-    let follower = PathFollower::new(&level.path, PlannerConfig::default());
+    let follower = PathFollower::for_level(&level, PlannerConfig::default());
     let dt = 1.0 / rec.header.loop_hz;
     // Ticks with their measurement, if any; each measurement placed on the path as the run
     // follows it.

@@ -22,7 +22,8 @@ const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 /// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
 const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
 
-/// Runs the simulated board for `seconds` with excitation; the ball is re-placed at the centre
+/// Runs the simulated board (its plate, without the level's walls and holes) for `seconds`
+/// with excitation; the ball is re-placed at the centre
 /// whenever a run ends. Returns the log (what a real recording would hold).
 pub fn excitation_run(
     level: &Level,
@@ -32,7 +33,15 @@ pub fn excitation_run(
     seconds: f64,
     seed: u64,
 ) -> Result<SysidLog, SimError> {
-    let mut sim = BoardSim::new(level, sim_config)?;
+    // On the plate without the maze's walls and holes: the servos and the ball are the same,
+    // but a ball stopped by walls breaks the fit (on brio-easy, seed 103, a came out at 432 1/s
+    // against 52 on the open plate, with σ 1.9 mm against 0.6).
+    let plate = Level {
+        walls: Vec::new(),
+        holes: Vec::new(),
+        ..level.clone()
+    };
+    let mut sim = BoardSim::new(&plate, sim_config)?;
     let mut sensor = SimSensor::new(SensingConfig { seed, ..sensing });
     let mut rng = SplitMix64::new(seed ^ 0x5EED);
     let phases: Vec<[f64; 2]> = FREQUENCIES

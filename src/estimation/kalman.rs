@@ -227,6 +227,16 @@ impl AxisFilter {
         )
     }
 
+    /// Replaces the ball's position and velocity by what `f` makes of them (an obstacle the
+    /// model does not know); the covariance stays, which errs on the cautious side.
+    pub fn constrain_ball(&mut self, f: impl Fn(f64, f64) -> (f64, f64)) {
+        let (y, v) = f(self.x[0], self.x[1]);
+        if y.is_finite() && v.is_finite() {
+            self.x[0] = y;
+            self.x[1] = v;
+        }
+    }
+
     /// A measured position `z` of the ball at tick `tick` (≤ the current tick).
     pub fn update(&mut self, z: f64, tick: u64) -> MeasurementOutcome {
         if !z.is_finite() {

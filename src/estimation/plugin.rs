@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
 use super::sign_bank::SignTolerantFilter;
+use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal};
 
@@ -108,11 +109,22 @@ const MAX_LAG_TICKS: usize = 8;
 pub struct Estimator {
     pub axes: Option<[SignTolerantFilter; 2]>,
     model: EstimatorModel,
+    /// The level's walls, which the estimate may not pass through.
+    walls: Option<WallMap>,
 }
 
 impl Estimator {
     pub fn new(model: EstimatorModel) -> Estimator {
-        Estimator { axes: None, model }
+        Estimator {
+            axes: None,
+            model,
+            walls: None,
+        }
+    }
+
+    /// The estimate keeps out of `level`'s walls and inside its rim.
+    pub fn set_level(&mut self, level: &Level) {
+        self.walls = Some(WallMap::for_level(level, BALL_RADIUS_M));
     }
 
     /// Forgets the state (for a new run); the next measurement starts the filters again.
@@ -128,7 +140,11 @@ pub struct EstimatePlugin {
 
 impl Plugin for EstimatePlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(Estimator::new(self.model.clone()))
+        let mut estimator = Estimator::new(self.model.clone());
+        if let Some(level) = app.world().get_resource::<ActiveLevel>() {
+            estimator.set_level(&level.0);
+        }
+        app.insert_resource(estimator)
             .init_resource::<BallMeasurement>()
             .init_resource::<ControlSignal>()
             .init_resource::<BallState>()
@@ -177,6 +193,9 @@ fn estimate(
                     f.update(p[i], f.tick().saturating_sub(lag));
                 }
             }
+            if let Some(walls) = &estimator.walls {
+                keep_out_of_walls(axes, walls);
+            }
         }
     }
     if let Some(axes) = &estimator.axes {
@@ -189,5 +208,24 @@ fn estimate(
             tilt_rate: [a[3], b[3]],
             stale: axes.iter().any(SignTolerantFilter::is_stale),
         };
+    }
+}
+
+/// Moves the estimate out of any wall it was predicted into and stops its motion into the wall;
+/// while it touches one, the sign evidence stands still. The linear model knows no walls:
+/// without this the filter predicts the ball through a wall while the camera sees it held, and
+/// the controller answers a motion that is not there (on brio-easy the PID finished 14 of 50
+/// runs on tuning seeds 101–105 without it, 45 with it).
+fn keep_out_of_walls(axes: &mut [SignTolerantFilter; 2], walls: &WallMap) {
+    let (a, b) = (axes[0].state(), axes[1].state());
+    let (p, v) = ([a[0], b[0]], [a[1], b[1]]);
+    let (q, w) = walls.constrain(p, v);
+    if (q, w) == (p, v) {
+        return;
+    }
+    for (i, axis) in axes.iter_mut().enumerate() {
+        let (dp, moved_v) = (q[i] - p[i], w[i] != v[i]);
+        axis.constrain_ball(|y, vy| (y + dp, if moved_v { w[i] } else { vy }));
+        axis.hold_sign();
     }
 }

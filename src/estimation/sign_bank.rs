@@ -17,6 +17,12 @@ const RESTART_GAP: f64 = 12.0;
 const SWITCH_GAP: f64 = 3.0;
 /// Normalised innovations count at most this much (an outlier must not decide the sign).
 const NIS_CAP: f64 = 16.0;
+/// Ticks after the ball last touched a wall during which innovations are no evidence of the
+/// sign: a wall stops the ball as no linear model does, and on a maze a bounce made the negated
+/// filter lead (brio-easy, tuning seed 103: the PID then drove the ball at 0.2 m/s into a hole).
+/// Holding only on contact, not within 3 mm of a wall, kept more of scenario 2b (LWPR-4 on
+/// seeds 101–108, with an earlier speed profile: 149 of 240 late runs finished, against 129).
+const WALL_HOLD_TICKS: u32 = 10;
 
 /// Two filters of one axis: the command's sign as given (index 0) and negated (index 1).
 #[derive(Debug, Clone)]
@@ -27,6 +33,8 @@ pub struct SignTolerantFilter {
     /// Forgetting sum of −2·log-likelihood of each filter's innovations.
     evidence: [f64; 2],
     leader: usize,
+    /// Ticks left during which the evidence stands still (see [`WALL_HOLD_TICKS`]).
+    held: u32,
 }
 
 impl SignTolerantFilter {
@@ -38,6 +46,7 @@ impl SignTolerantFilter {
             // The command acts as given until the innovations say otherwise.
             evidence: [0.0, RESTART_GAP / 2.0],
             leader: 0,
+            held: 0,
         }
     }
 
@@ -68,8 +77,22 @@ impl SignTolerantFilter {
         self.leader().tick()
     }
 
+    /// Constrains the ball's position and velocity in both filters (see
+    /// [`AxisFilter::constrain_ball`]).
+    pub fn constrain_ball(&mut self, f: impl Fn(f64, f64) -> (f64, f64)) {
+        for filter in &mut self.filters {
+            filter.constrain_ball(&f);
+        }
+    }
+
+    /// The ball touches a wall: for a while the innovations say nothing about the sign.
+    pub fn hold_sign(&mut self) {
+        self.held = WALL_HOLD_TICKS;
+    }
+
     /// Advances one tick with the command `u` as given.
     pub fn predict(&mut self, u: f64) {
+        self.held = self.held.saturating_sub(1);
         self.filters[0].predict(u);
         if self.tolerant {
             self.filters[1].predict(-u);
@@ -82,10 +105,11 @@ impl SignTolerantFilter {
             return self.filters[0].update(z, tick);
         }
         let mut outcomes = [MeasurementOutcome::Invalid; 2];
+        let counts = self.held == 0;
         for (k, f) in self.filters.iter_mut().enumerate() {
             f.clear_innovation();
             outcomes[k] = f.update(z, tick);
-            if let Some(nu) = f.last_innovation() {
+            if let Some(nu) = f.last_innovation().filter(|_| counts) {
                 let s = f.last_innovation_variance();
                 let nis = (nu * nu / s).min(NIS_CAP);
                 self.evidence[k] = FORGET * self.evidence[k] + nis + s.ln();

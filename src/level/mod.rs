@@ -6,6 +6,7 @@ mod load;
 mod locate;
 mod plugin;
 pub mod validate;
+pub mod walls;
 
 pub use format::{
     Bump, Effect, Goal, Hole, Level, Perturbation, Region, ServoAxis, Unevenness, Vec2, Wall,
@@ -14,6 +15,7 @@ pub use format::{
 pub use load::{LevelError, Location, Problem, level_files, load_level, parse_level};
 pub use plugin::{ActiveLevel, LevelAsset, LevelPlugin};
 pub use validate::validate;
+pub use walls::{BALL_RADIUS_M, WallMap};
 
 use std::path::PathBuf;
 use std::sync::OnceLock;

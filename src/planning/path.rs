@@ -1,17 +1,23 @@
 //! Following the level's fixed path: the desired point is picked on the path from the ball's
 //! current position (nearest point plus a look-ahead along the path, in the run's direction),
-//! and the desired state is a velocity of constant speed toward that point.
+//! and the desired state is a velocity toward that point, of the speed the path's profile
+//! gives there (the top speed on straights, slower into corners and past holes).
 
 use serde::{Deserialize, Serialize};
 
+use super::profile::{ProfileConfig, SpeedProfile};
+use crate::level::Level;
 use crate::level::geometry::{distance, nearest_on_polyline_within, point_at_arc_length};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlannerConfig {
     /// Distance along the path from the nearest point to the desired point, metres.
     pub look_ahead: f64,
-    /// Speed of the desired velocity, m/s.
+    /// Top speed of the desired velocity, m/s (the profile slows it where the path asks).
     pub speed: f64,
+    /// How the speed follows the path's corners and holes.
+    #[serde(default)]
+    pub profile: ProfileConfig,
 }
 
 impl Default for PlannerConfig {
@@ -19,6 +25,7 @@ impl Default for PlannerConfig {
         PlannerConfig {
             look_ahead: 0.02,
             speed: 0.06,
+            profile: ProfileConfig::default(),
         }
     }
 }
@@ -44,22 +51,50 @@ pub struct Plan {
     pub deviation: f64,
 }
 
-/// A path and the way along it.
+/// A path, the holes beside it, and the way along it.
 #[derive(Debug, Clone)]
 pub struct PathFollower {
     path: Vec<[f64; 2]>,
     length: f64,
+    profile: SpeedProfile,
     pub config: PlannerConfig,
 }
 
 impl PathFollower {
-    pub fn new(path: &[[f64; 2]], config: PlannerConfig) -> PathFollower {
+    /// Follows `path` on an open board (no holes).
+    pub fn new(path: &[[f64; 2]], config: PlannerConfig) -> Self {
+        PathFollower::build(path, &[], config)
+    }
+
+    /// Follows a level's path past its holes.
+    pub fn for_level(level: &Level, config: PlannerConfig) -> Self {
+        let holes: Vec<_> = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
+        PathFollower::build(&level.path, &holes, config)
+    }
+
+    fn build(path: &[[f64; 2]], holes: &[([f64; 2], f64)], config: PlannerConfig) -> Self {
         let length = path.windows(2).map(|w| distance(w[0], w[1])).sum();
         PathFollower {
             path: path.to_vec(),
             length,
+            profile: SpeedProfile::new(path, holes, &config.profile),
             config,
         }
+    }
+
+    /// Seconds a run in `direction` takes at the profile's speed.
+    pub fn nominal_duration_s(&self, direction: Direction) -> f64 {
+        self.profile
+            .duration_s(direction == Direction::Forward, self.config.speed)
+    }
+
+    /// The profile's speed where the ball is at `progress` in `direction`, m/s.
+    pub fn speed_at(&self, progress: f64, direction: Direction) -> f64 {
+        let (s, forward) = match direction {
+            Direction::Forward => (progress, true),
+            Direction::Reverse => (self.length - progress, false),
+        };
+        self.profile.speed_at(s, forward, self.config.speed)
     }
 
     pub fn length(&self) -> f64 {
@@ -116,7 +151,7 @@ impl PathFollower {
         let (dx, dy) = (target[0] - ball[0], target[1] - ball[1]);
         let d = (dx * dx + dy * dy).sqrt();
         // Slow down onto the final point instead of overshooting it.
-        let speed = self.config.speed * (d / self.config.look_ahead).min(1.0);
+        let speed = self.speed_at(at.progress, direction) * (d / self.config.look_ahead).min(1.0);
         let desired_velocity = if d > 1e-9 {
             [speed * dx / d, speed * dy / d]
         } else {
@@ -203,6 +238,7 @@ mod tests {
             PlannerConfig {
                 look_ahead: 0.02,
                 speed: 0.05,
+                ..PlannerConfig::default()
             },
         );
         let p = f.plan([0.05, 0.003], Direction::Forward);

@@ -18,9 +18,9 @@ pub struct Planner {
 }
 
 impl Planner {
-    /// Follows a new path (another level), forward from its start.
-    pub fn set_path(&mut self, path: &[[f64; 2]]) {
-        self.follower = PathFollower::new(path, self.follower.config);
+    /// Follows another level's path, forward from its start.
+    pub fn set_level(&mut self, level: &crate::level::Level) {
+        self.follower = PathFollower::for_level(level, self.follower.config);
         self.direction = Direction::Forward;
         self.tracker.reset();
     }
@@ -43,13 +43,13 @@ pub struct PlanningPlugin {
 
 impl Plugin for PlanningPlugin {
     fn build(&self, app: &mut App) {
-        let path = app
+        let follower = app
             .world()
             .get_resource::<ActiveLevel>()
-            .map(|l| l.0.path.clone())
+            .map(|l| PathFollower::for_level(&l.0, self.config))
             .expect("PlanningPlugin needs the ActiveLevel first");
         app.insert_resource(Planner {
-            follower: PathFollower::new(&path, self.config),
+            follower,
             direction: Direction::Forward,
             tracker: PathTracker::default(),
         })

@@ -163,7 +163,7 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
     let sim = BoardSim::new(level, config)?;
     world.resource_mut::<SimBoard>().0 = sim;
     world.insert_resource(ActiveLevel(level.clone()));
-    world.resource_mut::<Planner>().set_path(&level.path);
+    world.resource_mut::<Planner>().set_level(level);
     world
         .resource_mut::<Controllers>()
         .set_depth(level.surface[1]);
@@ -172,7 +172,11 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
         protocol.restart = true;
         protocol.follow_level(level);
     }
-    world.resource_mut::<Estimator>().reset();
+    {
+        let mut estimator = world.resource_mut::<Estimator>();
+        estimator.reset();
+        estimator.set_level(level);
+    }
     world.resource_mut::<RunLog>().runs.clear();
     if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {
         sensing.0.clear();

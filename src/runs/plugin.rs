@@ -104,7 +104,7 @@ impl Plugin for RunsPlugin {
         let tracker = RunTracker::new(
             self.rules,
             planner.follower.length(),
-            planner.follower.config.speed,
+            planner.follower.nominal_duration_s(planner.direction),
         );
         let level = app
             .world()
@@ -252,7 +252,7 @@ fn score(
     protocol.tracker = RunTracker::new(
         protocol.rules,
         planner.follower.length(),
-        planner.follower.config.speed,
+        planner.follower.nominal_duration_s(planner.direction),
     );
     stages.learning.new_run();
     stages.controllers.new_run();

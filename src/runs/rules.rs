@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 /// When a run counts as not finished.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RunRules {
-    /// A run times out after this many times its nominal duration (path length / speed).
+    /// A run times out after this many times its nominal duration (the path at the planner's
+    /// speed profile).
     pub timeout_factor: f64,
     /// Off the path by more than this …
     pub max_deviation: f64,
@@ -85,10 +86,11 @@ impl RunTracker {
         self.elapsed
     }
 
-    pub fn new(rules: RunRules, path_length: f64, speed: f64) -> RunTracker {
+    /// A run along `path_length` metres that should take `nominal_s` seconds.
+    pub fn new(rules: RunRules, path_length: f64, nominal_s: f64) -> RunTracker {
         RunTracker {
             rules,
-            nominal_s: path_length / speed,
+            nominal_s,
             path_length,
             sum_sq: 0.0,
             samples: 0,
@@ -149,18 +151,18 @@ mod tests {
 
     #[test]
     fn scores_and_ends_runs() {
-        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 2.0);
         assert_eq!(t.tick(0.02, Some(0.003), 0.01, false), None);
         let s = t.tick(0.02, Some(0.004), 0.099, false).unwrap();
         assert_eq!(s.outcome, Outcome::Finished);
         assert!((s.rmsoe_mm - (12.5f64).sqrt()).abs() < 1e-9);
-        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 2.0);
         let mut end = None;
         for _ in 0..400 {
             end = end.or(t.tick(0.02, Some(0.001), 0.0, false));
         }
         assert_eq!(end.unwrap().outcome, Outcome::TimedOut);
-        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 2.0);
         let mut end = None;
         for _ in 0..60 {
             end = end.or(t.tick(0.02, Some(0.05), 0.01, false));
@@ -170,7 +172,7 @@ mod tests {
 
     #[test]
     fn a_lost_ball_ends_the_run_as_a_fall_scored_on_what_was_seen() {
-        let mut t = RunTracker::new(RunRules::default(), 0.1, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 0.1, 2.0);
         assert_eq!(t.tick(0.02, Some(0.002), 0.01, false), None);
         let s = t.tick(0.02, None, 0.02, true).unwrap();
         assert_eq!(s.outcome, Outcome::Lost);
@@ -180,7 +182,7 @@ mod tests {
 
     #[test]
     fn ticks_without_a_measurement_neither_score_nor_reset_the_off_path_time() {
-        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 20.0);
         // Unseen ticks add nothing to the RMSOE: one seen tick at 1 mm, then nothing.
         t.tick(0.02, Some(0.001), 0.0, false);
         for _ in 0..10 {
@@ -189,7 +191,7 @@ mod tests {
         assert!((t.rmsoe_mm() - 1.0).abs() < 1e-9);
         // Off the path and seen every other tick: only the seen ticks count toward the second
         // off the path (50 or 51 of them, by rounding, so the run ends near tick 100, not 50).
-        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 20.0);
         let end = (0..200)
             .find_map(|k| {
                 let seen = (k % 2 == 0).then_some(0.05);
@@ -199,7 +201,7 @@ mod tests {
         assert_eq!(end.1.outcome, Outcome::OffPath);
         assert!((98..=100).contains(&end.0), "ended at tick {}", end.0);
         // A non-finite deviation is ignored like a missing one.
-        let mut t = RunTracker::new(RunRules::default(), 1.0, 0.05);
+        let mut t = RunTracker::new(RunRules::default(), 1.0, 20.0);
         t.tick(0.02, Some(f64::NAN), 0.0, false);
         assert!(t.rmsoe_mm().is_nan(), "no sample yet");
         t.tick(0.02, Some(0.003), 0.0, false);
