@@ -170,6 +170,27 @@ mod tests {
     }
 
     #[test]
+    fn a_ball_held_at_a_wall_is_no_evidence_of_the_sign() {
+        let model = AxisModel::default().discretise(0.02, Discretisation::ZeroOrderHold);
+        let tuning = FilterTuning::default();
+        let mut free = SignTolerantFilter::new(AxisFilter::new(model, tuning, 0.0, 4), true);
+        let mut held = free.clone();
+        // The command pushes one way, the ball moves the other: evidence for a negated sign.
+        let mut truth = State::zeros();
+        for _ in 0..100 {
+            truth = model.step(&truth, -0.05);
+            for bank in [&mut free, &mut held] {
+                bank.predict(0.05);
+            }
+            held.hold_sign();
+            free.update(truth[0], free.tick());
+            held.update(truth[0], held.tick());
+        }
+        assert_eq!(free.sign(), -1.0, "the free pair must see the flip");
+        assert_eq!(held.sign(), 1.0);
+    }
+
+    #[test]
     fn follows_a_command_whose_sign_flips_in_half_the_board() {
         let (plain, bank, reversed_ticks) = velocity_errors(true);
         assert!(reversed_ticks > 500, "the test must exercise the reversal");
