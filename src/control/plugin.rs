@@ -6,7 +6,7 @@ use bevy::prelude::*;
 use super::learner::HORIZON_TICKS;
 use super::{Exploration, LqrAxis, Mapping, Pid, PidGains, Teacher};
 use crate::learning::Learning;
-use crate::level::ActiveLevel;
+use crate::level::{ActiveLevel, Level};
 use crate::runs::RunLog;
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays};
@@ -15,6 +15,11 @@ use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays
 /// hold the board level).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ChooseControl;
+
+/// Within this gap (metres) between the ball's centre and a hole's edge the learner does not
+/// act. A first choice, checked on tuning seeds 101–103 (LWPR-4 from scratch, 150 runs, runs
+/// 121–150 finished): brio-medium 66 of 90 with it, 36 without; brio-easy 89 against 73.
+const HOLE_FALLBACK_M: f64 = 0.01;
 
 /// The controllers and what they did this run.
 #[derive(Resource)]
@@ -26,6 +31,8 @@ pub struct Controllers {
     pub teacher: Option<Teacher>,
     /// Depth (y) of the playing surface, for the teacher.
     depth: f64,
+    /// The level's holes (centre, radius): near one the traditional controller plays.
+    holes: Vec<([f64; 2], f64)>,
     exploration: Exploration,
     /// Axis-ticks of this run, and how many of them the learner commanded.
     axis_ticks: u32,
@@ -49,9 +56,17 @@ impl Controllers {
         self.learner_ticks = 0;
     }
 
-    /// Another board: its depth, for the teacher.
-    pub fn set_depth(&mut self, depth: f64) {
-        self.depth = depth;
+    /// Another board: its depth (for the teacher) and its holes.
+    pub fn set_level(&mut self, level: &Level) {
+        self.depth = level.surface[1];
+        self.holes = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
+    }
+
+    /// Whether the ball at `position` is within [`HOLE_FALLBACK_M`] of a hole's edge.
+    fn near_a_hole(&self, position: [f64; 2]) -> bool {
+        self.holes
+            .iter()
+            .any(|&(c, r)| (position[0] - c[0]).hypot(position[1] - c[1]) - r < HOLE_FALLBACK_M)
     }
 }
 
@@ -68,22 +83,24 @@ pub struct ControlPlugin {
 
 impl Plugin for ControlPlugin {
     fn build(&self, app: &mut App) {
-        let depth = app
+        let level = app
             .world()
             .get_resource::<ActiveLevel>()
-            .map(|l| l.0.surface[1])
+            .map(|l| l.0.clone())
             .expect("ControlPlugin needs the ActiveLevel first");
-        app.insert_resource(Controllers {
+        let mut controllers = Controllers {
             pid: [Pid::default(); 2],
             gains: self.gains,
             lqr: self.lqr,
             teacher: self.teacher,
-            depth,
+            depth: 0.0,
+            holes: Vec::new(),
             exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
             axis_ticks: 0,
             learner_ticks: 0,
-        })
-        .add_systems(
+        };
+        controllers.set_level(&level);
+        app.insert_resource(controllers).add_systems(
             FixedUpdate,
             control.in_set(LoopSystems::Control).in_set(ChooseControl),
         );
@@ -103,9 +120,14 @@ fn control(
 ) {
     let dt = config.period_s();
     let gains = controllers.gains;
-    let learned = learning.learner.as_ref().map_or([None, None], |l| {
-        l.command(state.velocity, state.position, target.velocity)
-    });
+    // Near a hole's edge the traditional controller plays (the learner still learns there):
+    // a learner's mistake there ends the run.
+    let learned = match learning.learner.as_ref() {
+        Some(l) if !controllers.near_a_hole(state.position) => {
+            l.command(state.velocity, state.position, target.velocity)
+        }
+        _ => [None, None],
+    };
     // The traditional controller: the LQR when chosen, else the PID. It plays on its own, under
     // the teacher, and wherever a learner is not confident.
     let (base_u, base_actor) = match controllers.lqr {

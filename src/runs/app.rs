@@ -164,9 +164,7 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
     world.resource_mut::<SimBoard>().0 = sim;
     world.insert_resource(ActiveLevel(level.clone()));
     world.resource_mut::<Planner>().set_level(level);
-    world
-        .resource_mut::<Controllers>()
-        .set_depth(level.surface[1]);
+    world.resource_mut::<Controllers>().set_level(level);
     {
         let mut protocol = world.resource_mut::<RunProtocol>();
         protocol.restart = true;
