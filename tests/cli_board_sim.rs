@@ -1,16 +1,50 @@
 //! The hardware loop played closed against the simulated board behind the real interfaces:
 //! `board-sim` decodes the servo protocol on a pseudo-terminal and serves its camera as MJPEG over
-//! HTTP; `hardware --headless` plays it through them in real time. On `flat-sine`, which the PID
-//! finishes (the BRIO mazes it does not yet: issue 18).
+//! HTTP; `hardware --headless` plays it through them in real time, on brio-easy, with the
+//! estimator's model identified first (`sysid`, as the README's rehearsal does).
 
 #![cfg(feature = "servo")]
 
 use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 /// Real-time sessions one at a time: two at once on a 2-core machine would miss their ticks.
 static REAL_TIME: Mutex<()> = Mutex::new(());
+
+const LEVEL: &str = "brio-easy";
+
+/// The simulated board's estimator model, identified once (board-sim's default seed, 1).
+fn model() -> &'static PathBuf {
+    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    &MODEL
+        .get_or_init(|| {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("board.ron");
+            let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+                .args([
+                    "sysid",
+                    "--level",
+                    LEVEL,
+                    "--seed",
+                    "1",
+                    "--seconds",
+                    "90",
+                    "--out",
+                ])
+                .arg(&path)
+                .output()
+                .expect("sysid runs");
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            (dir, path)
+        })
+        .1
+}
 
 struct BoardSim {
     child: Child,
@@ -21,8 +55,8 @@ struct BoardSim {
 impl BoardSim {
     fn start(protocol: &str, faults: &[&str]) -> BoardSim {
         let mut child = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-            .args(["board-sim", "--level", "flat-sine", "--protocol", protocol])
-            .args(["--seconds", "90"])
+            .args(["board-sim", "--level", LEVEL, "--protocol", protocol])
+            .args(["--seconds", "120"])
             .args(faults)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -52,8 +86,8 @@ impl Drop for BoardSim {
     }
 }
 
-/// Plays `seconds` of the PID; the runs' lines (run, direction, rmsoe, finished, duration) and
-/// what it said on stderr.
+/// Plays `seconds` of the PID; the runs' lines (finished, duration) and what it said on
+/// stderr.
 fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, String, String) {
     let tmp = tempfile::tempdir().unwrap();
     let config = tmp.path().join("hardware.ron");
@@ -62,10 +96,12 @@ fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, St
             "hardware",
             "--headless",
             "--level",
-            "flat-sine",
+            LEVEL,
             "--controller",
             "pid",
         ])
+        .arg("--model")
+        .arg(model())
         .args(["--camera", &board.camera, "--servo", &board.servo])
         .args(["--protocol", protocol, "--seconds", &seconds.to_string()])
         .args(["--config", config.to_str().unwrap()])
@@ -87,13 +123,17 @@ fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, St
     (runs, stderr, last)
 }
 
+/// A brio-easy run takes the PID about 25 s: 55 s leave room for one fall.
 fn finishes_runs_through(protocol: &str) {
+    model();
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 24);
+    let (runs, stderr, last) = play(&board, protocol, 55);
     let finished = runs.iter().filter(|r| r.0).count();
-    assert!(finished >= 2, "{protocol}: {runs:?} ({last})\n{stderr}");
+    assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");
+    // Every frame said when it was exposed, so each measurement was stamped with its tick.
+    assert!(stderr.contains("timestamped by the camera"), "{stderr}");
 }
 
 #[test]
@@ -111,27 +151,28 @@ fn the_pid_finishes_runs_through_the_arduino_protocol() {
     finishes_runs_through("arduino");
 }
 
-/// The serial line is cut at 8 s and the camera frozen at 16 s, each for 2 s: the loop holds the
-/// board level, reconnects, and finishes runs after both.
+/// The serial line is cut at 5 s and the camera frozen at 10 s, each for 2 s: the loop holds the
+/// board level, reconnects, and finishes a run after both.
 #[test]
 fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
+    model();
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(
         "maestro",
-        &["--drop-serial-at", "8", "--freeze-camera-at", "16"],
+        &["--drop-serial-at", "5", "--freeze-camera-at", "10"],
     );
-    let (runs, stderr, _) = play(&board, "maestro", 36);
+    let (runs, stderr, _) = play(&board, "maestro", 60);
     assert!(stderr.contains("reconnecting"), "{stderr}");
     assert!(stderr.contains("1 reconnects"), "{stderr}");
     assert!(stderr.contains("no camera frames"), "{stderr}");
     // Run durations add up to less than the wall time (held and waiting time is in none), so a
-    // run that ends past 19 s of them ended after both faults.
+    // run that ends past 12 s of them ended after both faults.
     let mut at = 0.0;
     let late_finished = runs
         .iter()
         .filter(|(finished, duration)| {
             at += duration;
-            *finished && at > 19.0
+            *finished && at > 12.0
         })
         .count();
     assert!(late_finished >= 1, "{runs:?}\n{stderr}");

@@ -8,7 +8,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 use super::Frame;
 use super::raw::RawFrame;
@@ -28,6 +28,11 @@ pub enum GrabError {
 /// A camera, or anything that behaves like one. `grab` blocks until the next frame.
 pub trait Grab {
     fn grab(&mut self) -> Result<RawFrame, GrabError>;
+
+    /// When the last grabbed frame's exposure ended, if the source knows (most do not).
+    fn exposed_at(&self) -> Option<SystemTime> {
+        None
+    }
 }
 
 /// Opens the source (on the capture thread); an error is retried after the retry interval.
@@ -39,7 +44,10 @@ pub struct Captured {
     pub frame: Frame,
     /// Counts frames since the capture started (gaps: frames the loop never took).
     pub sequence: u64,
+    /// When it arrived.
     pub at: Instant,
+    /// How old it was when it arrived (from the source's timestamp), if the source said.
+    pub age_on_arrival: Option<Duration>,
 }
 
 /// What the capture thread has been through.
@@ -132,10 +140,14 @@ fn run(shared: &Shared, open: &mut Opener, retry: Duration) {
                 Ok(raw) => match raw.decode() {
                     Ok(frame) => {
                         sequence += 1;
+                        let age_on_arrival = source
+                            .exposed_at()
+                            .map(|t| SystemTime::now().duration_since(t).unwrap_or_default());
                         *lock(&shared.latest) = Some(Captured {
                             frame,
                             sequence,
                             at: Instant::now(),
+                            age_on_arrival,
                         });
                         lock(&shared.status).frames += 1;
                     }

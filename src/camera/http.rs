@@ -4,10 +4,13 @@
 //! The stream is read on a thread of its own: a camera that stops sending without closing the
 //! connection (frozen, or a dead link) is noticed after `stall` and reopened by the capture
 //! thread, rather than waited on forever.
+//!
+//! A part's `X-Timestamp` header, when the camera sends one in Unix-epoch seconds, tells when
+//! the frame was exposed; the loop then knows each frame's age instead of assuming it.
 
 use std::io::{BufRead, BufReader, Read};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, sync_channel};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 use super::capture::{Grab, GrabError};
 use super::raw::{PixelFormat, RawFrame};
@@ -15,11 +18,24 @@ use super::raw::{PixelFormat, RawFrame};
 /// The largest frame accepted, bytes (a 1080p JPEG is well under 1 MB).
 const MAX_FRAME_BYTES: usize = 8 << 20;
 
+/// A timestamp further than this from the clock is not Unix-epoch time (some cameras count
+/// from their boot): ignored.
+const PLAUSIBLE_CLOCK_S: f64 = 10.0;
+
+/// One part of the stream: a JPEG and when it was exposed, if the camera said.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Part {
+    pub jpeg: Vec<u8>,
+    /// `X-Timestamp`, seconds (as sent; not yet checked against the clock).
+    pub timestamp_s: Option<f64>,
+}
+
 /// An MJPEG stream over HTTP, as a camera.
 pub struct HttpCamera {
-    frames: Receiver<Result<Vec<u8>, String>>,
+    frames: Receiver<Result<Part, String>>,
     stall: Duration,
     opened: Instant,
+    exposed_at: Option<SystemTime>,
 }
 
 impl HttpCamera {
@@ -50,20 +66,35 @@ impl HttpCamera {
             frames,
             stall,
             opened: Instant::now(),
+            exposed_at: None,
         })
     }
+}
+
+/// The exposure time a timestamp stands for, if it is Unix-epoch time near `now`.
+fn plausible_exposure(timestamp_s: Option<f64>, now: SystemTime) -> Option<SystemTime> {
+    let t = timestamp_s.filter(|t| t.is_finite() && *t > 0.0)?;
+    let at = SystemTime::UNIX_EPOCH + Duration::from_secs_f64(t);
+    let off = match now.duration_since(at) {
+        Ok(d) => d,
+        Err(e) => e.duration(),
+    };
+    (off.as_secs_f64() < PLAUSIBLE_CLOCK_S).then_some(at)
 }
 
 impl Grab for HttpCamera {
     fn grab(&mut self) -> Result<RawFrame, GrabError> {
         match self.frames.recv_timeout(self.stall) {
-            Ok(Ok(bytes)) => Ok(RawFrame {
-                width: 0,
-                height: 0,
-                format: PixelFormat::Mjpeg,
-                bytes,
-                time_s: self.opened.elapsed().as_secs_f64(),
-            }),
+            Ok(Ok(part)) => {
+                self.exposed_at = plausible_exposure(part.timestamp_s, SystemTime::now());
+                Ok(RawFrame {
+                    width: 0,
+                    height: 0,
+                    format: PixelFormat::Mjpeg,
+                    bytes: part.jpeg,
+                    time_s: self.opened.elapsed().as_secs_f64(),
+                })
+            }
             Ok(Err(e)) => Err(GrabError::Lost(e)),
             Err(RecvTimeoutError::Timeout) => Err(GrabError::Lost(format!(
                 "no frame for {:.1} s",
@@ -71,6 +102,10 @@ impl Grab for HttpCamera {
             ))),
             Err(RecvTimeoutError::Disconnected) => Err(GrabError::Lost("the stream ended".into())),
         }
+    }
+
+    fn exposed_at(&self) -> Option<SystemTime> {
+        self.exposed_at
     }
 }
 
@@ -93,11 +128,7 @@ pub fn multipart_boundary(content_type: &str) -> Option<String> {
 }
 
 /// Reads parts until the stream fails or the camera is dropped (the receiver hangs up).
-fn read_parts(
-    mut reader: impl BufRead,
-    boundary: &str,
-    sender: &SyncSender<Result<Vec<u8>, String>>,
-) {
+fn read_parts(mut reader: impl BufRead, boundary: &str, sender: &SyncSender<Result<Part, String>>) {
     loop {
         let part = next_part(&mut reader, boundary);
         let failed = part.is_err();
@@ -107,10 +138,10 @@ fn read_parts(
     }
 }
 
-/// The next part's body. Servers write the boundary as `--B` (some declare it with the dashes
-/// already in); a part carries its length in `Content-Length` or, without it, is a JPEG read to
-/// its end-of-image marker.
-pub fn next_part(reader: &mut impl BufRead, boundary: &str) -> Result<Vec<u8>, String> {
+/// The next part. Servers write the boundary as `--B` (some declare it with the dashes already
+/// in); a part carries its length in `Content-Length` or, without it, is a JPEG read to its
+/// end-of-image marker.
+pub fn next_part(reader: &mut impl BufRead, boundary: &str) -> Result<Part, String> {
     let bare = boundary.trim_start_matches("--");
     let mut line = String::new();
     // Up to the boundary line.
@@ -127,7 +158,7 @@ pub fn next_part(reader: &mut impl BufRead, boundary: &str) -> Result<Vec<u8>, S
             return Err(format!("expected the part boundary, got {l:?}"));
         }
     }
-    let mut length = None;
+    let (mut length, mut timestamp_s) = (None, None);
     loop {
         line.clear();
         if read_line(reader, &mut line)? == 0 {
@@ -137,9 +168,13 @@ pub fn next_part(reader: &mut impl BufRead, boundary: &str) -> Result<Vec<u8>, S
         if l.is_empty() {
             break;
         }
-        if let Some((key, value)) = l.split_once(':')
-            && key.trim().eq_ignore_ascii_case("content-length")
-        {
+        let Some((key, value)) = l.split_once(':') else {
+            continue;
+        };
+        if key.trim().eq_ignore_ascii_case("x-timestamp") {
+            // A stamp that does not parse is no stamp: the frame is still good.
+            timestamp_s = value.trim().parse().ok();
+        } else if key.trim().eq_ignore_ascii_case("content-length") {
             let n: usize = value
                 .trim()
                 .parse()
@@ -150,16 +185,17 @@ pub fn next_part(reader: &mut impl BufRead, boundary: &str) -> Result<Vec<u8>, S
             length = Some(n);
         }
     }
-    match length {
+    let jpeg = match length {
         Some(n) => {
             let mut body = vec![0; n];
             reader
                 .read_exact(&mut body)
                 .map_err(|e| format!("reading a frame: {e}"))?;
-            Ok(body)
+            body
         }
-        None => read_jpeg(reader),
-    }
+        None => read_jpeg(reader)?,
+    };
+    Ok(Part { jpeg, timestamp_s })
 }
 
 /// A line of at most a few kilobytes (a stream that is not multipart must not fill memory).
@@ -218,8 +254,8 @@ mod tests {
         stream.extend_from_slice(&jpeg);
         stream.extend_from_slice(b"\r\n");
         let mut reader = &stream[..];
-        assert_eq!(next_part(&mut reader, "frame").unwrap(), jpeg);
-        assert_eq!(next_part(&mut reader, "--frame").unwrap(), jpeg);
+        assert_eq!(next_part(&mut reader, "frame").unwrap().jpeg, jpeg);
+        assert_eq!(next_part(&mut reader, "--frame").unwrap().jpeg, jpeg);
         assert!(
             next_part(&mut reader, "frame")
                 .unwrap_err()
@@ -227,11 +263,34 @@ mod tests {
         );
         let mut html = &b"<html>not a camera</html>\r\n"[..];
         assert!(next_part(&mut html, "frame").is_err());
+        let mut stamped =
+            &b"--f\r\nX-Timestamp: 1765000000.250000\r\nContent-Length: 2\r\n\r\nab"[..];
+        let part = next_part(&mut stamped, "f").unwrap();
+        assert_eq!(part.jpeg, b"ab");
+        assert_eq!(part.timestamp_s, Some(1_765_000_000.25));
         let mut huge = &b"--frame\r\nContent-Length: 999999999\r\n\r\n"[..];
         assert!(
             next_part(&mut huge, "frame")
                 .unwrap_err()
                 .contains("not a camera")
         );
+    }
+
+    #[test]
+    fn only_a_timestamp_near_the_clock_is_an_exposure_time() {
+        let now = SystemTime::UNIX_EPOCH + Duration::from_secs(1_765_000_000);
+        let before = now - Duration::from_millis(40);
+        let secs = |t: SystemTime| {
+            t.duration_since(SystemTime::UNIX_EPOCH)
+                .unwrap()
+                .as_secs_f64()
+        };
+        let seen = plausible_exposure(Some(secs(before)), now).unwrap();
+        let error = now.duration_since(seen).unwrap().as_secs_f64() - 0.040;
+        assert!(error.abs() < 1e-6, "{error}");
+        // Seconds since the camera booted, not the epoch.
+        assert_eq!(plausible_exposure(Some(5321.5), now), None);
+        assert_eq!(plausible_exposure(Some(f64::NAN), now), None);
+        assert_eq!(plausible_exposure(None, now), None);
     }
 }

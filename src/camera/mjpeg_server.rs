@@ -1,13 +1,14 @@
 //! Serves JPEG frames as an MJPEG stream over HTTP (`multipart/x-mixed-replace`), as an IP
 //! camera would: the simulated board's camera for `labyrinth board-sim`, and a camera for tests.
 //! Every client gets each frame published after it connected; a client that cannot keep up
-//! skips frames, as a real camera's viewer does.
+//! skips frames, as a real camera's viewer does. A frame may carry the time its exposure ended in
+//! an `X-Timestamp` part header (seconds since the Unix epoch), the header mjpg-streamer uses.
 
 use std::io::{BufRead, BufReader, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
-use std::time::Duration;
+use std::time::{Duration, SystemTime};
 
 use crate::sync::lock;
 
@@ -17,6 +18,7 @@ const BOUNDARY: &str = "labyrinthframe";
 struct Slot {
     sequence: u64,
     jpeg: Arc<Vec<u8>>,
+    exposed_at: Option<SystemTime>,
     closed: bool,
 }
 
@@ -58,9 +60,19 @@ impl MjpegServer {
 
     /// Sends `jpeg` to every connected client as the next frame.
     pub fn publish(&self, jpeg: Vec<u8>) {
+        self.publish_frame(jpeg, None);
+    }
+
+    /// Sends `jpeg`, stamped with the time its exposure ended.
+    pub fn publish_exposed_at(&self, jpeg: Vec<u8>, exposed_at: SystemTime) {
+        self.publish_frame(jpeg, Some(exposed_at));
+    }
+
+    fn publish_frame(&self, jpeg: Vec<u8>, exposed_at: Option<SystemTime>) {
         let mut slot = lock(&self.shared.slot);
         slot.sequence += 1;
         slot.jpeg = Arc::new(jpeg);
+        slot.exposed_at = exposed_at;
         self.shared.fresh.notify_all();
     }
 }
@@ -112,7 +124,7 @@ fn serve(stream: TcpStream, shared: &Shared) -> std::io::Result<()> {
     )?;
     let mut seen = lock(&shared.slot).sequence;
     loop {
-        let jpeg = {
+        let (jpeg, exposed_at) = {
             let mut slot = lock(&shared.slot);
             while slot.sequence == seen && !slot.closed {
                 slot = shared
@@ -124,13 +136,22 @@ fn serve(stream: TcpStream, shared: &Shared) -> std::io::Result<()> {
                 return Ok(());
             }
             seen = slot.sequence;
-            slot.jpeg.clone()
+            (slot.jpeg.clone(), slot.exposed_at)
         };
         write!(
             out,
-            "--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\n\r\n",
+            "--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\n",
             jpeg.len()
         )?;
+        if let Some(t) = exposed_at.and_then(|t| t.duration_since(SystemTime::UNIX_EPOCH).ok()) {
+            write!(
+                out,
+                "X-Timestamp: {}.{:06}\r\n",
+                t.as_secs(),
+                t.subsec_micros()
+            )?;
+        }
+        out.write_all(b"\r\n")?;
         out.write_all(&jpeg)?;
         out.write_all(b"\r\n")?;
         out.flush()?;

@@ -3,12 +3,13 @@
 //! camera serving MJPEG over HTTP — in real time, so that `labyrinth hardware` can play it
 //! exactly as it would play a real board.
 
+use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::Context;
 use clap::Args;
@@ -17,6 +18,7 @@ use labyrinth::camera::{Frame, MjpegServer, SyntheticCamera, SyntheticConfig};
 use labyrinth::hardware::decode::Decoder;
 use labyrinth::hardware::{Calibration, Protocol};
 use labyrinth::level::find_level;
+use labyrinth::runs::Directions;
 use labyrinth::sim::{BoardSim, RunStatus};
 use serialport::{SerialPort, TTYPort};
 
@@ -25,8 +27,13 @@ use super::hardware::load_config;
 
 /// The simulation's step, seconds (the camera's frame period at 50 fps).
 const STEP_S: f64 = 0.02;
-/// A fallen ball is put back at the start after this long, seconds (a person would).
+/// A fallen ball, or one at a maze's goal, is put back at the start after this long, seconds
+/// (a person would).
 const PUT_BACK_S: f64 = 1.0;
+/// On a maze, a ball left away from the start (farther than this, metres) while the board is
+/// held level for `LEVEL_WAIT_S` is put at the start.
+const AT_START_M: f64 = 0.01;
+const LEVEL_WAIT_S: f64 = 2.0;
 /// How long the serial line stays down, and the camera frozen, when the fault plan says so.
 const OUTAGE_S: f64 = 2.0;
 /// The Arduino sketch levels the board after this long without a command.
@@ -83,8 +90,11 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             ..SyntheticConfig::default()
         },
     );
-    // The board's camera exposure (its latency is the real one of encoding, HTTP and decoding).
-    let exposure_s = args.board.sensing(args.seed).exposure_s;
+    // The board's camera: its exposure, and its latency (sensor readout and USB, in steps) on
+    // top of the real one of encoding, HTTP and decoding.
+    let sensing = args.board.sensing(args.seed);
+    let (exposure_s, latency_steps) = (sensing.exposure_s, sensing.latency_ticks as u64);
+    let mut in_flight: VecDeque<(u64, Vec<u8>, SystemTime)> = VecDeque::new();
     let server = MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
         .with_context(|| format!("serving the camera on port {}", args.camera_http))?;
     let dir = std::env::temp_dir().join(format!("labyrinth-board-sim-{}", std::process::id()));
@@ -105,8 +115,9 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             serve_serial(port, &link, protocol, channels, &received, &cut, &stop)
         })
     };
-    let start = Instant::now();
-    let mut fallen_at: Option<f64> = None;
+    let (start, start_clock) = (Instant::now(), SystemTime::now());
+    let (mut done_since, mut level_since): (Option<f64>, Option<f64>) = (None, None);
+    let directions = Directions::for_level(&level);
     let mut cut_done = false;
     for k in 0u64.. {
         let t = k as f64 * STEP_S;
@@ -126,13 +137,34 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         }
         let u = commanded(&received, &calibration, args.protocol);
         sim.advance(u, STEP_S);
-        if sim.status() == RunStatus::Lost {
-            let since = *fallen_at.get_or_insert(t);
+        // The person at the board: a fallen ball is put back at the start; on a maze (runs go
+        // from start to goal) so is one at the goal, and one left elsewhere while the board is
+        // held level (the loop waits for it at the start).
+        let status = sim.status();
+        level_since = if u == [0.0, 0.0] {
+            level_since.or(Some(t))
+        } else {
+            None
+        };
+        let away = {
+            let p = sim.ball().position;
+            (p[0] - level.start[0]).hypot(p[1] - level.start[1]) > AT_START_M
+        };
+        let put_back = match status {
+            RunStatus::Lost => true,
+            _ if directions == Directions::Alternate => false,
+            RunStatus::GoalReached => true,
+            RunStatus::Rolling => away && level_since.is_some_and(|s| t - s >= LEVEL_WAIT_S),
+        };
+        if put_back {
+            let since = *done_since.get_or_insert(t);
             if t - since >= PUT_BACK_S {
                 sim.reset();
                 sim.place_ball(level.start, [0.0, 0.0]);
-                fallen_at = None;
+                (done_since, level_since) = (None, None);
             }
+        } else {
+            done_since = None;
         }
         let frozen = args
             .freeze_camera_at
@@ -141,7 +173,15 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         // camera drops frames, rather than fall further behind.
         let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
         if !frozen && !late {
-            server.publish(jpeg(&camera.render(&sim.camera_view(exposure_s)))?);
+            // The board as it is at the end of this step, which the wall clock reaches a step
+            // from now: the frame is stamped with that time and sent its latency after it.
+            let frame = jpeg(&camera.render(&sim.camera_view(exposure_s)))?;
+            let exposed_at = start_clock + Duration::from_secs_f64(t + STEP_S);
+            in_flight.push_back((k + 1 + latency_steps, frame, exposed_at));
+        }
+        while in_flight.front().is_some_and(|f| f.0 <= k) {
+            let (_, frame, exposed_at) = in_flight.pop_front().expect("checked");
+            server.publish_exposed_at(frame, exposed_at);
         }
     }
     stop.store(true, Ordering::SeqCst);

@@ -269,8 +269,19 @@ fn finish(world: &mut World, save_model: Option<&std::path::Path>) -> anyhow::Re
     }
     if let Some(camera) = world.remove_resource::<CameraInput>() {
         let s = camera.0.status();
+        let ages = world.resource::<HardwareStatus>().frame_ages;
+        let age = ages.mean_s().map_or(String::new(), |mean| {
+            format!(
+                "; frames {:.0} ms old on average when used (at most {:.0}; {} of {} timestamped \
+                 by the camera)",
+                mean * 1e3,
+                ages.max_s * 1e3,
+                ages.timestamped,
+                ages.frames
+            )
+        });
         eprintln!(
-            "camera: {} frames, {} decode errors, {} reopens",
+            "camera: {} frames, {} decode errors, {} reopens{age}",
             s.frames,
             s.decode_errors,
             s.opens.saturating_sub(1)

@@ -39,6 +39,10 @@ pub struct PlayArgs {
     board: super::board::BoardArgs,
     #[command(flatten)]
     model: super::board::ModelArgs,
+    /// Race: the top speed up after each finished run, down after a fall, the best run as a
+    /// ghost (also a switch on the panel).
+    #[arg(long)]
+    race: bool,
 }
 
 impl Default for PlayArgs {
@@ -55,6 +59,7 @@ impl Default for PlayArgs {
                 board: labyrinth::sim::BoardKind::Realistic,
             },
             model: super::board::ModelArgs { model: None },
+            race: false,
         }
     }
 }
@@ -149,6 +154,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
         record,
         size,
         setup,
+        race: args.race,
     })?;
     Ok(ExitCode::SUCCESS)
 }

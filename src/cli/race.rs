@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::Args;
 use labyrinth::StepTicks;
 use labyrinth::level::find_level;
-use labyrinth::planning::{Planner, PlannerConfig, TopSpeed};
+use labyrinth::planning::{Planner, PlannerConfig, Race, TopSpeed};
 use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
@@ -57,7 +57,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
     if !(first.is_finite() && (0.02..=0.5).contains(&first)) {
         anyhow::bail!("--speed must be between 0.02 and 0.5 m/s, got {first}");
     }
-    let mut top = TopSpeed::starting_at(first);
+    let mut race = Race::new(TopSpeed::starting_at(first));
     let level = find_level(&args.level)?;
     let base = session_setup(
         &level,
@@ -69,7 +69,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
     )?;
     let setup = RunSetup {
         planner: PlannerConfig {
-            speed: top.speed,
+            speed: race.top.speed,
             ..planner
         },
         // A race goes from start to goal, whatever the board.
@@ -93,36 +93,22 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
         )?;
     }
     println!("run,seconds,finished,top_speed_mps,rmsoe_mm");
-    let (mut printed, mut ticks) = (0, 0u64);
-    let mut best: Option<(f64, usize)> = None;
-    let mut finished_runs = 0;
-    while printed < args.runs {
+    let period_s = labyrinth::LoopConfig::default().period_s();
+    let mut ticks = 0u64;
+    while race.runs < args.runs {
         app.step_ticks(25);
         ticks += 25;
-        let ended: Vec<_> = app.world().resource::<RunLog>().runs[printed..]
-            .iter()
-            .take(args.runs - printed)
-            .map(|r| {
-                (
-                    r.score.outcome == Outcome::Finished,
-                    r.score.duration_s,
-                    r.score.rmsoe_mm,
-                )
-            })
-            .collect();
-        for (finished, seconds, rmsoe) in ended {
-            printed += 1;
+        let ended = app.world().resource::<RunLog>().runs.len().min(args.runs);
+        for k in race.runs..ended {
+            let r = &app.world().resource::<RunLog>().runs[k];
+            let finished = r.score.outcome == Outcome::Finished;
+            let (seconds, rmsoe) = (r.score.duration_s, r.score.rmsoe_mm);
             println!(
-                "{printed},{seconds:.2},{finished},{:.3},{rmsoe:.3}",
-                top.speed
+                "{},{seconds:.2},{finished},{:.3},{rmsoe:.3}",
+                k + 1,
+                race.top.speed
             );
-            if finished {
-                finished_runs += 1;
-                if best.is_none_or(|(b, _)| seconds < b) {
-                    best = Some((seconds, printed));
-                }
-            }
-            let next = top.after_run(finished);
+            let next = race.after_run(finished, seconds, &r.truth, period_s);
             app.world_mut()
                 .resource_mut::<Planner>()
                 .follower
@@ -133,13 +119,8 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
             anyhow::bail!("no run ended in a simulated day");
         }
     }
-    match best {
-        Some((seconds, run)) => println!(
-            "best time: {seconds:.2} s (run {run}), finished {finished_runs}/{}",
-            args.runs
-        ),
-        None => println!("best time: none, finished 0/{}", args.runs),
-    }
+    println!("{}", race.summary());
+    let best = race.best.as_ref().map(|b| (b.seconds, b.run));
     if let Some(dir) = &args.out {
         let runs = &app.world().resource::<RunLog>().runs;
         figures(dir, &level, &runs[..runs.len().min(args.runs)], best)?;

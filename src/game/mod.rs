@@ -13,6 +13,7 @@ mod input;
 pub mod meshes;
 mod overlay;
 mod panel;
+mod race;
 mod recording;
 pub mod replay;
 pub mod scene;
@@ -51,6 +52,8 @@ pub struct GameOptions {
     pub size: (u32, u32),
     /// The board, its sensing and the estimator (the learners are the game's own).
     pub setup: RunSetup,
+    /// Start in race mode (the panel switches it too).
+    pub race: bool,
 }
 
 /// What became of `--screenshot`.
@@ -85,7 +88,11 @@ pub fn run(options: GameOptions) -> anyhow::Result<()> {
             panel::plugin,
             session::plugin,
             overlay::plugin,
+            race::plugin,
         ));
+    if options.race {
+        race::start_racing(&mut app);
+    }
     app.add_plugins(recording::plugin);
     match options.record {
         Some(writer) => app.add_plugins(RecordPlugin::new(writer)),

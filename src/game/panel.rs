@@ -8,6 +8,7 @@ use egui_plot::{HLine, Legend, Line, Plot, PlotPoints, Points};
 
 use super::camera::ViewArea;
 use super::input::set_mode;
+use super::race::{RaceMode, set_race};
 use super::session::Session;
 use super::speed::Speed;
 use crate::control::Mapping;
@@ -71,7 +72,7 @@ fn panels(
     mut speed: ResMut<Speed>,
     mut session: ResMut<Session>,
     levels: Res<LevelNames>,
-    (log, planner): (Res<RunLog>, Res<Planner>),
+    (log, mut planner, mut race): (Res<RunLog>, ResMut<Planner>, ResMut<RaceMode>),
     board: Res<SimBoard>,
     state: Res<BallState>,
     signal: Res<ControlSignal>,
@@ -154,6 +155,21 @@ fn panels(
             if ui.button("Restart run (R)").clicked() {
                 protocol.restart = true;
             }
+            let mut racing = race.on;
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut racing, "Race")
+                    .on_hover_text("top speed up after a finished run, down after a fall");
+                if race.on {
+                    let best = race.race.best.as_ref().map_or("none yet".into(), |b| {
+                        format!("{:.2} s (run {}, the ghost)", b.seconds, b.run)
+                    });
+                    ui.label(format!(
+                        "top speed {:.3} m/s · best {best}",
+                        planner.follower.config.speed
+                    ));
+                }
+            });
+            set_race(racing, &mut race, &mut planner, &log);
             ui.separator();
             let pid_level = session.pid_level.lock().ok().and_then(|l| *l);
             learning_plots(ui, &log, &session.run_actors, pid_level);

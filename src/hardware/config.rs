@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 use super::servos::Calibration;
 use crate::vision::VisionConfig;
 
+/// More than this and the frames are too old to steer with (the estimator keeps 8 ticks).
+pub const MAX_CAMERA_LATENCY_S: f64 = 0.15;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct HardwareConfig {
@@ -20,6 +23,10 @@ pub struct HardwareConfig {
     pub lost_ball_s: f64,
     /// Seconds between attempts to reopen a lost camera or serial port.
     pub retry_s: f64,
+    /// Seconds from the end of a frame's exposure to its arrival, for cameras that send no
+    /// timestamp (every V4L2 webcam here; an MJPEG stream with `X-Timestamp` says it per
+    /// frame). The estimator corrects the tick the frame was exposed in; 0: stamped at arrival.
+    pub camera_latency_s: f64,
 }
 
 impl Default for HardwareConfig {
@@ -30,6 +37,7 @@ impl Default for HardwareConfig {
             frame_timeout_s: 0.25,
             lost_ball_s: 0.3,
             retry_s: 1.0,
+            camera_latency_s: 0.0,
         }
     }
 }
@@ -110,6 +118,12 @@ impl HardwareConfig {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} must be positive, got {v}"));
             }
+        }
+        let latency = self.camera_latency_s;
+        if !(latency.is_finite() && (0.0..=MAX_CAMERA_LATENCY_S).contains(&latency)) {
+            return Err(format!(
+                "camera_latency_s must lie within 0–{MAX_CAMERA_LATENCY_S} s, got {latency}"
+            ));
         }
         Ok(())
     }

@@ -19,7 +19,7 @@ use crate::estimation::plugin::Estimator;
 use crate::runs::{BallPresence, RunProtocol};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, ControlSignal};
-use crate::vision::LatestFrame;
+use crate::vision::{FrameLatency, LatestFrame};
 
 /// The webcam's capture thread.
 #[derive(Resource)]
@@ -38,6 +38,8 @@ pub enum Hold {
     NoFrames,
     /// The ball out of sight for longer than `lost_ball_s`.
     BallLost,
+    /// A maze's run waits for the ball to be put at the start.
+    AwaitingStart,
 }
 
 impl std::fmt::Display for Hold {
@@ -46,6 +48,7 @@ impl std::fmt::Display for Hold {
             Hold::Paused => "paused",
             Hold::NoFrames => "no camera frames",
             Hold::BallLost => "ball not seen",
+            Hold::AwaitingStart => "waiting for the ball at the start",
         })
     }
 }
@@ -62,6 +65,32 @@ pub struct HardwareStatus {
     pub hold: Option<Hold>,
     /// Seconds since the newest camera frame arrived (infinite before the first).
     pub frame_age_s: f64,
+    /// How old the frames were when the loop took them.
+    pub frame_ages: FrameAges,
+}
+
+/// How old frames were when the loop took them: from the end of their exposure (the camera's
+/// timestamp, else `camera_latency_s` before arrival) to the tick that used them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameAges {
+    pub frames: u64,
+    /// Of them, frames whose camera said when they were exposed.
+    pub timestamped: u64,
+    pub total_s: f64,
+    pub max_s: f64,
+}
+
+impl FrameAges {
+    fn add(&mut self, age_s: f64, timestamped: bool) {
+        self.frames += 1;
+        self.timestamped += u64::from(timestamped);
+        self.total_s += age_s;
+        self.max_s = self.max_s.max(age_s);
+    }
+
+    pub fn mean_s(&self) -> Option<f64> {
+        (self.frames > 0).then(|| self.total_s / self.frames as f64)
+    }
 }
 
 #[derive(Resource)]
@@ -110,6 +139,7 @@ impl Plugin for HardwarePlugin {
                 ..default()
             })
             .init_resource::<LatestFrame>()
+            .init_resource::<FrameLatency>()
             .init_resource::<ControlSignal>()
             .add_systems(FixedUpdate, sense.in_set(LoopSystems::Sense))
             .add_systems(FixedUpdate, watch_ball.in_set(LoopSystems::Estimate))
@@ -121,14 +151,24 @@ impl Plugin for HardwarePlugin {
     }
 }
 
+/// Takes the newest frame and says how many ticks ago it was exposed, so that the estimator
+/// corrects the state of that tick (as it does for the simulated camera's latency).
 fn sense(
     camera: Res<CameraInput>,
+    config: Res<LoopConfig>,
     mut watch: ResMut<Watch>,
     mut latest: ResMut<LatestFrame>,
+    mut latency: ResMut<FrameLatency>,
     mut status: ResMut<HardwareStatus>,
 ) {
     latest.0 = camera.0.take_new().map(|c| {
         watch.last_frame_at = Some(c.at);
+        let before_arrival = c
+            .age_on_arrival
+            .map_or(watch.config.camera_latency_s, |d| d.as_secs_f64());
+        let age_s = c.at.elapsed().as_secs_f64() + before_arrival;
+        status.frame_ages.add(age_s, c.age_on_arrival.is_some());
+        latency.0 = (age_s / config.period_s()).round() as u64;
         c.frame
     });
     status.frame_age_s = watch
@@ -172,6 +212,8 @@ fn hold_level(
         Some(Hold::NoFrames)
     } else if presence.lost {
         Some(Hold::BallLost)
+    } else if protocol.awaiting_start {
+        Some(Hold::AwaitingStart)
     } else {
         None
     };

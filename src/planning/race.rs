@@ -36,9 +36,116 @@ impl TopSpeed {
     }
 }
 
+/// A race: the top speed from run to run, and the fastest finished run so far (to show as a
+/// ghost and to beat).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Race {
+    pub top: TopSpeed,
+    pub best: Option<BestRun>,
+    /// Runs that ended so far.
+    pub runs: usize,
+    pub finished: usize,
+}
+
+/// The fastest finished run of a race.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BestRun {
+    /// Its number in the race (1 for the first run).
+    pub run: usize,
+    pub seconds: f64,
+    /// The ball's position every `period_s` of the run, metres (board frame).
+    pub path: Vec<[f32; 2]>,
+    pub period_s: f64,
+}
+
+impl BestRun {
+    /// Where the ball was `t` seconds into the run (at the goal after its end, at the start
+    /// before it), interpolated between samples.
+    pub fn position_at(&self, t: f64) -> Option<[f32; 2]> {
+        let last = self.path.len().checked_sub(1)?;
+        let x = (t / self.period_s).clamp(0.0, last as f64);
+        if !x.is_finite() {
+            return self.path.first().copied();
+        }
+        let (k, f) = (x.floor() as usize, (x - x.floor()) as f32);
+        let (a, b) = (self.path[k], self.path[(k + 1).min(last)]);
+        Some([a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f])
+    }
+}
+
+impl Race {
+    pub fn new(top: TopSpeed) -> Race {
+        Race {
+            top,
+            best: None,
+            runs: 0,
+            finished: 0,
+        }
+    }
+
+    /// After a run that `finished` (or not) in `seconds`, along `path` (sampled every
+    /// `period_s`): keeps it if it is the fastest finished run, and gives the next run's top
+    /// speed.
+    pub fn after_run(
+        &mut self,
+        finished: bool,
+        seconds: f64,
+        path: &[[f32; 2]],
+        period_s: f64,
+    ) -> f64 {
+        self.runs += 1;
+        if finished {
+            self.finished += 1;
+            if self.best.as_ref().is_none_or(|b| seconds < b.seconds) {
+                self.best = Some(BestRun {
+                    run: self.runs,
+                    seconds,
+                    path: path.to_vec(),
+                    period_s,
+                });
+            }
+        }
+        self.top.after_run(finished)
+    }
+
+    /// `best time: X.XX s (run K), finished F/N`, the race's last line.
+    pub fn summary(&self) -> String {
+        match &self.best {
+            Some(b) => format!(
+                "best time: {:.2} s (run {}), finished {}/{}",
+                b.seconds, b.run, self.finished, self.runs
+            ),
+            None => format!("best time: none, finished 0/{}", self.runs),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_best_run_is_the_fastest_finished_one_and_its_ghost_follows_it() {
+        let mut race = Race::new(TopSpeed::starting_at(0.06));
+        let path = [[0.0, 0.0], [0.01, 0.0], [0.01, 0.02]];
+        race.after_run(false, 5.0, &path, 0.02);
+        assert_eq!(race.summary(), "best time: none, finished 0/1");
+        race.after_run(true, 9.0, &path, 0.02);
+        race.after_run(true, 12.0, &path[..1], 0.02);
+        let best = race.best.clone().unwrap();
+        assert_eq!((best.run, best.seconds), (2, 9.0));
+        assert_eq!(race.summary(), "best time: 9.00 s (run 2), finished 2/3");
+        let mid = best.position_at(0.03).unwrap();
+        assert!(
+            (mid[0] - 0.01).abs() < 1e-6 && (mid[1] - 0.01).abs() < 1e-6,
+            "{mid:?}"
+        );
+        assert_eq!(best.position_at(-1.0), Some([0.0, 0.0]));
+        assert_eq!(best.position_at(100.0), Some([0.01, 0.02]));
+        assert_eq!(best.position_at(f64::NAN), Some([0.0, 0.0]));
+        race.after_run(true, 8.0, &[], 0.02);
+        assert_eq!(race.best.as_ref().unwrap().position_at(1.0), None);
+    }
 
     #[test]
     fn finished_runs_raise_the_speed_and_a_fall_lowers_it() {

@@ -49,6 +49,9 @@ pub struct RunLog {
     pub runs: Vec<RunRecord>,
 }
 
+/// How near the start a ball put on a real maze must be for its run to begin, metres.
+const START_RADIUS_M: f64 = 0.02;
+
 /// The current run.
 #[derive(Resource)]
 pub struct RunProtocol {
@@ -64,6 +67,9 @@ pub struct RunProtocol {
     /// The board is held level on purpose (a real board paused, or without camera frames): the
     /// current run ends unscored and the next waits until the hold is lifted.
     pub held: bool,
+    /// A real board's maze run waits for the ball to be put at the start (the board is held
+    /// level meanwhile).
+    pub awaiting_start: bool,
     trajectory: Vec<[f32; 2]>,
     truth: Vec<[f32; 2]>,
     /// The run's progress along the path: of the true ball (the estimate's on a real board),
@@ -121,6 +127,7 @@ impl Plugin for RunsPlugin {
             directions,
             restart: false,
             held: false,
+            awaiting_start: false,
             trajectory: Vec::new(),
             truth: Vec::new(),
             progress: PathTracker::default(),
@@ -182,11 +189,17 @@ fn score(
     let planner = &mut *stages.planner;
     if stages.board.is_none() && protocol.tracker.elapsed_s() == 0.0 {
         // A real board waits, level, for the ball to be put back: no runs are scored meanwhile.
-        if lost {
+        // On a maze it must be put at the start: a person picks it up at the goal or out of a
+        // hole and sets it there.
+        let start = planner.follower.start(Direction::Forward);
+        protocol.awaiting_start = lost
+            || (!protocol.alternate
+                && (start[0] - truth[0]).hypot(start[1] - truth[1]) > START_RADIUS_M);
+        if protocol.awaiting_start {
             return;
         }
-        // Nobody places the ball on a real board: a run goes from the end it is nearer to (after
-        // a finished run, that is the next run's start, so the runs still alternate).
+        // On a flat board a run goes from the end the ball is nearer to (after a finished run,
+        // that is the next run's start, so the runs still alternate).
         if protocol.alternate {
             let from = |d| {
                 let s = planner.follower.start(d);
