@@ -317,3 +317,67 @@ fn the_pipeline_finds_the_ball_in_frames_of_the_3d_scene() {
         "{text}"
     );
 }
+
+/// `board-sim --renderer bevy` serves the game's 3D scene as its camera: frames stamped with
+/// their exposure, in which the vision finds the four markers and the ball.
+#[cfg(feature = "servo")]
+#[test]
+fn board_sim_streams_the_3d_scene_as_its_camera() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::CommandExt;
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+
+    use labyrinth::camera::{Grab, HttpCamera};
+    use labyrinth::vision::{MarkerState, Vision, VisionConfig};
+
+    let mut sim = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_labyrinth"))
+        .args(["board-sim", "--renderer", "bevy", "--level", "brio-easy"])
+        .args(["--seconds", "60"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        // Its own process group, so that xvfb-run, Xvfb and board-sim all stop with it.
+        .process_group(0)
+        .spawn()
+        .expect("xvfb-run runs (install xvfb)");
+    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
+    let url = lines
+        .find_map(|l| l.ok()?.strip_prefix("camera: ").map(str::to_string))
+        .expect("board-sim prints its camera");
+    let level = labyrinth::level::find_level("brio-easy").unwrap();
+    let mut vision = Vision::new(VisionConfig::default(), level.surface, &level.markers);
+    let started = Instant::now();
+    let mut seen = None;
+    while seen.is_none() && started.elapsed() < Duration::from_secs(50) {
+        let Ok(mut camera) = HttpCamera::open(&url, Duration::from_secs(20)) else {
+            std::thread::sleep(Duration::from_millis(500));
+            continue;
+        };
+        // The first frames come before the renderer's pipelines are ready (the clear colour
+        // only), as a webcam's first frames are dark: frames until the board is in them, and
+        // two more so that the pipeline has its background.
+        let mut in_view = 0;
+        while in_view < 3 && started.elapsed() < Duration::from_secs(50) {
+            let Ok(raw) = camera.grab() else { break };
+            let detection = vision.process(&raw.decode().expect("a JPEG"));
+            in_view += usize::from(detection.markers == [MarkerState::Seen; 4]);
+            seen = (in_view >= 3).then(|| (detection, camera.exposed_at()));
+        }
+    }
+    let _ = Command::new("kill")
+        .args(["-KILL", "--", &format!("-{}", sim.id())])
+        .status();
+    let _ = sim.wait();
+    let (detection, exposed_at) = seen.expect("frames from the 3D renderer");
+    assert_eq!(detection.markers, [MarkerState::Seen; 4], "{detection:?}");
+    let ball = detection.position.expect("the ball seen");
+    let from_start = (ball[0] - level.start[0]).hypot(ball[1] - level.start[1]);
+    assert!(
+        from_start < 0.03,
+        "ball at {ball:?}, start {:?}",
+        level.start
+    );
+    assert!(exposed_at.is_some(), "frames carry their exposure time");
+}

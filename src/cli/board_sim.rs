@@ -4,8 +4,8 @@
 //! exactly as it would play a real board.
 
 use std::collections::VecDeque;
-use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -14,16 +14,19 @@ use std::time::{Duration, Instant, SystemTime};
 use anyhow::Context;
 use clap::Args;
 use image::codecs::jpeg::JpegEncoder;
-use labyrinth::camera::{Frame, MjpegServer, SyntheticCamera, SyntheticConfig};
-use labyrinth::hardware::decode::Decoder;
+use labyrinth::camera::{BoardView, Frame, MjpegServer, SyntheticCamera, SyntheticConfig};
 use labyrinth::hardware::{Calibration, Protocol};
 use labyrinth::level::find_level;
 use labyrinth::runs::Directions;
 use labyrinth::sim::{BoardSim, RunStatus};
-use serialport::{SerialPort, TTYPort};
+
+mod serial;
+
+use serial::{Received, commanded, open_pair, serve_serial};
 
 use super::board::BoardArgs;
 use super::hardware::load_config;
+use super::vision::Renderer;
 
 /// The simulation's step, seconds (the camera's frame period at 50 fps).
 const STEP_S: f64 = 0.02;
@@ -66,14 +69,11 @@ pub struct BoardSimArgs {
     /// Fault plan: the camera sends no frames from S seconds on, for 2 s.
     #[arg(long, value_name = "S")]
     freeze_camera_at: Option<f64>,
-}
-
-/// What the controller side has received.
-#[derive(Default)]
-struct Received {
-    pulses: [Option<f64>; 2],
-    last: Option<Instant>,
-    commands: u64,
+    /// Which renderer draws the camera's frames: the synthetic camera (fast: 50 fps, the
+    /// webcam's lens, exposure and latency), or the game's 3D scene (its lights, shadows and
+    /// highlights; a window, so under Xvfb without a display; as fast as it draws).
+    #[arg(long, value_enum, default_value_t = Renderer::Synthetic)]
+    renderer: Renderer,
 }
 
 pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
@@ -83,20 +83,10 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
     let mut sim = BoardSim::new(&level, args.board.sim(args.seed, &level))
         .context("building the simulated board")?;
     sim.place_ball(level.start, [0.0, 0.0]);
-    let mut camera = SyntheticCamera::new(
-        &level,
-        SyntheticConfig {
-            seed: args.seed,
-            ..SyntheticConfig::default()
-        },
+    let server = Arc::new(
+        MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
+            .with_context(|| format!("serving the camera on port {}", args.camera_http))?,
     );
-    // The board's camera: its exposure, and its latency (sensor readout and USB, in steps) on
-    // top of the real one of encoding, HTTP and decoding.
-    let sensing = args.board.sensing(args.seed);
-    let (exposure_s, latency_steps) = (sensing.exposure_s, sensing.latency_ticks as u64);
-    let mut in_flight: VecDeque<(u64, Vec<u8>, SystemTime)> = VecDeque::new();
-    let server = MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
-        .with_context(|| format!("serving the camera on port {}", args.camera_http))?;
     let dir = std::env::temp_dir().join(format!("labyrinth-board-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let link = dir.join("servo");
@@ -115,176 +105,228 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             serve_serial(port, &link, protocol, channels, &received, &cut, &stop)
         })
     };
-    let (start, start_clock) = (Instant::now(), SystemTime::now());
-    let (mut done_since, mut level_since): (Option<f64>, Option<f64>) = (None, None);
-    let directions = Directions::for_level(&level);
-    let mut cut_done = false;
-    for k in 0u64.. {
-        let t = k as f64 * STEP_S;
-        if args.seconds.is_some_and(|s| t >= s) {
-            break;
+    let board = BoardLoop {
+        sim,
+        level,
+        calibration,
+        protocol: args.protocol,
+        seconds: args.seconds,
+        drop_serial_at: args.drop_serial_at,
+        freeze_camera_at: args.freeze_camera_at,
+        received: received.clone(),
+        cut,
+        ended: Arc::new(AtomicBool::new(false)),
+    };
+    let result = match args.renderer {
+        Renderer::Synthetic => {
+            // The board's camera: its exposure, and its latency (sensor readout and USB, in
+            // steps) on top of the real one of encoding, HTTP and decoding.
+            let sensing = args.board.sensing(args.seed);
+            let camera = SyntheticCamera::new(
+                &board.level,
+                SyntheticConfig {
+                    seed: args.seed,
+                    ..SyntheticConfig::default()
+                },
+            );
+            board.run(Frames::Synthetic {
+                camera: Box::new(camera),
+                exposure_s: sensing.exposure_s,
+                latency_steps: sensing.latency_ticks as u64,
+                in_flight: VecDeque::new(),
+                server,
+            })
         }
-        let due = start + Duration::from_secs_f64(t);
-        if let Some(wait) = due.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
-        // Faults by the wall clock: a simulation catching up after a stall must not shorten
-        // them.
-        let wall = start.elapsed().as_secs_f64();
-        if !cut_done && args.drop_serial_at.is_some_and(|s| wall >= s) {
-            cut.store(true, Ordering::SeqCst);
-            cut_done = true;
-        }
-        let u = commanded(&received, &calibration, args.protocol);
-        sim.advance(u, STEP_S);
-        // The person at the board: a fallen ball is put back at the start; on a maze (runs go
-        // from start to goal) so is one at the goal, and one left elsewhere while the board is
-        // held level (the loop waits for it at the start).
-        let status = sim.status();
-        level_since = if u == [0.0, 0.0] {
-            level_since.or(Some(t))
-        } else {
-            None
-        };
-        let away = {
-            let p = sim.ball().position;
-            (p[0] - level.start[0]).hypot(p[1] - level.start[1]) > AT_START_M
-        };
-        let put_back = match status {
-            RunStatus::Lost => true,
-            _ if directions == Directions::Alternate => false,
-            RunStatus::GoalReached => true,
-            RunStatus::Rolling => away && level_since.is_some_and(|s| t - s >= LEVEL_WAIT_S),
-        };
-        if put_back {
-            let since = *done_since.get_or_insert(t);
-            if t - since >= PUT_BACK_S {
-                sim.reset();
-                sim.place_ball(level.start, [0.0, 0.0]);
-                (done_since, level_since) = (None, None);
-            }
-        } else {
-            done_since = None;
-        }
-        let frozen = args
-            .freeze_camera_at
-            .is_some_and(|s| (s..s + OUTAGE_S).contains(&wall));
-        // Behind by more than a frame (a loaded machine): skip this frame and catch up, as a
-        // camera drops frames, rather than fall further behind.
-        let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
-        if !frozen && !late {
-            // The board as it is at the end of this step, which the wall clock reaches a step
-            // from now: the frame is stamped with that time and sent its latency after it.
-            let frame = jpeg(&camera.render(&sim.camera_view(exposure_s)))?;
-            let exposed_at = start_clock + Duration::from_secs_f64(t + STEP_S);
-            in_flight.push_back((k + 1 + latency_steps, frame, exposed_at));
-        }
-        while in_flight.front().is_some_and(|f| f.0 <= k) {
-            let (_, frame, exposed_at) = in_flight.pop_front().expect("checked");
-            server.publish_exposed_at(frame, exposed_at);
-        }
-    }
+        Renderer::Bevy => with_bevy_camera(board, server),
+    };
     stop.store(true, Ordering::SeqCst);
     let _ = serial.join();
     let n = received.lock().map(|r| r.commands).unwrap_or(0);
     eprintln!("board-sim: {n} servo commands received");
     let _ = std::fs::remove_dir_all(&dir);
+    result?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// The tilt the servos are commanded to, radians (level where nothing was received yet, or, for
-/// the Arduino, after half a second without a command).
-fn commanded(
-    received: &Mutex<Received>,
-    calibration: &Calibration,
-    protocol: Protocol,
-) -> [f64; 2] {
-    let r = received
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let silent = r
-        .last
-        .is_none_or(|at| at.elapsed().as_secs_f64() > ARDUINO_SILENCE_S);
-    if protocol == Protocol::Arduino && silent {
-        return [0.0; 2];
-    }
-    let axes = [calibration.outer, calibration.inner];
-    [0, 1].map(|i| {
-        r.pulses[i].map_or(0.0, |p| {
-            let a = axes[i];
-            (p.clamp(a.min_us, a.max_us) - a.neutral_us) / a.us_per_rad
+/// The 3D renderer needs the main thread (its window): the board runs on another one and hands
+/// it views; frames leave as soon as they are drawn (their age is the renderer's time).
+#[cfg(feature = "render")]
+fn with_bevy_camera(board: BoardLoop, server: Arc<MjpegServer>) -> anyhow::Result<()> {
+    use labyrinth::camera::{CameraPose, Intrinsics};
+    use labyrinth::game::webcam_render::{WebcamStreamOptions, stream};
+    let latest = Arc::new(Mutex::new(None));
+    let running = Arc::new(AtomicBool::new(true));
+    let (level, ended) = (board.level.clone(), board.ended.clone());
+    let looping = {
+        let (latest, running) = (latest.clone(), running.clone());
+        std::thread::spawn(move || {
+            let result = board.run(Frames::Bevy { latest });
+            running.store(false, Ordering::SeqCst);
+            result
         })
-    })
+    };
+    let rendered = stream(WebcamStreamOptions {
+        level,
+        intrinsics: Intrinsics::default(),
+        pose: CameraPose::default(),
+        latest,
+        running: running.clone(),
+        sink: Box::new(move |frame, exposed_at| match jpeg(&frame) {
+            Ok(bytes) => server.publish_exposed_at(bytes, exposed_at),
+            Err(e) => eprintln!("board-sim: {e:#}"),
+        }),
+    });
+    // A renderer that ended (its window closed, a signal) or failed (no display) stops the
+    // board too.
+    ended.store(true, Ordering::SeqCst);
+    let looped = looping
+        .join()
+        .map_err(|_| anyhow::anyhow!("the board loop panicked"))?;
+    rendered.context("the 3D renderer (under Xvfb without a display: xvfb-run -a …)")?;
+    looped
 }
 
-/// A new pseudo-terminal, its device linked at `link` (replacing the old link).
-fn open_pair(link: &Path, protocol: Protocol) -> anyhow::Result<(TTYPort, TTYPort)> {
-    let (mut master, slave) = TTYPort::pair().context("creating a pseudo-terminal")?;
-    master.set_timeout(Duration::from_millis(50))?;
-    let device = slave.name().context("the pseudo-terminal has no name")?;
-    let tmp = link.with_extension("new");
-    let _ = std::fs::remove_file(&tmp);
-    std::os::unix::fs::symlink(&device, &tmp)
-        .with_context(|| format!("linking {}", tmp.display()))?;
-    std::fs::rename(&tmp, link).with_context(|| format!("linking {}", link.display()))?;
-    if protocol.encoder().ready_line().is_some() {
-        // The sketch's greeting after the reset that opening the port causes.
-        master.write_all(b"READY\n")?;
-    }
-    Ok((master, slave))
+#[cfg(not(feature = "render"))]
+fn with_bevy_camera(_: BoardLoop, _: Arc<MjpegServer>) -> anyhow::Result<()> {
+    anyhow::bail!("built without the `render` feature: only the synthetic renderer works")
 }
 
-/// The controller's side of the line: decodes what arrives into the axes' pulses (by the
-/// calibration's `channels`, outer and inner); cuts the line when told to, and brings it back
-/// under the same path.
-fn serve_serial(
-    mut port: (TTYPort, TTYPort),
-    link: &Path,
-    protocol: Protocol,
-    channels: [u8; 2],
-    received: &Mutex<Received>,
-    cut: &AtomicBool,
-    stop: &AtomicBool,
-) {
-    let mut decoder = Decoder::new(protocol);
-    let mut buf = [0u8; 512];
-    while !stop.load(Ordering::SeqCst) {
-        if cut.swap(false, Ordering::SeqCst) {
-            drop(port);
-            eprintln!("board-sim: serial line cut for {OUTAGE_S} s");
-            std::thread::sleep(Duration::from_secs_f64(OUTAGE_S));
-            port = match open_pair(link, protocol) {
-                Ok(p) => p,
-                Err(e) => {
-                    eprintln!("board-sim: the serial line stays down: {e:#}");
-                    return;
-                }
-            };
-            decoder = Decoder::new(protocol);
-            eprintln!("board-sim: serial line back");
-        }
-        match port.0.read(&mut buf) {
-            Ok(0) => std::thread::sleep(Duration::from_millis(5)),
-            Ok(n) => {
-                let targets = decoder.feed(&buf[..n]);
-                if !targets.is_empty() {
-                    let mut r = received
-                        .lock()
-                        .unwrap_or_else(std::sync::PoisonError::into_inner);
-                    for t in targets {
-                        for (axis, c) in channels.iter().enumerate() {
-                            if *c == t.channel {
-                                r.pulses[axis] = Some(t.pulse_us);
-                            }
-                        }
-                    }
-                    r.last = Some(Instant::now());
-                    r.commands += 1;
+/// Where the board's frames go.
+enum Frames {
+    /// Rendered here and sent `latency_steps` after their exposure.
+    Synthetic {
+        camera: Box<SyntheticCamera>,
+        exposure_s: f64,
+        latency_steps: u64,
+        in_flight: VecDeque<(u64, Vec<u8>, SystemTime)>,
+        server: Arc<MjpegServer>,
+    },
+    /// Handed to the 3D renderer, which draws the newest when it is ready.
+    Bevy {
+        latest: Arc<Mutex<Option<(BoardView, SystemTime)>>>,
+    },
+}
+
+impl Frames {
+    /// Step `k` ended with the board as `sim` has it, at the wall-clock time `exposed_at`.
+    fn exposed(&mut self, sim: &BoardSim, k: u64, exposed_at: SystemTime) -> anyhow::Result<()> {
+        match self {
+            Frames::Synthetic {
+                camera,
+                exposure_s,
+                latency_steps,
+                in_flight,
+                ..
+            } => {
+                let frame = jpeg(&camera.render(&sim.camera_view(*exposure_s)))?;
+                in_flight.push_back((k + 1 + *latency_steps, frame, exposed_at));
+            }
+            Frames::Bevy { latest } => {
+                if let Ok(mut slot) = latest.lock() {
+                    *slot = Some((sim.camera_view(0.0), exposed_at));
                 }
             }
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
-            Err(_) => std::thread::sleep(Duration::from_millis(20)),
         }
+        Ok(())
+    }
+
+    /// Sends the frames due by step `k`.
+    fn send_due(&mut self, k: u64) {
+        if let Frames::Synthetic {
+            in_flight, server, ..
+        } = self
+        {
+            while in_flight.front().is_some_and(|f| f.0 <= k) {
+                let (_, frame, exposed_at) = in_flight.pop_front().expect("checked");
+                server.publish_exposed_at(frame, exposed_at);
+            }
+        }
+    }
+}
+
+/// The simulated board in real time, its servos read from what the serial line received.
+struct BoardLoop {
+    sim: BoardSim,
+    level: labyrinth::level::Level,
+    calibration: Calibration,
+    protocol: Protocol,
+    seconds: Option<f64>,
+    drop_serial_at: Option<f64>,
+    freeze_camera_at: Option<f64>,
+    received: Arc<Mutex<Received>>,
+    cut: Arc<AtomicBool>,
+    /// Set to end the loop early (the 3D renderer's window closed).
+    ended: Arc<AtomicBool>,
+}
+
+impl BoardLoop {
+    fn run(mut self, mut frames: Frames) -> anyhow::Result<()> {
+        let (sim, level) = (&mut self.sim, &self.level);
+        let (start, start_clock) = (Instant::now(), SystemTime::now());
+        let (mut done_since, mut level_since): (Option<f64>, Option<f64>) = (None, None);
+        let directions = Directions::for_level(level);
+        let mut cut_done = false;
+        for k in 0u64.. {
+            let t = k as f64 * STEP_S;
+            if self.seconds.is_some_and(|s| t >= s) || self.ended.load(Ordering::SeqCst) {
+                break;
+            }
+            let due = start + Duration::from_secs_f64(t);
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+            // Faults by the wall clock: a simulation catching up after a stall must not
+            // shorten them.
+            let wall = start.elapsed().as_secs_f64();
+            if !cut_done && self.drop_serial_at.is_some_and(|s| wall >= s) {
+                self.cut.store(true, Ordering::SeqCst);
+                cut_done = true;
+            }
+            let u = commanded(&self.received, &self.calibration, self.protocol);
+            sim.advance(u, STEP_S);
+            // The person at the board: a fallen ball is put back at the start; on a maze (runs
+            // go from start to goal) so is one at the goal, and one left elsewhere while the
+            // board is held level (the loop waits for it at the start).
+            level_since = if u == [0.0, 0.0] {
+                level_since.or(Some(t))
+            } else {
+                None
+            };
+            let away = {
+                let p = sim.ball().position;
+                (p[0] - level.start[0]).hypot(p[1] - level.start[1]) > AT_START_M
+            };
+            let put_back = match sim.status() {
+                RunStatus::Lost => true,
+                _ if directions == Directions::Alternate => false,
+                RunStatus::GoalReached => true,
+                RunStatus::Rolling => away && level_since.is_some_and(|s| t - s >= LEVEL_WAIT_S),
+            };
+            if put_back {
+                let since = *done_since.get_or_insert(t);
+                if t - since >= PUT_BACK_S {
+                    sim.reset();
+                    sim.place_ball(level.start, [0.0, 0.0]);
+                    (done_since, level_since) = (None, None);
+                }
+            } else {
+                done_since = None;
+            }
+            let frozen = self
+                .freeze_camera_at
+                .is_some_and(|s| (s..s + OUTAGE_S).contains(&wall));
+            // Behind by more than a frame (a loaded machine): skip this frame and catch up, as
+            // a camera drops frames, rather than fall further behind.
+            let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
+            if !frozen && !late {
+                // The board as it is at the end of this step, which the wall clock reaches a
+                // step from now: the frame is stamped with that time.
+                let exposed_at = start_clock + Duration::from_secs_f64(t + STEP_S);
+                frames.exposed(sim, k, exposed_at)?;
+            }
+            frames.send_due(k);
+        }
+        Ok(())
     }
 }
 

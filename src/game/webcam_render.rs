@@ -1,19 +1,21 @@
 //! `vision render --renderer bevy`: the game's 3D scene — its lights, shadows and the steel
 //! ball's highlights — seen from the webcam's pose, saved frame by frame (a window's
 //! screenshots; run it under Xvfb without a display), with the same truth as the synthetic
-//! renderer. A pinhole camera: no lens distortion, no exposure blur.
+//! renderer. A pinhole camera: no lens distortion, no exposure blur. `stream` draws the same
+//! scene live for `board-sim --renderer bevy`.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::SystemTime;
 
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::WindowResolution;
 
 use super::scene::{self, Ball, Poses};
-use crate::camera::CameraPose;
-use crate::camera::Intrinsics;
+use crate::camera::{BoardView, CameraPose, Frame, Intrinsics};
 use crate::level::Level;
 use crate::sim::wander::{FrameTruth, Wander};
 use crate::sim::{BoardSim, SimBoard, SimConfig};
@@ -90,13 +92,18 @@ pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
 struct WebcamPose(CameraPose, Intrinsics);
 
 fn spawn_webcam(mut commands: Commands, pose: Res<WebcamPose>) {
+    commands.spawn(webcam_camera(&pose));
+}
+
+/// A 3D camera at the webcam's pose with its field of view.
+fn webcam_camera(pose: &WebcamPose) -> impl Bundle {
     let (p, k) = (&pose.0, &pose.1);
     // The room frame (pivot at the origin, z up) as the scene's world.
     let to_world = scene::board_to_bevy();
     let v = |a: [f64; 3]| to_world * Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
     // Image "up" is the room's +y, as for the synthetic camera.
     let up = to_world * Vec3::Y;
-    commands.spawn((
+    (
         Camera3d::default(),
         Projection::Perspective(PerspectiveProjection {
             fov: (2.0 * (k.height as f64 / 2.0 / k.fy).atan()) as f32,
@@ -104,7 +111,7 @@ fn spawn_webcam(mut commands: Commands, pose: Res<WebcamPose>) {
             ..default()
         }),
         Transform::from_translation(v(p.position)).looking_at(v(p.look_at), up),
-    ));
+    )
 }
 
 fn next_frame(
@@ -167,4 +174,147 @@ fn next_frame(
             job.settled = Some(0);
         }
     }
+}
+
+/// What `board-sim --renderer bevy` streams: the game's scene from the webcam's pose, drawn
+/// whenever the board loop has put a new view in `latest` and the last frame is out.
+pub struct WebcamStreamOptions {
+    pub level: Level,
+    pub intrinsics: Intrinsics,
+    pub pose: CameraPose,
+    /// The board as it is now, and when that was (the frame's exposure time); taken.
+    pub latest: Arc<Mutex<Option<(BoardView, SystemTime)>>>,
+    /// Cleared by the board loop when it ends; the window closes.
+    pub running: Arc<AtomicBool>,
+    /// Gets each frame with its exposure time (called on the render app's thread).
+    pub sink: Box<dyn FnMut(Frame, SystemTime) + Send + Sync>,
+}
+
+#[derive(Resource)]
+struct Stream {
+    latest: Arc<Mutex<Option<(BoardView, SystemTime)>>>,
+    running: Arc<AtomicBool>,
+    shared: Arc<Mutex<StreamShared>>,
+}
+
+/// What the readback's observer needs: the sink, and the exposure times of the frames drawn and
+/// not yet read back, oldest first (one readback comes back per frame drawn).
+struct StreamShared {
+    sink: Box<dyn FnMut(Frame, SystemTime) + Send + Sync>,
+    drawn: std::collections::VecDeque<Option<SystemTime>>,
+    /// The time of the view posed this frame, if a new one arrived.
+    current: Option<SystemTime>,
+}
+
+/// Streams frames until `running` is cleared: the camera draws into an image that is read back
+/// every frame (a window's screenshot takes about a second here, a readback a frame). The
+/// window stays (the renderer needs one under winit): run it under Xvfb without a display.
+pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
+    let k = options.intrinsics;
+    let board = BoardSim::new(&options.level, SimConfig::default())?;
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title: format!("labyrinth board-sim webcam — {}", options.level.name),
+            resolution: WindowResolution::new(k.width, k.height),
+            resizable: false,
+            ..default()
+        }),
+        ..default()
+    }));
+    app.insert_resource(SimBoard(board))
+        .insert_resource(Stream {
+            latest: options.latest,
+            running: options.running,
+            shared: Arc::new(Mutex::new(StreamShared {
+                sink: options.sink,
+                drawn: Default::default(),
+                current: None,
+            })),
+        })
+        .insert_resource(WebcamPose(options.pose, k))
+        .add_plugins(scene::drawn_board)
+        .add_systems(Startup, spawn_streaming_webcam)
+        .add_systems(Update, stream_frame.before(scene::PlaceBoard));
+    match app.run() {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => anyhow::bail!("the renderer ended with error {code}"),
+    }
+}
+
+/// The webcam drawing into an image, read back every frame into the sink.
+fn spawn_streaming_webcam(
+    mut commands: Commands,
+    pose: Res<WebcamPose>,
+    stream: Res<Stream>,
+    mut images: ResMut<Assets<Image>>,
+) {
+    use bevy::camera::RenderTarget;
+    use bevy::render::gpu_readback::{Readback, ReadbackComplete};
+    use bevy::render::render_resource::{TextureFormat, TextureUsages};
+    let k = pose.1;
+    let mut image =
+        Image::new_target_texture(k.width, k.height, TextureFormat::Rgba8UnormSrgb, None);
+    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    let target = images.add(image);
+    let camera = webcam_camera(&pose);
+    commands.spawn((camera, RenderTarget::Image(target.clone().into())));
+    let shared = stream.shared.clone();
+    let (w, h) = (k.width, k.height);
+    commands
+        .spawn(Readback::texture(target))
+        .observe(move |done: On<ReadbackComplete>| {
+            let Ok(mut shared) = shared.lock() else {
+                return;
+            };
+            // A frame that shows no new view is not sent.
+            let Some(Some(at)) = shared.drawn.pop_front() else {
+                return;
+            };
+            // Rows of 640 RGBA pixels need no padding; other widths would.
+            if done.data.len() != (w * h * 4) as usize {
+                return;
+            }
+            let mut frame = Frame::new(w, h, 0.0);
+            for (rgb, rgba) in frame.rgb.chunks_exact_mut(3).zip(done.data.chunks_exact(4)) {
+                rgb.copy_from_slice(&rgba[..3]);
+            }
+            (shared.sink)(frame, at);
+        });
+}
+
+/// Poses the board as the loop last saw it; every frame drawn is noted with the time of the
+/// view it shows (its readback comes back a few frames later).
+fn stream_frame(
+    stream: Res<Stream>,
+    mut poses: ResMut<Poses>,
+    mut ball: Query<&mut Visibility, With<Ball>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    if !stream.running.load(Ordering::SeqCst) {
+        exit.write(AppExit::Success);
+        return;
+    }
+    let Ok(mut shared) = stream.shared.lock() else {
+        return;
+    };
+    if let Some((view, at)) = stream.latest.lock().ok().and_then(|mut l| l.take()) {
+        let centre = view.ball.unwrap_or([0.0, 0.0, 0.0]);
+        poses.hold(
+            [view.tilt[0] as f32, view.tilt[1] as f32],
+            [centre[0] as f32, centre[1] as f32, centre[2] as f32],
+        );
+        for mut v in &mut ball {
+            *v = if view.ball.is_some() {
+                Visibility::Inherited
+            } else {
+                Visibility::Hidden
+            };
+        }
+        shared.current = Some(at);
+    }
+    // Only a new view makes a frame to send (none while the camera is frozen: the same frame
+    // again would be a stale one stamped as new).
+    let at = shared.current.take();
+    shared.drawn.push_back(at);
 }
