@@ -51,17 +51,7 @@ struct Job {
 pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
     let k = options.intrinsics;
     let board = BoardSim::new(&options.level, SimConfig::default())?;
-    // A window of the webcam's size and nothing else in it (no panels).
-    let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: format!("labyrinth webcam — {}", options.level.name),
-            resolution: WindowResolution::new(k.width, k.height),
-            resizable: false,
-            ..default()
-        }),
-        ..default()
-    }));
+    let mut app = webcam_window(format!("labyrinth webcam — {}", options.level.name), &k);
     let outcome = Arc::new(Mutex::new(None));
     app.insert_resource(SimBoard(board))
         .insert_resource(Job {
@@ -85,6 +75,37 @@ pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
     match exit {
         AppExit::Success => Ok(()),
         AppExit::Error(code) => anyhow::bail!("the renderer ended with error {code}"),
+    }
+}
+
+/// An app with one window of the webcam's size and nothing else in it (no panels).
+fn webcam_window(title: String, k: &Intrinsics) -> App {
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window {
+            title,
+            resolution: WindowResolution::new(k.width, k.height),
+            resizable: false,
+            ..default()
+        }),
+        ..default()
+    }));
+    app
+}
+
+/// Poses the board and the ball (hidden when the view has none) as `view` shows them.
+fn show_view(view: &BoardView, poses: &mut Poses, ball: &mut Query<&mut Visibility, With<Ball>>) {
+    let centre = view.ball.unwrap_or([0.0, 0.0, 0.0]);
+    poses.hold(
+        [view.tilt[0] as f32, view.tilt[1] as f32],
+        [centre[0] as f32, centre[1] as f32, centre[2] as f32],
+    );
+    for mut v in ball.iter_mut() {
+        *v = if view.ball.is_some() {
+            Visibility::Inherited
+        } else {
+            Visibility::Hidden
+        };
     }
 }
 
@@ -157,18 +178,7 @@ fn next_frame(
                 return;
             }
             let (view, truth) = job.run.next_frame();
-            let at = view.ball.unwrap_or([0.0, 0.0, 0.0]);
-            poses.hold(
-                [view.tilt[0] as f32, view.tilt[1] as f32],
-                [at[0] as f32, at[1] as f32, at[2] as f32],
-            );
-            for mut v in &mut ball {
-                *v = if view.ball.is_some() {
-                    Visibility::Inherited
-                } else {
-                    Visibility::Hidden
-                };
-            }
+            show_view(&view, &mut poses, &mut ball);
             let row = truth.csv_row();
             let _ = writeln!(job.truth, "{row}");
             job.settled = Some(0);
@@ -212,16 +222,8 @@ struct StreamShared {
 pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
     let k = options.intrinsics;
     let board = BoardSim::new(&options.level, SimConfig::default())?;
-    let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window {
-            title: format!("labyrinth board-sim webcam — {}", options.level.name),
-            resolution: WindowResolution::new(k.width, k.height),
-            resizable: false,
-            ..default()
-        }),
-        ..default()
-    }));
+    let title = format!("labyrinth board-sim webcam — {}", options.level.name);
+    let mut app = webcam_window(title, &k);
     app.insert_resource(SimBoard(board))
         .insert_resource(Stream {
             latest: options.latest,
@@ -299,18 +301,7 @@ fn stream_frame(
         return;
     };
     if let Some((view, at)) = stream.latest.lock().ok().and_then(|mut l| l.take()) {
-        let centre = view.ball.unwrap_or([0.0, 0.0, 0.0]);
-        poses.hold(
-            [view.tilt[0] as f32, view.tilt[1] as f32],
-            [centre[0] as f32, centre[1] as f32, centre[2] as f32],
-        );
-        for mut v in &mut ball {
-            *v = if view.ball.is_some() {
-                Visibility::Inherited
-            } else {
-                Visibility::Hidden
-            };
-        }
+        show_view(&view, &mut poses, &mut ball);
         shared.current = Some(at);
     }
     // Only a new view makes a frame to send (none while the camera is frozen: the same frame
