@@ -132,8 +132,18 @@ fn finishes_runs_through(protocol: &str) {
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");
-    // Every frame said when it was exposed, so each measurement was stamped with its tick.
-    assert!(stderr.contains("timestamped by the camera"), "{stderr}");
+    // Every frame said when it was exposed, so each measurement was stamped with its tick:
+    // "…; K of N timestamped by the camera)" with K = N.
+    let counts: Vec<u64> = stderr
+        .split(" timestamped by the camera")
+        .next()
+        .and_then(|head| head.rsplit("; ").next())
+        .map(|kn| kn.split(" of ").filter_map(|v| v.parse().ok()).collect())
+        .unwrap_or_default();
+    assert!(
+        counts.len() == 2 && counts[0] == counts[1] && counts[0] > 0,
+        "{counts:?}\n{stderr}"
+    );
 }
 
 #[test]

@@ -115,7 +115,7 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         freeze_camera_at: args.freeze_camera_at,
         received: received.clone(),
         cut,
-        ended: Arc::new(AtomicBool::new(false)),
+        over: Arc::new(AtomicBool::new(false)),
     };
     let result = match args.renderer {
         Renderer::Synthetic => {
@@ -155,13 +155,12 @@ fn with_bevy_camera(board: BoardLoop, server: Arc<MjpegServer>) -> anyhow::Resul
     use labyrinth::camera::{CameraPose, Intrinsics};
     use labyrinth::game::webcam_render::{WebcamStreamOptions, stream};
     let latest = Arc::new(Mutex::new(None));
-    let running = Arc::new(AtomicBool::new(true));
-    let (level, ended) = (board.level.clone(), board.ended.clone());
+    let (level, over) = (board.level.clone(), board.over.clone());
     let looping = {
-        let (latest, running) = (latest.clone(), running.clone());
+        let (latest, over) = (latest.clone(), over.clone());
         std::thread::spawn(move || {
             let result = board.run(Frames::Bevy { latest });
-            running.store(false, Ordering::SeqCst);
+            over.store(true, Ordering::SeqCst);
             result
         })
     };
@@ -170,7 +169,7 @@ fn with_bevy_camera(board: BoardLoop, server: Arc<MjpegServer>) -> anyhow::Resul
         intrinsics: Intrinsics::default(),
         pose: CameraPose::default(),
         latest,
-        running: running.clone(),
+        over: over.clone(),
         sink: Box::new(move |frame, exposed_at| match jpeg(&frame) {
             Ok(bytes) => server.publish_exposed_at(bytes, exposed_at),
             Err(e) => eprintln!("board-sim: {e:#}"),
@@ -178,7 +177,7 @@ fn with_bevy_camera(board: BoardLoop, server: Arc<MjpegServer>) -> anyhow::Resul
     });
     // A renderer that ended (its window closed, a signal) or failed (no display) stops the
     // board too.
-    ended.store(true, Ordering::SeqCst);
+    over.store(true, Ordering::SeqCst);
     let looped = looping
         .join()
         .map_err(|_| anyhow::anyhow!("the board loop panicked"))?;
@@ -255,8 +254,9 @@ struct BoardLoop {
     freeze_camera_at: Option<f64>,
     received: Arc<Mutex<Received>>,
     cut: Arc<AtomicBool>,
-    /// Set to end the loop early (the 3D renderer's window closed).
-    ended: Arc<AtomicBool>,
+    /// Set when the session is over: by the loop at its end, or by the 3D renderer when its
+    /// window closes (the loop then stops).
+    over: Arc<AtomicBool>,
 }
 
 impl BoardLoop {
@@ -268,7 +268,7 @@ impl BoardLoop {
         let mut cut_done = false;
         for k in 0u64.. {
             let t = k as f64 * STEP_S;
-            if self.seconds.is_some_and(|s| t >= s) || self.ended.load(Ordering::SeqCst) {
+            if self.seconds.is_some_and(|s| t >= s) || self.over.load(Ordering::SeqCst) {
                 break;
             }
             let due = start + Duration::from_secs_f64(t);

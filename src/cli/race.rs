@@ -108,7 +108,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
                 k + 1,
                 race.top.speed
             );
-            let next = race.after_run(finished, seconds, &r.truth, period_s);
+            let next = race.after_run(finished, seconds, r.direction, &r.truth, period_s);
             app.world_mut()
                 .resource_mut::<Planner>()
                 .follower

@@ -5,7 +5,7 @@
 use bevy::prelude::*;
 
 use super::scene::{self, Plate};
-use crate::planning::{Direction, Planner, Race, TopSpeed};
+use crate::planning::{Planner, Race, TopSpeed};
 use crate::runs::{Outcome, RunLog, RunProtocol, ScoreRuns};
 use crate::schedule::LoopConfig;
 use crate::sim::SimBoard;
@@ -21,8 +21,6 @@ pub struct RaceMode {
     level: String,
     /// The planner's top speed before the race, restored when it ends.
     speed_before: f64,
-    /// The way the best run went (on a flat level runs alternate; its ghost rides only along).
-    best_direction: Option<Direction>,
 }
 
 impl RaceMode {
@@ -33,7 +31,6 @@ impl RaceMode {
             seen: 0,
             level: String::new(),
             speed_before: 0.06,
-            best_direction: None,
         }
     }
 }
@@ -96,16 +93,13 @@ fn follow_runs(
     for run in &log.runs[mode.seen..] {
         if mode.on {
             let finished = run.score.outcome == Outcome::Finished;
-            let best_before = mode.race.best.as_ref().map(|b| b.run);
             planner.follower.config.speed = mode.race.after_run(
                 finished,
                 run.score.duration_s,
+                run.direction,
                 &run.truth,
                 config.period_s(),
             );
-            if mode.race.best.as_ref().map(|b| b.run) != best_before {
-                mode.best_direction = Some(run.direction);
-            }
         }
     }
     mode.seen = log.runs.len();
@@ -157,7 +151,7 @@ fn show_ghost(
         .race
         .best
         .as_ref()
-        .filter(|_| mode.on && mode.best_direction == Some(planner.direction))
+        .filter(|b| mode.on && b.direction == planner.direction)
         .and_then(|b| b.position_at(protocol.elapsed_s()));
     *visibility = match at {
         Some(p) => {

@@ -187,15 +187,15 @@ fn next_frame(
 }
 
 /// What `board-sim --renderer bevy` streams: the game's scene from the webcam's pose, drawn
-/// whenever the board loop has put a new view in `latest` and the last frame is out.
+/// every frame; a frame that shows a new view from `latest` goes to the sink.
 pub struct WebcamStreamOptions {
     pub level: Level,
     pub intrinsics: Intrinsics,
     pub pose: CameraPose,
     /// The board as it is now, and when that was (the frame's exposure time); taken.
     pub latest: Arc<Mutex<Option<(BoardView, SystemTime)>>>,
-    /// Cleared by the board loop when it ends; the window closes.
-    pub running: Arc<AtomicBool>,
+    /// Set when the session is over (by the board loop); the window then closes.
+    pub over: Arc<AtomicBool>,
     /// Gets each frame with its exposure time (called on the render app's thread).
     pub sink: Box<dyn FnMut(Frame, SystemTime) + Send + Sync>,
 }
@@ -203,7 +203,7 @@ pub struct WebcamStreamOptions {
 #[derive(Resource)]
 struct Stream {
     latest: Arc<Mutex<Option<(BoardView, SystemTime)>>>,
-    running: Arc<AtomicBool>,
+    over: Arc<AtomicBool>,
     shared: Arc<Mutex<StreamShared>>,
 }
 
@@ -212,11 +212,9 @@ struct Stream {
 struct StreamShared {
     sink: Box<dyn FnMut(Frame, SystemTime) + Send + Sync>,
     drawn: std::collections::VecDeque<Option<SystemTime>>,
-    /// The time of the view posed this frame, if a new one arrived.
-    current: Option<SystemTime>,
 }
 
-/// Streams frames until `running` is cleared: the camera draws into an image that is read back
+/// Streams frames until the session is `over`: the camera draws into an image that is read back
 /// every frame (a window's screenshot takes about a second here, a readback a frame). The
 /// window stays (the renderer needs one under winit): run it under Xvfb without a display.
 pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
@@ -227,11 +225,10 @@ pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
     app.insert_resource(SimBoard(board))
         .insert_resource(Stream {
             latest: options.latest,
-            running: options.running,
+            over: options.over,
             shared: Arc::new(Mutex::new(StreamShared {
                 sink: options.sink,
                 drawn: Default::default(),
-                current: None,
             })),
         })
         .insert_resource(WebcamPose(options.pose, k))
@@ -273,13 +270,17 @@ fn spawn_streaming_webcam(
             let Some(Some(at)) = shared.drawn.pop_front() else {
                 return;
             };
-            // Rows of 640 RGBA pixels need no padding; other widths would.
-            if done.data.len() != (w * h * 4) as usize {
+            // RGBA rows, each padded to the copy alignment (none at 640 pixels).
+            let (row, stride) = (4 * w as usize, done.data.len() / h.max(1) as usize);
+            if stride < row {
                 return;
             }
             let mut frame = Frame::new(w, h, 0.0);
-            for (rgb, rgba) in frame.rgb.chunks_exact_mut(3).zip(done.data.chunks_exact(4)) {
-                rgb.copy_from_slice(&rgba[..3]);
+            let rows = frame.rgb.chunks_exact_mut(3 * w as usize);
+            for (out, padded) in rows.zip(done.data.chunks_exact(stride)) {
+                for (rgb, rgba) in out.chunks_exact_mut(3).zip(padded[..row].chunks_exact(4)) {
+                    rgb.copy_from_slice(&rgba[..3]);
+                }
             }
             (shared.sink)(frame, at);
         });
@@ -293,19 +294,19 @@ fn stream_frame(
     mut ball: Query<&mut Visibility, With<Ball>>,
     mut exit: MessageWriter<AppExit>,
 ) {
-    if !stream.running.load(Ordering::SeqCst) {
+    if stream.over.load(Ordering::SeqCst) {
         exit.write(AppExit::Success);
         return;
     }
     let Ok(mut shared) = stream.shared.lock() else {
         return;
     };
-    if let Some((view, at)) = stream.latest.lock().ok().and_then(|mut l| l.take()) {
-        show_view(&view, &mut poses, &mut ball);
-        shared.current = Some(at);
-    }
     // Only a new view makes a frame to send (none while the camera is frozen: the same frame
     // again would be a stale one stamped as new).
-    let at = shared.current.take();
+    let new = stream.latest.lock().ok().and_then(|mut l| l.take());
+    let at = new.map(|(view, at)| {
+        show_view(&view, &mut poses, &mut ball);
+        at
+    });
     shared.drawn.push_back(at);
 }

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::Direction;
+
 /// The planner's top speed from run to run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TopSpeed {
@@ -53,6 +55,8 @@ pub struct BestRun {
     /// Its number in the race (1 for the first run).
     pub run: usize,
     pub seconds: f64,
+    /// The way it went (on a flat level runs alternate).
+    pub direction: Direction,
     /// The ball's position every `period_s` of the run, metres (board frame).
     pub path: Vec<[f32; 2]>,
     pub period_s: f64,
@@ -83,13 +87,14 @@ impl Race {
         }
     }
 
-    /// After a run that `finished` (or not) in `seconds`, along `path` (sampled every
-    /// `period_s`): keeps it if it is the fastest finished run, and gives the next run's top
-    /// speed.
+    /// After a run that `finished` (or not) in `seconds` going `direction`, along `path`
+    /// (sampled every `period_s`): keeps it if it is the fastest finished run, and gives the
+    /// next run's top speed.
     pub fn after_run(
         &mut self,
         finished: bool,
         seconds: f64,
+        direction: Direction,
         path: &[[f32; 2]],
         period_s: f64,
     ) -> f64 {
@@ -100,6 +105,7 @@ impl Race {
                 self.best = Some(BestRun {
                     run: self.runs,
                     seconds,
+                    direction,
                     path: path.to_vec(),
                     period_s,
                 });
@@ -128,10 +134,10 @@ mod tests {
     fn the_best_run_is_the_fastest_finished_one_and_its_ghost_follows_it() {
         let mut race = Race::new(TopSpeed::starting_at(0.06));
         let path = [[0.0, 0.0], [0.01, 0.0], [0.01, 0.02]];
-        race.after_run(false, 5.0, &path, 0.02);
+        race.after_run(false, 5.0, Direction::Forward, &path, 0.02);
         assert_eq!(race.summary(), "best time: none, finished 0/1");
-        race.after_run(true, 9.0, &path, 0.02);
-        race.after_run(true, 12.0, &path[..1], 0.02);
+        race.after_run(true, 9.0, Direction::Forward, &path, 0.02);
+        race.after_run(true, 12.0, Direction::Forward, &path[..1], 0.02);
         let best = race.best.clone().unwrap();
         assert_eq!((best.run, best.seconds), (2, 9.0));
         assert_eq!(race.summary(), "best time: 9.00 s (run 2), finished 2/3");
@@ -143,7 +149,7 @@ mod tests {
         assert_eq!(best.position_at(-1.0), Some([0.0, 0.0]));
         assert_eq!(best.position_at(100.0), Some([0.01, 0.02]));
         assert_eq!(best.position_at(f64::NAN), Some([0.0, 0.0]));
-        race.after_run(true, 8.0, &[], 0.02);
+        race.after_run(true, 8.0, Direction::Forward, &[], 0.02);
         assert_eq!(race.best.as_ref().unwrap().position_at(1.0), None);
     }
 
