@@ -1,7 +1,8 @@
 //! The hardware loop played closed against the simulated board behind the real interfaces:
 //! `board-sim` decodes the servo protocol on a pseudo-terminal and serves its camera as MJPEG over
-//! HTTP; `hardware --headless` plays it through them in real time, on brio-easy, with the
-//! estimator's model identified first (`sysid`, as the README's rehearsal does).
+//! HTTP; `hardware --headless` plays it through them in real time, on brio-easy: with the
+//! estimator's model identified first (`sysid`) through Maestro and the faults, and with no model
+//! (a nominal hobby servo) through SSC-32 and Arduino, as the README's two rehearsals do.
 
 #![cfg(feature = "servo")]
 
@@ -86,9 +87,14 @@ impl Drop for BoardSim {
     }
 }
 
-/// Plays `seconds` of the PID; the runs' lines (finished, duration) and what it said on
-/// stderr.
-fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, String, String) {
+/// Plays `seconds` of the PID, with the estimator `model` (`None`: hardware's nominal one); the
+/// runs' lines (finished, duration) and what it said on stderr.
+fn play(
+    board: &BoardSim,
+    protocol: &str,
+    seconds: u32,
+    model: Option<&PathBuf>,
+) -> (Vec<(bool, f64)>, String, String) {
     let tmp = tempfile::tempdir().unwrap();
     let config = tmp.path().join("hardware.ron");
     let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
@@ -100,8 +106,12 @@ fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, St
             "--controller",
             "pid",
         ])
-        .arg("--model")
-        .arg(model())
+        .args(
+            model
+                .map(|m| [PathBuf::from("--model"), m.clone()])
+                .into_iter()
+                .flatten(),
+        )
         .args(["--camera", &board.camera, "--servo", &board.servo])
         .args(["--protocol", protocol, "--seconds", &seconds.to_string()])
         .args(["--config", config.to_str().unwrap()])
@@ -124,14 +134,18 @@ fn play(board: &BoardSim, protocol: &str, seconds: u32) -> (Vec<(bool, f64)>, St
 }
 
 /// A brio-easy run takes the PID about 25 s: 55 s leave room for one fall.
-fn finishes_runs_through(protocol: &str) {
-    model();
+fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 55);
+    let (runs, stderr, last) = play(&board, protocol, 55, model);
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");
+    assert_eq!(
+        stderr.contains("assuming a nominal hobby servo"),
+        model.is_none(),
+        "{stderr}"
+    );
     // Every frame said when it was exposed, so each measurement was stamped with its tick:
     // "…; K of N timestamped by the camera)" with K = N.
     let counts: Vec<u64> = stderr
@@ -148,30 +162,30 @@ fn finishes_runs_through(protocol: &str) {
 
 #[test]
 fn the_pid_finishes_runs_through_the_maestro_protocol_and_the_http_camera() {
-    finishes_runs_through("maestro");
+    finishes_runs_through("maestro", Some(model()));
 }
 
 #[test]
-fn the_pid_finishes_runs_through_the_ssc32_protocol() {
-    finishes_runs_through("ssc32");
+fn the_pid_finishes_runs_through_the_ssc32_protocol_with_no_model() {
+    finishes_runs_through("ssc32", None);
 }
 
 #[test]
-fn the_pid_finishes_runs_through_the_arduino_protocol() {
-    finishes_runs_through("arduino");
+fn the_pid_finishes_runs_through_the_arduino_protocol_with_no_model() {
+    finishes_runs_through("arduino", None);
 }
 
 /// The serial line is cut at 5 s and the camera frozen at 10 s, each for 2 s: the loop holds the
 /// board level, reconnects, and finishes a run after both.
 #[test]
 fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
-    model();
+    let model = model();
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(
         "maestro",
         &["--drop-serial-at", "5", "--freeze-camera-at", "10"],
     );
-    let (runs, stderr, _) = play(&board, "maestro", 60);
+    let (runs, stderr, _) = play(&board, "maestro", 60, Some(model));
     assert!(stderr.contains("reconnecting"), "{stderr}");
     assert!(stderr.contains("1 reconnects"), "{stderr}");
     assert!(stderr.contains("no camera frames"), "{stderr}");

@@ -34,7 +34,7 @@ pub struct HardwareArgs {
     /// Calibration file (default: the one `labyrinth calibrate` saves in your config folder).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Estimator model written by `labyrinth sysid` (default: the simulated board's).
+    /// Estimator model written by `labyrinth sysid` (default: a nominal hobby servo).
     #[arg(long, value_name = "FILE")]
     model: Option<PathBuf>,
     #[command(flatten)]
@@ -102,7 +102,13 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
     let learner = args.learner.learner(args.controller.mapping(), &level)?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
-        None => EstimatorModel::default(),
+        None => {
+            eprintln!(
+                "no estimator model (--model): assuming a nominal hobby servo \
+                 (10 ms to the next pulse, 0.5° of play); `labyrinth sysid` identifies the board"
+            );
+            EstimatorModel::nominal_hobby_servo()
+        }
     };
     // Refused before the devices open; created only after they did, so a start that fails on
     // the camera leaves no empty recording behind.

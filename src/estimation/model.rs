@@ -48,8 +48,17 @@ pub struct AxisModel {
     pub backlash_rad: f64,
 }
 
+/// The standard RC pulse frame, seconds: a servo takes a new command at its next pulse, on
+/// average half a frame after the loop sent it.
+pub const RC_PULSE_FRAME_S: f64 = 0.020;
+
+/// The play of a hobby servo's gears, radians either side: servo specifications give at most
+/// half a degree.
+pub const HOBBY_SERVO_PLAY_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
 impl Default for AxisModel {
-    /// The simulated board's servo with a rolling steel ball.
+    /// A hobby servo behind a board's linkage (natural frequency 33 rad/s, damping ratio 0.8)
+    /// with a rolling steel ball: the plain linear model, without delay or play.
     fn default() -> Self {
         AxisModel {
             a: 53.0,
@@ -60,6 +69,19 @@ impl Default for AxisModel {
             h: 0.006,
             input_delay_s: 0.0,
             backlash_rad: 0.0,
+        }
+    }
+}
+
+impl AxisModel {
+    /// What the estimator can assume of a board nobody has identified: the plain model plus the
+    /// two facts every hobby servo has, its wait for the next pulse (half the RC frame, on
+    /// average) and the gears' play. `labyrinth sysid` measures both and does better.
+    pub fn nominal_hobby_servo() -> AxisModel {
+        AxisModel {
+            input_delay_s: 0.5 * RC_PULSE_FRAME_S,
+            backlash_rad: HOBBY_SERVO_PLAY_RAD,
+            ..AxisModel::default()
         }
     }
 }

@@ -52,6 +52,16 @@ impl Default for EstimatorModel {
 }
 
 impl EstimatorModel {
+    /// The model of a board that was not identified: both axes a nominal hobby servo
+    /// ([`AxisModel::nominal_hobby_servo`]).
+    pub fn nominal_hobby_servo() -> EstimatorModel {
+        EstimatorModel {
+            outer: AxisModel::nominal_hobby_servo(),
+            inner: AxisModel::nominal_hobby_servo(),
+            ..EstimatorModel::default()
+        }
+    }
+
     pub fn to_ron(&self) -> String {
         ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())
             .expect("plain data serialises")
