@@ -94,21 +94,9 @@ pub fn rectify(
     region: Region,
     out: &mut [u8],
 ) {
-    rectify_in_spans(frame, h, lens, grid, region, out, SPAN);
-}
-
-fn rectify_in_spans(
-    frame: &Frame,
-    h: &Homography,
-    lens: Option<&Intrinsics>,
-    grid: &RectGrid,
-    region: Region,
-    out: &mut [u8],
-    span: usize,
-) {
     for ry in region.y0..region.y1 {
         let row = &mut out[ry * grid.width..(ry + 1) * grid.width];
-        along_row(h, lens, grid, ry, region.x0..region.x1, span, |rx, p| {
+        along_row(h, lens, grid, ry, region.x0..region.x1, SPAN, |rx, p| {
             row[rx] = sample(frame, p)
         });
     }
