@@ -115,8 +115,8 @@ impl Rays {
         }
     }
 
-    /// Fills the whole frame with what `plane` shows: `colour` of the plane point each pixel
-    /// sees, `outside` where it sees none (the texels, then light and noise over each row).
+    /// Fills the whole frame with what `plane` shows: the texel of the plane point each pixel
+    /// sees (the texture's floor where it sees none), then light and noise over each row.
     pub(crate) fn fill_plane(
         &self,
         frame: &mut Frame,
