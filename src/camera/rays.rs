@@ -185,7 +185,7 @@ impl Rays {
     /// Calls `f(px, texel)` for every pixel of row `py` with the texel (16.16 fixed point) of
     /// the plane point it sees; a pixel that sees no point of the plane gets one far outside the
     /// texture. The texels are interpolated between the grid's exact casts: the plane's image is
-    /// a homography bent a little by the lens, smooth over tens of pixels (an eighth of a texel
+    /// a homography bent a little by the lens, smooth over tens of pixels (0.13 of a texel
     /// off at `SPAN`, see `interpolated_texels_match_the_exact_rays`), and a cast costs as much
     /// as tens of pixels. Where the grid has no cast (the plane's horizon), every pixel is cast.
     #[inline(always)]
