@@ -49,14 +49,15 @@ fn model() -> &'static PathBuf {
 
 struct BoardSim {
     child: Child,
+    level: String,
     servo: String,
     camera: String,
 }
 
 impl BoardSim {
-    fn start(protocol: &str, faults: &[&str]) -> BoardSim {
+    fn start(level: &str, protocol: &str, faults: &[&str]) -> BoardSim {
         let mut child = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-            .args(["board-sim", "--level", LEVEL, "--protocol", protocol])
+            .args(["board-sim", "--level", level, "--protocol", protocol])
             .args(["--seconds", "120"])
             .args(faults)
             .stdout(Stdio::piped())
@@ -74,6 +75,7 @@ impl BoardSim {
         let camera = value("camera: ");
         BoardSim {
             child,
+            level: level.to_string(),
             servo,
             camera,
         }
@@ -102,7 +104,7 @@ fn play(
             "hardware",
             "--headless",
             "--level",
-            LEVEL,
+            &board.level,
             "--controller",
             "pid",
         ])
@@ -133,11 +135,13 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A brio-easy run takes the PID about 25 s: 55 s leave room for one fall.
+/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 90 s leave
+/// room for two or three falls: in real time the PID falls in about one run of five (a run's
+/// ticks and frames land differently each session), and with 55 s CI once saw it finish none.
 fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let board = BoardSim::start(protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 55, model);
+    let board = BoardSim::start(LEVEL, protocol, &[]);
+    let (runs, stderr, last) = play(&board, protocol, 90, model);
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");
@@ -176,16 +180,19 @@ fn the_pid_finishes_runs_through_the_arduino_protocol() {
 }
 
 /// The serial line is cut at 5 s and the camera frozen at 10 s, each for 2 s: the loop holds the
-/// board level, reconnects, and finishes a run after both.
+/// board level, reconnects, and finishes runs after both. On `flat-sine` (no holes, runs of about
+/// 6 s): on brio-easy a fall the cut caused and a 25 s run left too little of a minute to see
+/// a run after the faults (CI, once: falls at 8 and 19 s).
 #[test]
 fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
     let model = model();
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(
+        "flat-sine",
         "maestro",
         &["--drop-serial-at", "5", "--freeze-camera-at", "10"],
     );
-    let (runs, stderr, _) = play(&board, "maestro", 60, Some(model));
+    let (runs, stderr, _) = play(&board, "maestro", 45, Some(model));
     assert!(stderr.contains("reconnecting"), "{stderr}");
     assert!(stderr.contains("1 reconnects"), "{stderr}");
     assert!(stderr.contains("no camera frames"), "{stderr}");
@@ -199,5 +206,5 @@ fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
             *finished && at > 12.0
         })
         .count();
-    assert!(late_finished >= 1, "{runs:?}\n{stderr}");
+    assert!(late_finished >= 2, "{runs:?}\n{stderr}");
 }

@@ -5,7 +5,7 @@
 use nalgebra::Matrix3;
 
 use super::Frame;
-use super::board_texture::{BoardTexture, FLOOR};
+use super::board_texture::BoardTexture;
 use super::pinhole::Intrinsics;
 use crate::rng::SplitMix64;
 
@@ -17,21 +17,23 @@ pub struct Rays {
     height: usize,
     /// Normalised image point (z = 1) per pixel, row-major.
     normalised: Vec<[f32; 2]>,
-    /// Brightness factor per pixel, 8-bit fixed point.
+    /// Brightness factor per pixel, 8-bit fixed point, once per colour channel (so that lighting
+    /// a row is one loop over its bytes).
     light: Vec<u16>,
-    /// Sensor noise, grey levels.
+    /// Sensor noise, grey levels: `NOISE_LEN` values, each three times (one grey value for the
+    /// three channels of a pixel), then a row's worth repeated so that a row's noise is one
+    /// slice from any start.
     noise: Vec<i16>,
 }
 
-/// Pixels between exact ray casts along a row; the board point between them is interpolated
-/// (the plane's image is a homography bent a little by the lens: smooth over a few pixels).
-const SPAN: usize = 16;
+/// Pixels between exact ray casts, along rows and columns (see `Rays::along_row`).
+pub(crate) const SPAN: usize = 16;
 
 impl Rays {
     pub fn new(k: &Intrinsics, vignette: f64, noise_sigma: f64, seed: u64) -> Rays {
         let (width, height) = (k.width as usize, k.height as usize);
         let mut normalised = Vec::with_capacity(width * height);
-        let mut light = Vec::with_capacity(width * height);
+        let mut light = Vec::with_capacity(width * height * 3);
         for py in 0..height {
             for px in 0..width {
                 let n = k.normalise([px as f64 + 0.5, py as f64 + 0.5]);
@@ -42,12 +44,16 @@ impl Rays {
                     (py as f64 / height as f64) - 0.45,
                 );
                 let level = (1.0 - vignette * (u * u + v * v) * 2.0).max(0.0);
-                light.push((level * 256.0).round() as u16);
+                let level = (level * 256.0).round() as u16;
+                light.extend([level; 3]);
             }
         }
         let mut rng = SplitMix64::new(seed ^ 0x006e_6f69_7365);
-        let noise = (0..NOISE_LEN)
+        let values: Vec<i16> = (0..NOISE_LEN)
             .map(|_| (rng.gauss() * noise_sigma).round() as i16)
+            .collect();
+        let noise = (0..NOISE_LEN + width)
+            .flat_map(|i| [values[i % NOISE_LEN]; 3])
             .collect();
         Rays {
             width,
@@ -56,6 +62,10 @@ impl Rays {
             light,
             noise,
         }
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
     }
 
     #[inline(always)]
@@ -105,9 +115,8 @@ impl Rays {
         }
     }
 
-    /// Fills the whole frame with what `plane` shows: `colour` of the plane point each pixel
-    /// sees, `outside` where it sees none. Casts a ray every `SPAN` pixels and interpolates
-    /// between (the cost of a frame is then the texture look-ups).
+    /// Fills the whole frame with what `plane` shows: the texel of the plane point each pixel
+    /// sees (the texture's floor where it sees none), then light and noise over each row.
     pub(crate) fn fill_plane(
         &self,
         frame: &mut Frame,
@@ -115,61 +124,120 @@ impl Rays {
         plane: &PlaneView,
         texture: &BoardTexture,
     ) {
-        // Texel coordinates of each ray's board point; stepped in 16.16 fixed point between.
-        let cast = |px: usize, py: usize| {
-            let [x, y] = self.normalised(px, py);
-            plane
-                .board_point(x, y)
-                .map(|p| texture.texel_of(p[0], p[1]))
-        };
-        let fixed = |v: f32| (v * 65536.0) as i32;
         let mask = NOISE_LEN - 1;
+        let grid = self.texel_grid(plane, texture, SPAN);
         for py in 0..self.height {
             let row = py * self.width;
             let out = &mut frame.rgb[row * 3..(row + self.width) * 3];
-            let light = &self.light[row..row + self.width];
-            let mut noise_at = (noise_offset + row * 7919) & mask;
-            // A macro rather than a closure: the hot loop must not call out per pixel.
-            macro_rules! write {
-                ($px:expr, $c:expr) => {{
-                    let (px, c): (usize, [u8; 3]) = ($px, $c);
-                    let (l, n) = (light[px] as u32, self.noise[noise_at] as i32);
-                    noise_at = (noise_at + 7919) & mask;
-                    let o = &mut out[px * 3..px * 3 + 3];
-                    o[0] = (((c[0] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
-                    o[1] = (((c[1] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
-                    o[2] = (((c[2] as u32 * l) >> 8) as i32 + n).clamp(0, 255) as u8;
-                }};
+            self.along_row(&grid, plane, texture, py, |px, [tx, ty]| {
+                out[px * 3..px * 3 + 3].copy_from_slice(&texture.texel(tx >> 16, ty >> 16));
+            });
+            // Light and noise over the row's bytes, in a loop the compiler vectorises.
+            let from = ((noise_offset + row * 7919) & mask) * 3;
+            let noise = &self.noise[from..from + self.width * 3];
+            let light = &self.light[row * 3..(row + self.width) * 3];
+            for ((o, &l), &n) in out.iter_mut().zip(light).zip(noise) {
+                *o = ((((*o as u16 * l) >> 8) as i16) + n).clamp(0, 255) as u8;
             }
-            let mut x0 = 0;
-            let mut start = cast(0, py);
-            while x0 < self.width {
-                let x1 = (x0 + SPAN).min(self.width - 1);
-                let end = cast(x1, py);
-                let last = if x1 == self.width - 1 { x1 + 1 } else { x1 };
-                match (start, end) {
-                    (Some(a), Some(b)) if a.iter().chain(&b).all(|v| v.abs() < 30_000.0) => {
-                        let n = (x1 - x0).max(1) as f32;
-                        let step = [fixed((b[0] - a[0]) / n), fixed((b[1] - a[1]) / n)];
-                        let mut p = [fixed(a[0]), fixed(a[1])];
-                        for px in x0..last {
-                            write!(px, texture.texel(p[0] >> 16, p[1] >> 16));
-                            p = [p[0] + step[0], p[1] + step[1]];
-                        }
-                    }
-                    // The plane's horizon in this span (or far off): every ray on its own.
-                    _ => {
-                        for px in x0..last {
-                            let c = cast(px, py).map_or(FLOOR, |t| {
-                                texture.texel(t[0].floor() as i32, t[1].floor() as i32)
-                            });
-                            write!(px, c);
-                        }
+        }
+    }
+
+    /// The texel (of `texture`) of the plane point pixel (px, py) sees, if it sees one near
+    /// the texture (far points would overflow the rows' fixed point).
+    #[inline(always)]
+    fn cast(
+        &self,
+        plane: &PlaneView,
+        texture: &BoardTexture,
+        px: usize,
+        py: usize,
+    ) -> Option<[f32; 2]> {
+        let [x, y] = self.normalised(px, py);
+        plane
+            .board_point(x, y)
+            .map(|p| texture.texel_of(p[0], p[1]))
+            .filter(|t| t.iter().all(|v| v.abs() < 30_000.0))
+    }
+
+    /// Exact casts at every `span`-th pixel of every `span`-th row (and the last of each).
+    pub(crate) fn texel_grid(
+        &self,
+        plane: &PlaneView,
+        texture: &BoardTexture,
+        span: usize,
+    ) -> TexelGrid {
+        let lines = |n: usize| {
+            let mut v: Vec<usize> = (0..n).step_by(span).collect();
+            if v.last() != Some(&(n - 1)) {
+                v.push(n - 1);
+            }
+            v
+        };
+        let (xs, ys) = (lines(self.width), lines(self.height));
+        let texels = ys
+            .iter()
+            .flat_map(|&py| xs.iter().map(move |&px| (px, py)))
+            .map(|(px, py)| self.cast(plane, texture, px, py))
+            .collect();
+        TexelGrid { xs, ys, texels }
+    }
+
+    /// Calls `f(px, texel)` for every pixel of row `py` with the texel (16.16 fixed point) of
+    /// the plane point it sees; a pixel that sees no point of the plane gets one far outside the
+    /// texture. The texels are interpolated between the grid's exact casts: the plane's image is
+    /// a homography bent a little by the lens, smooth over tens of pixels (0.13 of a texel
+    /// off at `SPAN`, see `interpolated_texels_match_the_exact_rays`), and a cast costs as much
+    /// as tens of pixels. Where the grid has no cast (the plane's horizon), every pixel is cast.
+    #[inline(always)]
+    pub(crate) fn along_row(
+        &self,
+        grid: &TexelGrid,
+        plane: &PlaneView,
+        texture: &BoardTexture,
+        py: usize,
+        mut f: impl FnMut(usize, [i32; 2]),
+    ) {
+        let fixed = |v: f32| (v * 65536.0) as i32;
+        let nowhere = [i32::MIN, i32::MIN];
+        // The grid rows around py and py's place between them.
+        let j = grid
+            .ys
+            .partition_point(|&y| y <= py)
+            .clamp(1, grid.ys.len() - 1)
+            - 1;
+        let (y0, y1) = (grid.ys[j], grid.ys[j + 1]);
+        let fy = (py - y0) as f32 / (y1 - y0) as f32;
+        let columns = grid.xs.len();
+        let at = |i: usize| match (
+            grid.texels[j * columns + i],
+            grid.texels[(j + 1) * columns + i],
+        ) {
+            (Some(a), Some(b)) => Some([a[0] + (b[0] - a[0]) * fy, a[1] + (b[1] - a[1]) * fy]),
+            _ => None,
+        };
+        let mut start = at(0);
+        for i in 0..columns - 1 {
+            let (x0, x1) = (grid.xs[i], grid.xs[i + 1]);
+            let last = if i + 2 == columns { x1 + 1 } else { x1 };
+            let end = at(i + 1);
+            match (start, end) {
+                (Some(a), Some(b)) => {
+                    let n = (x1 - x0) as f32;
+                    let step = [fixed((b[0] - a[0]) / n), fixed((b[1] - a[1]) / n)];
+                    let mut p = [fixed(a[0]), fixed(a[1])];
+                    for px in x0..last {
+                        f(px, p);
+                        p = [p[0] + step[0], p[1] + step[1]];
                     }
                 }
-                start = end;
-                x0 = last;
+                _ => {
+                    for px in x0..last {
+                        let t = self.cast(plane, texture, px, py);
+                        f(px, t.map_or(nowhere, |t| t.map(|v| fixed(v.floor()))));
+                    }
+                }
             }
+            start = end;
         }
     }
 
@@ -184,8 +252,8 @@ impl Rays {
         noise_offset: usize,
     ) {
         let i = py * self.width + px;
-        let light = self.light[i] as u32;
-        let n = self.noise[(noise_offset + i * 7919) & (NOISE_LEN - 1)] as i32;
+        let light = self.light[i * 3] as u32;
+        let n = self.noise[((noise_offset + i * 7919) & (NOISE_LEN - 1)) * 3] as i32;
         lit(&mut frame.rgb[i * 3..i * 3 + 3], colour, light, n);
     }
 }
@@ -196,6 +264,13 @@ fn lit(out: &mut [u8], colour: [u8; 3], light: u32, n: i32) {
     for (o, c) in out.iter_mut().zip(colour) {
         *o = (((c as u32 * light) >> 8) as i32 + n).clamp(0, 255) as u8;
     }
+}
+
+/// Exact texels of a frame's pixels on a coarse grid: rows `ys` × columns `xs`, row-major.
+pub(crate) struct TexelGrid {
+    xs: Vec<usize>,
+    ys: Vec<usize>,
+    texels: Vec<Option<[f32; 2]>>,
 }
 
 /// A plane as one frame sees it: a camera ray d meets it at e + t·M d, t = −e_z / (M d)_z, in the

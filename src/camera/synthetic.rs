@@ -102,15 +102,8 @@ impl SyntheticCamera {
         );
         let room_from_camera = cfg.pose.room_from_camera() * shake;
         let eye = Vector3::from(cfg.pose.position);
-        // Plate pose: room = R·(board − pivot), R = R_y(outer)·R_x(−inner), as in the simulation.
-        let plate = Rotation3::from_axis_angle(&Vector3::y_axis(), view.tilt[0])
-            * Rotation3::from_axis_angle(&Vector3::x_axis(), -view.tilt[1]);
-        let pivot = Vector3::new(self.surface[0] / 2.0, self.surface[1] / 2.0, 0.0);
-        let plate_view = PlaneView {
-            m: (plate.inverse() * room_from_camera).matrix().cast::<f32>(),
-            eye: (plate.inverse() * eye).cast::<f32>().into(),
-            offset: [pivot.x as f32, pivot.y as f32],
-        };
+        let (plate, plate_view) = self.plate_view(view.tilt, &room_from_camera);
+        let pivot = self.pivot();
         let noise_offset = (self.rng.next_u64() % super::rays::NOISE_LEN as u64) as usize;
         let texture = &self.texture;
         self.rays
@@ -131,6 +124,30 @@ impl SyntheticCamera {
         frame
     }
 
+    /// The plate's pivot, board frame: the surface's centre.
+    fn pivot(&self) -> Vector3<f64> {
+        Vector3::new(self.surface[0] / 2.0, self.surface[1] / 2.0, 0.0)
+    }
+
+    /// The plate's rotation at `tilt` and the plane the camera sees of it.
+    fn plate_view(
+        &self,
+        tilt: [f64; 2],
+        room_from_camera: &Rotation3<f64>,
+    ) -> (Rotation3<f64>, PlaneView) {
+        // Plate pose: room = R·(board − pivot), R = R_y(outer)·R_x(−inner), as in the simulation.
+        let plate = Rotation3::from_axis_angle(&Vector3::y_axis(), tilt[0])
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), -tilt[1]);
+        let eye = Vector3::from(self.config.pose.position);
+        let pivot = self.pivot();
+        let view = PlaneView {
+            m: (plate.inverse() * room_from_camera).matrix().cast::<f32>(),
+            eye: (plate.inverse() * eye).cast::<f32>().into(),
+            offset: [pivot.x as f32, pivot.y as f32],
+        };
+        (plate, view)
+    }
+
     /// The markers, on the frame's top: a plane `MARKER_HEIGHT` above the surface.
     fn draw_markers(&self, frame: &mut Frame, plate: &PlaneView, noise_offset: usize) {
         let k = self.config.intrinsics;
@@ -144,10 +161,11 @@ impl SyntheticCamera {
         for (m, colour) in self.markers.iter().zip(MARKER_COLOURS) {
             let (mx, my) = (m[0] as f32, m[1] as f32);
             // The marker's image box: where the plane's rays hit within reach of it.
-            let Some(centre) = self.pixel_of(plate, [m[0], m[1], MARKER_HEIGHT]) else {
+            let Some((centre, depth)) = self.pixel_of(plate, [m[0], m[1], MARKER_HEIGHT]) else {
                 continue;
             };
-            let reach = (3.0 * k.fx * MARKER_RADIUS / 0.3) + 3.0;
+            // The disc's image radius with room for the slant and the lens, and a pixel's edge.
+            let reach = 1.5 * k.fx * MARKER_RADIUS / (depth - MARKER_RADIUS).max(0.01) + 3.0;
             let clamp = |v: f64, n: u32| v.clamp(0.0, n as f64) as usize;
             for py in clamp(centre[1] - reach, k.height)..clamp(centre[1] + reach, k.height) {
                 for px in clamp(centre[0] - reach, k.width)..clamp(centre[0] + reach, k.width) {
@@ -162,8 +180,9 @@ impl SyntheticCamera {
         }
     }
 
-    /// The pixel a point in the plate's frame (board metres, z above the surface) is seen at.
-    fn pixel_of(&self, plate: &PlaneView, p: [f64; 3]) -> Option<[f64; 2]> {
+    /// The pixel a point in the plate's frame (board metres, z above the surface) is seen at,
+    /// and its depth along the camera's axis, metres.
+    fn pixel_of(&self, plate: &PlaneView, p: [f64; 3]) -> Option<([f64; 2], f64)> {
         // Plate frame → camera ray: M maps camera rays into the plate frame, so Mᵀ back.
         let m = plate.m.cast::<f64>();
         let eye = Vector3::new(
@@ -174,9 +193,11 @@ impl SyntheticCamera {
         let offset = Vector3::new(plate.offset[0] as f64, plate.offset[1] as f64, 0.0);
         let d = m.transpose() * (Vector3::from(p) - offset - eye);
         (d.z > 1e-6).then(|| {
-            self.config
+            let pixel = self
+                .config
                 .intrinsics
-                .project_normalised([d.x / d.z, d.y / d.z])
+                .project_normalised([d.x / d.z, d.y / d.z]);
+            (pixel, d.z)
         })
     }
 
@@ -214,6 +235,14 @@ impl SyntheticCamera {
             (ball.board_end[1] - ball.light.y / lz * ball.board_end[2]) as f32,
         ];
         let shadow_r = (1.1 * ball.radius) as f32;
+        // A ray farther than this from the samples' middle misses every sample's sphere.
+        let middle = ball.samples.iter().sum::<Vector3<f64>>() / ball.samples.len() as f64;
+        let spread = ball
+            .samples
+            .iter()
+            .map(|c| (c - middle).norm())
+            .fold(0.0, f64::max);
+        let reach2 = (ball.radius + spread).powi(2);
         for py in y0..y1 {
             for px in x0..x1 {
                 let [x, y] = self.rays.normalised(px, py);
@@ -229,6 +258,11 @@ impl SyntheticCamera {
                 };
                 let dir =
                     (ball.room_from_camera * Vector3::new(x as f64, y as f64, 1.0)).normalize();
+                let om = ball.eye - middle;
+                if om.norm_squared() - om.dot(&dir).powi(2) > reach2 {
+                    self.rays.put(frame, px, py, surface, noise_offset);
+                    continue;
+                }
                 let mut sum = [0.0f64; 3];
                 for c in &ball.samples {
                     let oc = ball.eye - c;
@@ -275,4 +309,39 @@ fn exposure_samples(start: [f64; 3], end: [f64; 3]) -> [[f64; 3]; BLUR_SAMPLES] 
         let s = (i as f64 + 0.5) / BLUR_SAMPLES as f64;
         [0, 1, 2].map(|k| start[k] + s * (end[k] - start[k]))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::rays::SPAN;
+    use crate::level::find_level;
+
+    #[test]
+    fn interpolated_texels_match_the_exact_rays() {
+        let level = find_level("brio-medium").unwrap();
+        let camera = SyntheticCamera::new(&level, SyntheticConfig::default());
+        let room_from_camera = camera.config.pose.room_from_camera();
+        let mut worst: f64 = 0.0;
+        for tilt in [[0.0, 0.0], [0.1, -0.1], [-0.17, 0.12]] {
+            let (_, plane) = camera.plate_view(tilt, &room_from_camera);
+            let (rays, texture) = (&camera.rays, &camera.texture);
+            let every_pixel = rays.texel_grid(&plane, texture, 1);
+            let coarse = rays.texel_grid(&plane, texture, SPAN);
+            for py in (0..rays.height()).step_by(7) {
+                let mut exact = Vec::new();
+                rays.along_row(&every_pixel, &plane, texture, py, |_, t| exact.push(t));
+                rays.along_row(&coarse, &plane, texture, py, |px, t| {
+                    let e = exact[px];
+                    // Pixels beyond the plane's horizon have no texel to compare.
+                    if e[0] != i32::MIN {
+                        let off = (t[0] - e[0]).abs().max((t[1] - e[1]).abs());
+                        worst = worst.max(off as f64 / 65536.0);
+                    }
+                });
+            }
+        }
+        // Well below the half texel the nearest-texel look-up itself rounds by.
+        assert!(worst < 0.15, "{worst} texels off");
+    }
 }

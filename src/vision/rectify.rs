@@ -69,12 +69,19 @@ impl RectGrid {
 /// The channel the ball stands out in: a steel ball is grey, the plate and walls are
 /// yellow-brown, so chroma (r − b) separates them whatever the ball's shading, and a quarter of
 /// the luminance keeps the ball apart from the black holes.
-#[inline]
-pub fn ball_channel(p: &[u8]) -> i32 {
-    let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+/// The colour in 1/256 grey levels (sub-level precision from interpolation).
+#[inline(always)]
+pub fn ball_channel([r, g, b]: [i32; 3]) -> u8 {
     let luma = (r * 77 + g * 150 + b * 29) >> 8;
-    (128 + ((luma - 128) >> 2) - (r - b)).clamp(0, 255)
+    ((128 * 256 + ((luma - 128 * 256) >> 2) - (r - b)) >> 8).clamp(0, 255) as u8
 }
+
+/// Rectified pixels between exact mappings along a row. Between them the frame position is
+/// interpolated: homography and lens bend smoothly over a few millimetres of board (under a
+/// fiftieth of a pixel off with a lens four times as strong as a webcam's; see
+/// `interpolated_rows_match_the_exact_mapping`), and the division and the lens polynomial are
+/// most of a pixel's cost.
+const SPAN: usize = 8;
 
 /// Samples `region` of the rectified view from `frame` into `out` (the whole view's buffer),
 /// bilinearly. `lens`: the calibrated camera whose distortion to follow (none: the homography
@@ -87,43 +94,147 @@ pub fn rectify(
     region: Region,
     out: &mut [u8],
 ) {
-    let (w, hgt) = (frame.width as usize, frame.height as usize);
-    let m = h.0;
-    let s = grid.metres_per_pixel;
-    let margin = grid.margin as f64;
-    let lens = lens.filter(|k| k.k1 != 0.0 || k.k2 != 0.0);
     for ry in region.y0..region.y1 {
-        let by = (ry as f64 + 0.5 - margin) * s;
-        // Numerators and denominator are affine along a row.
-        let row = |bx: f64| m * Vector3::new(bx, by, 1.0);
-        let start = row((region.x0 as f64 + 0.5 - margin) * s);
-        let step = row((region.x0 as f64 + 1.5 - margin) * s) - start;
-        let mut v = start;
-        for rx in region.x0..region.x1 {
-            let inv = 1.0 / v.z;
-            let ideal = [v.x * inv, v.y * inv];
-            v += step;
-            let [u, t] = match lens {
-                Some(k) => k.distort(ideal),
-                None => ideal,
+        let row = &mut out[ry * grid.width..(ry + 1) * grid.width];
+        along_row(h, lens, grid, ry, region.x0..region.x1, SPAN, |rx, p| {
+            row[rx] = sample(frame, p)
+        });
+    }
+}
+
+/// Calls `f(rx, p)` for the rectified pixels `xs` of row `ry` with the frame position p (pixel
+/// centres at integers, 16.16 fixed point; far outside the frame where the mapping fails) each
+/// samples, mapped exactly every `span` pixels and interpolated between.
+#[inline(always)]
+fn along_row(
+    h: &Homography,
+    lens: Option<&Intrinsics>,
+    grid: &RectGrid,
+    ry: usize,
+    xs: std::ops::Range<usize>,
+    span: usize,
+    mut f: impl FnMut(usize, [i32; 2]),
+) {
+    let (m, s, margin) = (h.0, grid.metres_per_pixel, grid.margin as f64);
+    let lens = lens.filter(|k| k.k1 != 0.0 || k.k2 != 0.0);
+    let by = (ry as f64 + 0.5 - margin) * s;
+    let exact = |rx: usize| {
+        let v = m * Vector3::new((rx as f64 + 0.5 - margin) * s, by, 1.0);
+        let ideal = [v.x / v.z, v.y / v.z];
+        let p = match lens {
+            Some(k) => k.distort(ideal),
+            None => ideal,
+        }
+        .map(|c| c - 0.5);
+        // Beyond this the fixed point would overflow (and no frame is this large).
+        p.iter().all(|c| c.abs() < 30_000.0).then_some(p)
+    };
+    let fixed = |v: f64| (v * 65536.0) as i32;
+    let mut x0 = xs.start;
+    let mut start = exact(x0);
+    while x0 < xs.end {
+        let x1 = (x0 + span).min(xs.end);
+        let end = exact(x1);
+        match (start, end) {
+            (Some(a), Some(b)) => {
+                let n = (x1 - x0) as f64;
+                let step = [fixed((b[0] - a[0]) / n), fixed((b[1] - a[1]) / n)];
+                let mut p = [fixed(a[0]), fixed(a[1])];
+                for rx in x0..x1 {
+                    f(rx, p);
+                    p = [p[0] + step[0], p[1] + step[1]];
+                }
             }
-            .map(|c| c - 0.5);
-            // Truncation is floor here: negative coordinates are out of view anyway.
-            let value = if u >= 0.0 && t >= 0.0 && (u as usize) + 1 < w && (t as usize) + 1 < hgt {
-                let (x0, y0) = (u as usize, t as usize);
-                // Bilinear weights in 8-bit fixed point.
-                let fx = ((u - x0 as f64) * 256.0) as i32;
-                let fy = ((t - y0 as f64) * 256.0) as i32;
-                let i = (y0 * w + x0) * 3;
-                let row2 = w * 3;
-                let px = |j: usize| ball_channel(&frame.rgb[j..j + 3]);
-                let top = px(i) * (256 - fx) + px(i + 3) * fx;
-                let bottom = px(i + row2) * (256 - fx) + px(i + row2 + 3) * fx;
-                ((top * (256 - fy) + bottom * fy) >> 16) as u8
-            } else {
-                0
-            };
-            out[ry * grid.width + rx] = value;
+            _ => (x0..x1).for_each(|rx| f(rx, [i32::MIN; 2])),
+        }
+        start = end;
+        x0 = x1;
+    }
+}
+
+/// The ball channel at frame position `p` (16.16 fixed point, pixel centres at integers),
+/// bilinearly; 0 outside the frame.
+#[inline(always)]
+fn sample(frame: &Frame, [u, t]: [i32; 2]) -> u8 {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    if u < 0 || t < 0 {
+        return 0;
+    }
+    let (x0, y0) = ((u >> 16) as usize, (t >> 16) as usize);
+    if x0 + 1 >= w || y0 + 1 >= h {
+        return 0;
+    }
+    // Bilinear weights in 8-bit fixed point.
+    let (fx, fy) = ((u >> 8) & 255, (t >> 8) & 255);
+    let i = (y0 * w + x0) * 3;
+    let (top, bottom) = (&frame.rgb[i..i + 6], &frame.rgb[i + w * 3..i + w * 3 + 6]);
+    // The colour interpolated first, in 1/256 grey levels, then its channel: the channel is
+    // linear in the colour, so this is the channel interpolated, for one conversion, not four.
+    let mix = |c: usize| {
+        let row = |p: &[u8]| p[c] as i32 * (256 - fx) + p[c + 3] as i32 * fx;
+        (row(top) * (256 - fy) + row(bottom) * fy) >> 8
+    };
+    ball_channel([mix(0), mix(1), mix(2)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tilted view of a 0.3 m board through a lens that distorts four times as much as a
+    /// webcam's.
+    fn view() -> (Homography, Intrinsics, RectGrid) {
+        let board = [[0.0, 0.0], [0.3, 0.0], [0.3, 0.25], [0.0, 0.25]];
+        let image = [[70.0, 420.0], [590.0, 440.0], [540.0, 60.0], [110.0, 40.0]];
+        let lens = Intrinsics {
+            k1: -0.3,
+            k2: 0.1,
+            ..Intrinsics::webcam()
+        };
+        let grid = RectGrid {
+            width: 320,
+            height: 270,
+            metres_per_pixel: 0.001,
+            margin: 10,
+        };
+        (Homography::from_points(&board, &image).unwrap(), lens, grid)
+    }
+
+    #[test]
+    fn interpolated_rows_match_the_exact_mapping() {
+        let (h, lens, grid) = view();
+        let mut worst: f64 = 0.0;
+        for ry in 0..grid.height {
+            let mut exact = vec![[0; 2]; grid.width];
+            along_row(&h, Some(&lens), &grid, ry, 0..grid.width, 1, |rx, p| {
+                exact[rx] = p
+            });
+            along_row(&h, Some(&lens), &grid, ry, 0..grid.width, SPAN, |rx, p| {
+                let e = exact[rx];
+                let off = [0, 1].map(|k| (p[k] - e[k]) as f64 / 65536.0);
+                worst = worst.max(off[0].hypot(off[1]));
+            });
+        }
+        assert!(worst < 0.02, "{worst} px off");
+    }
+
+    #[test]
+    fn a_region_is_sampled_where_the_homography_puts_it() {
+        // A frame bright in the right half: the rectified view is bright where the board maps
+        // to the right half.
+        let mut frame = Frame::new(640, 480, 0.0);
+        for (i, p) in frame.rgb.chunks_exact_mut(3).enumerate() {
+            if i % 640 >= 320 {
+                p.copy_from_slice(&[40, 40, 200]);
+            }
+        }
+        let (h, _, grid) = view();
+        let mut out = vec![0u8; grid.width * grid.height];
+        rectify(&frame, &h, None, &grid, grid.all(), &mut out);
+        for (ry, rx) in [(50, 40), (200, 290), (135, 160), (20, 300)] {
+            let [u, _] = h.apply(grid.board_point(rx as f64 + 0.5, ry as f64 + 0.5));
+            let bright = out[ry * grid.width + rx] > 200;
+            assert_eq!(bright, u > 320.5, "({rx}, {ry}) maps to u = {u}");
         }
     }
 }
