@@ -311,3 +311,58 @@ fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
         [MarkerState::Seen; 4]
     );
 }
+
+/// A finished run's ball is put at the next run's start while the camera's frames in flight
+/// still show it at the goal: the new run's estimate begins where the ball was put, not there
+/// (it began there once, and the filter's reacquiring and the PID's answer to the jump kicked
+/// the ball: the reverse runs at 5-9 mm of `eval --sensing vision`).
+#[test]
+fn a_new_run_does_not_start_from_frames_of_the_run_before() {
+    use labyrinth::StepTicks;
+    use labyrinth::runs::{RunLog, RunSetup, SensingMode, runs_app};
+    use labyrinth::signals::BallState;
+    use labyrinth::sim::SimBoard;
+
+    let level = find_level("flat-sine").unwrap();
+    let setup = RunSetup {
+        sensing_mode: SensingMode::Vision,
+        ..RunSetup::default()
+    };
+    let mut app = runs_app(&level, setup).unwrap();
+    let ball = |app: &bevy::prelude::App| app.world().resource::<SimBoard>().0.ball().position;
+    let mut at_goal = ball(&app);
+    for _ in 0..1500 {
+        if !app.world().resource::<RunLog>().runs.is_empty() {
+            break;
+        }
+        at_goal = ball(&app);
+        app.step_ticks(1);
+    }
+    assert_eq!(
+        app.world().resource::<RunLog>().runs.len(),
+        1,
+        "no run ended"
+    );
+    let start = ball(&app);
+    let moved = (start[0] - at_goal[0]).hypot(start[1] - at_goal[1]);
+    assert!(
+        moved > 0.004,
+        "put back only {moved} m away: the test shows nothing"
+    );
+    let mut estimated = 0;
+    for k in 0..20 {
+        app.step_ticks(1);
+        let state = app.world().resource::<BallState>();
+        if state.stale {
+            continue;
+        }
+        estimated += 1;
+        let truth = ball(&app);
+        let off = (state.position[0] - truth[0]).hypot(state.position[1] - truth[1]);
+        assert!(
+            off < 0.002,
+            "tick {k} of the new run: the estimate {off} m off"
+        );
+    }
+    assert!(estimated >= 15, "estimated in {estimated} of 20 ticks");
+}

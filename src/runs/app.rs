@@ -18,7 +18,7 @@ use crate::schedule::LoopConfig;
 use crate::sim::{
     BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensing, SimSensor,
 };
-use crate::vision::VisionPlugin;
+use crate::vision::{SimulatedCamera, VisionPlugin};
 
 /// Where the loop's ball measurements come from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -178,6 +178,9 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
     world.resource_mut::<RunLog>().runs.clear();
     if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {
         sensing.0.clear();
+    }
+    if let Some(mut camera) = world.get_resource_mut::<SimulatedCamera>() {
+        camera.clear();
     }
     world.resource_mut::<Learning>().restart_learners();
     Ok(())

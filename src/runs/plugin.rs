@@ -16,6 +16,7 @@ use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallMeasurement, BallState};
 use crate::sim::{RunStatus, SimBoard, SimSensing};
+use crate::vision::SimulatedCamera;
 
 /// On a real board: whether the ball has been out of sight for longer than a moment (there is no
 /// simulator to ask). The hardware's Sense writes it.
@@ -158,6 +159,7 @@ struct Stages<'w> {
     estimator: ResMut<'w, Estimator>,
     board: Option<ResMut<'w, SimBoard>>,
     sensing: Option<ResMut<'w, SimSensing>>,
+    camera: Option<ResMut<'w, SimulatedCamera>>,
 }
 
 fn score(
@@ -276,5 +278,8 @@ fn score(
     }
     if let Some(s) = stages.sensing.as_mut() {
         s.0.clear();
+    }
+    if let Some(c) = stages.camera.as_mut() {
+        c.clear();
     }
 }

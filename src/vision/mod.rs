@@ -14,4 +14,7 @@ pub mod rectify;
 pub use homography::Homography;
 pub use markers::MarkerState;
 pub use pipeline::{Detection, Vision, VisionConfig};
-pub use plugin::{FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, VisionPlugin};
+pub use plugin::{
+    FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, SimulatedCamera,
+    VisionPlugin,
+};

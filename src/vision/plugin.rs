@@ -33,11 +33,19 @@ pub struct Pipeline(pub Vision);
 
 /// The synthetic camera and the frames it took that have not reached the application yet.
 #[derive(Resource)]
-struct Camera {
+pub struct SimulatedCamera {
     camera: SyntheticCamera,
     in_flight: VecDeque<Frame>,
     latency_ticks: usize,
     exposure_s: f64,
+}
+
+impl SimulatedCamera {
+    /// Forgets the frames in flight (after the ball was put somewhere else): they show the ball
+    /// where it was, and a filter started afresh would begin from there.
+    pub fn clear(&mut self) {
+        self.in_flight.clear();
+    }
 }
 
 /// Ticks between the moment a frame in `LatestFrame` was exposed and this tick (a webcam's
@@ -87,7 +95,7 @@ impl Plugin for VisionPlugin {
             .get_resource::<SimBoard>()
             .map(|b| b.0.level().clone())
             .expect("VisionPlugin needs the SimPlugin first");
-        app.insert_resource(Camera {
+        app.insert_resource(SimulatedCamera {
             camera: SyntheticCamera::new(&level, self.camera),
             in_flight: VecDeque::new(),
             latency_ticks: self.latency_ticks,
@@ -126,7 +134,11 @@ impl Plugin for PerceivePlugin {
     }
 }
 
-fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
+fn capture(
+    board: Res<SimBoard>,
+    mut camera: ResMut<SimulatedCamera>,
+    mut latest: ResMut<LatestFrame>,
+) {
     let view = board.0.camera_view(camera.exposure_s);
     let frame = camera.camera.render(&view);
     camera.in_flight.push_back(frame);
