@@ -243,6 +243,7 @@ impl SyntheticCamera {
             .map(|c| (c - middle).norm())
             .fold(0.0, f64::max);
         let reach2 = (ball.radius + spread).powi(2);
+        let om = ball.eye - middle;
         for py in y0..y1 {
             for px in x0..x1 {
                 let [x, y] = self.rays.normalised(px, py);
@@ -258,7 +259,6 @@ impl SyntheticCamera {
                 };
                 let dir =
                     (ball.room_from_camera * Vector3::new(x as f64, y as f64, 1.0)).normalize();
-                let om = ball.eye - middle;
                 if om.norm_squared() - om.dot(&dir).powi(2) > reach2 {
                     self.rays.put(frame, px, py, surface, noise_offset);
                     continue;

@@ -98,7 +98,6 @@ pub fn excitation_run(
         if sim.status() != RunStatus::Rolling {
             sim.reset();
             sim.place_ball(centre, [0.0, 0.0]);
-            sensor.clear();
             recent.clear();
         }
     }

@@ -15,10 +15,8 @@ use crate::learning::{Learning, LearningPlugin};
 use crate::level::{ActiveLevel, Level};
 use crate::planning::{Planner, PlannerConfig, PlanningPlugin};
 use crate::schedule::LoopConfig;
-use crate::sim::{
-    BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensing, SimSensor,
-};
-use crate::vision::{SimulatedCamera, VisionPlugin};
+use crate::sim::{BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensor};
+use crate::vision::VisionPlugin;
 
 /// Where the loop's ball measurements come from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -176,12 +174,6 @@ pub fn switch_level(world: &mut World, level: &Level) -> Result<(), SimError> {
         estimator.set_level(level);
     }
     world.resource_mut::<RunLog>().runs.clear();
-    if let Some(mut sensing) = world.get_resource_mut::<SimSensing>() {
-        sensing.0.clear();
-    }
-    if let Some(mut camera) = world.get_resource_mut::<SimulatedCamera>() {
-        camera.clear();
-    }
     world.resource_mut::<Learning>().restart_learners();
     Ok(())
 }

@@ -15,8 +15,7 @@ use crate::level::ActiveLevel;
 use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{BallMeasurement, BallState};
-use crate::sim::{RunStatus, SimBoard, SimSensing};
-use crate::vision::SimulatedCamera;
+use crate::sim::{RunStatus, SimBoard};
 
 /// On a real board: whether the ball has been out of sight for longer than a moment (there is no
 /// simulator to ask). The hardware's Sense writes it.
@@ -158,8 +157,6 @@ struct Stages<'w> {
     learning: ResMut<'w, Learning>,
     estimator: ResMut<'w, Estimator>,
     board: Option<ResMut<'w, SimBoard>>,
-    sensing: Option<ResMut<'w, SimSensing>>,
-    camera: Option<ResMut<'w, SimulatedCamera>>,
 }
 
 fn score(
@@ -275,11 +272,5 @@ fn score(
         board.0.reset();
         board.0.place_ball(planner.start(), [0.0, 0.0]);
         stages.estimator.reset();
-    }
-    if let Some(s) = stages.sensing.as_mut() {
-        s.0.clear();
-    }
-    if let Some(c) = stages.camera.as_mut() {
-        c.clear();
     }
 }

@@ -2,6 +2,8 @@
 //! a rim and real holes, and a steel ball rolling on it (rapier, through bevy_rapier3d's
 //! re-export). Plain Rust: the Bevy plugin only moves data in and out.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use bevy_rapier3d::rapier::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -153,7 +155,12 @@ pub struct BoardSim {
     held_tilt: Option<[f64; 2]>,
     status: RunStatus,
     steps: u64,
+    /// The stamp of the ball's last placement (see `placement`).
+    placement: u64,
 }
+
+/// Stamps of ball placements, unique in the process (across boards too).
+static PLACEMENTS: AtomicU64 = AtomicU64::new(1);
 
 /// Physics steps of ball positions kept for the exposure mean.
 const RECENT: usize = 64;
@@ -202,6 +209,7 @@ impl BoardSim {
             held_tilt: None,
             status: RunStatus::Rolling,
             steps: 0,
+            placement: 0,
         };
         sim.reset();
         Ok(sim)
@@ -268,6 +276,14 @@ impl BoardSim {
         body.reset_forces(true);
         self.status = RunStatus::Rolling;
         self.recent = [position; RECENT];
+        self.placement = PLACEMENTS.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Changes whenever the ball is put somewhere (by `place_ball` or `reset`; a new board has
+    /// its own): a sensor whose measurements are in flight drops them when it changes, since
+    /// they show the ball where it no longer is, and a filter started afresh would begin there.
+    pub fn placement(&self) -> u64 {
+        self.placement
     }
 
     /// Holds the tilt at fixed angles (outer, inner), bypassing the servos; `None` releases it.

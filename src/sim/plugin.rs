@@ -74,16 +74,9 @@ impl Plugin for SimPlugin {
     }
 }
 
-fn reset_runs(
-    mut resets: MessageReader<ResetRun>,
-    mut board: ResMut<SimBoard>,
-    sensing: Option<ResMut<SimSensing>>,
-) {
+fn reset_runs(mut resets: MessageReader<ResetRun>, mut board: ResMut<SimBoard>) {
     if resets.read().count() > 0 {
         board.0.reset();
-        if let Some(mut s) = sensing {
-            s.0.clear();
-        }
     }
 }
 

@@ -55,6 +55,8 @@ pub struct SimSensor {
     config: SensingConfig,
     rng: SplitMix64,
     pipeline: VecDeque<Option<[f64; 2]>>,
+    /// The board's ball placement the measurements in flight belong to.
+    placement: u64,
 }
 
 impl SimSensor {
@@ -62,6 +64,7 @@ impl SimSensor {
         SimSensor {
             rng: SplitMix64::new(config.seed),
             pipeline: VecDeque::new(),
+            placement: 0,
             config,
         }
     }
@@ -87,8 +90,13 @@ impl SimSensor {
     }
 
     /// Looks at `board` this tick: the ball (its mean over the exposure) unless it fell, and
-    /// returns this tick's measurement.
+    /// returns this tick's measurement. Measurements in flight from before the ball was last
+    /// put somewhere are dropped ([`BoardSim::placement`](crate::sim::BoardSim::placement)).
     pub fn observe(&mut self, board: &crate::sim::BoardSim) -> Option<[f64; 2]> {
+        if board.placement() != self.placement {
+            self.placement = board.placement();
+            self.pipeline.clear();
+        }
         let exposure = self.config.exposure_s;
         let truth = (board.status() != crate::sim::RunStatus::Lost).then(|| {
             if exposure > 0.0 {
@@ -98,11 +106,6 @@ impl SimSensor {
             }
         });
         self.measure(truth)
-    }
-
-    /// Forgets measurements in flight (after a reset).
-    pub fn clear(&mut self) {
-        self.pipeline.clear();
     }
 }
 
@@ -135,5 +138,31 @@ mod tests {
         assert!((rate - 0.7).abs() < 0.02, "{rate}");
         let sd = (seen.iter().map(|p| p[0] * p[0]).sum::<f64>() / seen.len() as f64).sqrt();
         assert!((sd - 0.001).abs() < 0.00005, "{sd}");
+    }
+
+    #[test]
+    fn measurements_in_flight_are_dropped_when_the_ball_is_put_elsewhere() {
+        let level = crate::level::find_level("flat-sine").unwrap();
+        let mut board =
+            crate::sim::BoardSim::new(&level, crate::sim::SimConfig::default()).unwrap();
+        let mut s = SimSensor::new(SensingConfig {
+            noise_sigma: 0.0,
+            latency_ticks: 2,
+            dropout: 0.0,
+            seed: 3,
+            exposure_s: 0.0,
+        });
+        board.place_ball([0.05, 0.05], [0.0, 0.0]);
+        for _ in 0..3 {
+            s.observe(&board);
+        }
+        let seen = s.observe(&board).expect("a measurement after the latency");
+        assert!((seen[0] - 0.05).abs() < 1e-3, "{seen:?}");
+        board.place_ball([0.2, 0.15], [0.0, 0.0]);
+        // The two in flight showed the old place: the first two after the move show nothing.
+        assert_eq!(s.observe(&board), None);
+        assert_eq!(s.observe(&board), None);
+        let seen = s.observe(&board).expect("a measurement after the latency");
+        assert!((seen[0] - 0.2).abs() < 1e-3, "{seen:?}");
     }
 }

@@ -14,7 +14,4 @@ pub mod rectify;
 pub use homography::Homography;
 pub use markers::MarkerState;
 pub use pipeline::{Detection, Vision, VisionConfig};
-pub use plugin::{
-    FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, SimulatedCamera,
-    VisionPlugin,
-};
+pub use plugin::{FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, VisionPlugin};

@@ -33,19 +33,13 @@ pub struct Pipeline(pub Vision);
 
 /// The synthetic camera and the frames it took that have not reached the application yet.
 #[derive(Resource)]
-pub struct SimulatedCamera {
+struct Camera {
     camera: SyntheticCamera,
     in_flight: VecDeque<Frame>,
+    /// The board's ball placement the frames in flight show.
+    placement: u64,
     latency_ticks: usize,
     exposure_s: f64,
-}
-
-impl SimulatedCamera {
-    /// Forgets the frames in flight (after the ball was put somewhere else): they show the ball
-    /// where it was, and a filter started afresh would begin from there.
-    pub fn clear(&mut self) {
-        self.in_flight.clear();
-    }
 }
 
 /// Ticks between the moment a frame in `LatestFrame` was exposed and this tick (a webcam's
@@ -95,9 +89,10 @@ impl Plugin for VisionPlugin {
             .get_resource::<SimBoard>()
             .map(|b| b.0.level().clone())
             .expect("VisionPlugin needs the SimPlugin first");
-        app.insert_resource(SimulatedCamera {
+        app.insert_resource(Camera {
             camera: SyntheticCamera::new(&level, self.camera),
             in_flight: VecDeque::new(),
+            placement: 0,
             latency_ticks: self.latency_ticks,
             exposure_s: self.exposure_s,
         })
@@ -134,11 +129,13 @@ impl Plugin for PerceivePlugin {
     }
 }
 
-fn capture(
-    board: Res<SimBoard>,
-    mut camera: ResMut<SimulatedCamera>,
-    mut latest: ResMut<LatestFrame>,
-) {
+fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
+    // Frames of a ball since put elsewhere (a new run's start): dropped, as the simulated
+    // sensor drops its measurements.
+    if board.0.placement() != camera.placement {
+        camera.placement = board.0.placement();
+        camera.in_flight.clear();
+    }
     let view = board.0.camera_view(camera.exposure_s);
     let frame = camera.camera.render(&view);
     camera.in_flight.push_back(frame);

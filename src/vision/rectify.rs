@@ -68,8 +68,8 @@ impl RectGrid {
 
 /// The channel the ball stands out in: a steel ball is grey, the plate and walls are
 /// yellow-brown, so chroma (r − b) separates them whatever the ball's shading, and a quarter of
-/// the luminance keeps the ball apart from the black holes.
-/// The colour in 1/256 grey levels (sub-level precision from interpolation).
+/// the luminance keeps the ball apart from the black holes. The colour comes in 1/256 grey
+/// levels (sub-level precision from interpolation).
 #[inline(always)]
 pub fn ball_channel([r, g, b]: [i32; 3]) -> u8 {
     let luma = (r * 77 + g * 150 + b * 29) >> 8;
