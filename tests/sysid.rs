@@ -171,3 +171,47 @@ fn an_identified_model_file_loads() {
     std::fs::write(&path, "(format: \"labyrinth-estimator\", version: 2)").unwrap();
     assert!(EstimatorModel::load(&path).is_err());
 }
+
+/// Identified through the camera and the vision pipeline, the model's measurement noise is the
+/// pipeline's (a fraction of the simulated sensor's half millimetre) and its servo parameters
+/// agree with those identified through the simulated sensor: the same board seen two ways.
+#[test]
+fn identification_through_the_camera_takes_the_pipelines_noise() {
+    use labyrinth::estimation::excitation::{
+        Excitation, identify_board, identify_board_through, plate_of,
+    };
+    use labyrinth::vision::feed::CameraSensor;
+    let level = find_level("flat-sine").unwrap();
+    let sim = SimConfig::realistic(4).for_level(&level);
+    let sensing = SensingConfig::realistic(7);
+    let seconds = 30.0;
+    let through_sensor = identify_board(&level, sim.clone(), sensing, seconds, 7).unwrap();
+    let mut camera = CameraSensor::calibrated(&plate_of(&level), &sensing).unwrap();
+    let excitation = Excitation {
+        loop_hz: 50.0,
+        seconds,
+        seed: 7,
+        latency_ticks: sensing.latency_ticks,
+    };
+    let through_camera = identify_board_through(&level, sim, &mut camera, excitation).unwrap();
+    let sigma = |m: &EstimatorModel| m.tuning.measurement_sigma;
+    assert!(
+        sigma(&through_sensor) > 0.0004,
+        "sensor σ {}",
+        sigma(&through_sensor)
+    );
+    assert!(
+        sigma(&through_camera) < 0.5 * sigma(&through_sensor),
+        "camera σ {} against the sensor's {}",
+        sigma(&through_camera),
+        sigma(&through_sensor)
+    );
+    for (camera, sensor) in [
+        (&through_camera.outer, &through_sensor.outer),
+        (&through_camera.inner, &through_sensor.inner),
+    ] {
+        let lag = |m: &AxisModel| m.a / m.bk;
+        let ratio = lag(camera) / lag(sensor);
+        assert!((0.8..1.25).contains(&ratio), "servo lag ratio {ratio}");
+    }
+}

@@ -5,9 +5,13 @@ use std::path::PathBuf;
 
 use clap::Args;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::estimation::excitation::{describe, identify_board};
+use labyrinth::estimation::excitation::{
+    Excitation, describe, identify_board, identify_board_through, plate_of,
+};
 use labyrinth::level::Level;
+use labyrinth::runs::SensingMode;
 use labyrinth::sim::{BoardKind, SensingConfig, SimConfig};
+use labyrinth::vision::feed::CameraSensor;
 
 /// Seconds of excitation for the identification before a session (`labyrinth sysid` runs
 /// longer and reports how close it came).
@@ -41,12 +45,16 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
-    /// The estimator's model and the line that says where it came from.
+    /// The estimator's model and the line that says where it came from. Identified through the
+    /// sensing the session will run with: with vision, the measurement noise is the pipeline's
+    /// (about a tenth of the simulated sensor's half millimetre; an estimator tuned for the
+    /// latter smooths the camera's positions too much and lags).
     pub fn estimator(
         &self,
         board: &BoardArgs,
         level: &Level,
         seed: u64,
+        sensing: SensingMode,
     ) -> anyhow::Result<(EstimatorModel, String)> {
         if let Some(path) = &self.model {
             let model = EstimatorModel::load(path)?;
@@ -56,16 +64,26 @@ impl ModelArgs {
         let id_seed = seed.wrapping_add(0x1d_0000);
         // On the board as it is without the level's perturbations: they are the change the
         // controller must meet, not part of the servos a person would identify.
-        let model = identify_board(
-            level,
-            SimConfig {
-                perturbations: Some(Vec::new()),
-                ..board.sim(seed, level)
-            },
-            board.sensing(id_seed),
-            IDENTIFY_SECONDS,
-            id_seed,
-        )?;
+        let sim = SimConfig {
+            perturbations: Some(Vec::new()),
+            ..board.sim(seed, level)
+        };
+        let sensing_config = board.sensing(id_seed);
+        let model = match sensing {
+            SensingMode::Sim => {
+                identify_board(level, sim, sensing_config, IDENTIFY_SECONDS, id_seed)?
+            }
+            SensingMode::Vision => {
+                let mut camera = CameraSensor::calibrated(&plate_of(level), &sensing_config)?;
+                let excitation = Excitation {
+                    loop_hz: 50.0,
+                    seconds: IDENTIFY_SECONDS,
+                    seed: id_seed,
+                    latency_ticks: sensing_config.latency_ticks,
+                };
+                identify_board_through(level, sim, &mut camera, excitation)?
+            }
+        };
         let line = describe(&model);
         Ok((model, line))
     }

@@ -264,7 +264,9 @@ fn one_seed(
     out: &Path,
 ) -> anyhow::Result<Evaluation> {
     let level = find_level(scenario.level_name())?;
-    let (model, line) = args.model.estimator(&args.board, &level, seed)?;
+    let (model, line) = args
+        .model
+        .estimator(&args.board, &level, seed, args.sensing)?;
     println!("{line}");
     let options = args.options(scenario, controller, seed, &model)?;
     let taught = options.teacher.is_some() || !args.pretrain.is_empty();

@@ -132,7 +132,12 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
         }
         None => None,
     };
-    let (model, line) = args.model.estimator(&args.board, &level, args.seed)?;
+    let (model, line) = args.model.estimator(
+        &args.board,
+        &level,
+        args.seed,
+        labyrinth::runs::SensingMode::Sim,
+    )?;
     eprintln!("{line}");
     let setup = labyrinth::runs::RunSetup {
         sim: args.board.sim(args.seed, &level),

@@ -6,7 +6,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 use labyrinth::StepTicks;
 use labyrinth::control::Mapping;
-use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app};
+use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, SensingMode, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
@@ -93,7 +93,7 @@ pub fn session_setup(
     learner: &recording::LearnerArgs,
 ) -> anyhow::Result<RunSetup> {
     let learner = learner.learner(controller.mapping(), level)?;
-    let (model, line) = model.estimator(board, level, seed)?;
+    let (model, line) = model.estimator(board, level, seed, SensingMode::Sim)?;
     eprintln!("{line}");
     Ok(RunSetup {
         sim: board.sim(seed, level),

@@ -7,6 +7,35 @@ use crate::level::Level;
 use crate::rng::SplitMix64;
 use crate::sim::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
 
+/// What an excitation run sees the ball through: the simulated sensor, or a camera and the
+/// vision pipeline (whose noise the identified measurement noise should be).
+pub trait BoardSensor {
+    /// This tick's measurement of the ball on `board`, if any.
+    fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]>;
+}
+
+impl BoardSensor for SimSensor {
+    fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
+        if board.status() == RunStatus::Rolling {
+            self.observe(board)
+        } else {
+            self.measure(None)
+        }
+    }
+}
+
+/// The level as the excitation run plays it: the plate, without the maze's walls and holes.
+/// The servos and the ball are the same, but a ball stopped by walls breaks the fit (on
+/// brio-easy, seed 103, a came out at 432 1/s against 52 on the open plate, with σ 1.9 mm
+/// against 0.6).
+pub fn plate_of(level: &Level) -> Level {
+    Level {
+        walls: Vec::new(),
+        holes: Vec::new(),
+        ..level.clone()
+    }
+}
+
 use super::sysid::{AxisLog, SysidLog};
 
 /// PD gains of the hold, rad/m and rad·s/m.
@@ -22,9 +51,9 @@ const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 /// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
 const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
 
-/// Runs the simulated board (its plate, without the level's walls and holes) for `seconds`
-/// with excitation; the ball is re-placed at the centre
-/// whenever a run ends. Returns the log (what a real recording would hold).
+/// Runs the simulated board (its plate, [`plate_of`]) for `seconds` with excitation, seen
+/// through the simulated sensor; the ball is re-placed at the centre whenever a run ends.
+/// Returns the log (what a real recording would hold).
 pub fn excitation_run(
     level: &Level,
     sim_config: SimConfig,
@@ -33,16 +62,41 @@ pub fn excitation_run(
     seconds: f64,
     seed: u64,
 ) -> Result<SysidLog, SimError> {
-    // On the plate without the maze's walls and holes: the servos and the ball are the same,
-    // but a ball stopped by walls breaks the fit (on brio-easy, seed 103, a came out at 432 1/s
-    // against 52 on the open plate, with σ 1.9 mm against 0.6).
-    let plate = Level {
-        walls: Vec::new(),
-        holes: Vec::new(),
-        ..level.clone()
-    };
-    let mut sim = BoardSim::new(&plate, sim_config)?;
     let mut sensor = SimSensor::new(SensingConfig { seed, ..sensing });
+    let excitation = Excitation {
+        loop_hz,
+        seconds,
+        seed,
+        latency_ticks: sensing.latency_ticks,
+    };
+    excitation_run_through(level, sim_config, &mut sensor, excitation)
+}
+
+/// How long and how an excitation run plays, and the sensor's latency it is logged with.
+#[derive(Debug, Clone, Copy)]
+pub struct Excitation {
+    pub loop_hz: f64,
+    pub seconds: f64,
+    pub seed: u64,
+    pub latency_ticks: usize,
+}
+
+/// [`excitation_run`] seen through any sensor of the plate (`sensor` must look at
+/// [`plate_of`]`(level)`).
+pub fn excitation_run_through(
+    level: &Level,
+    sim_config: SimConfig,
+    sensor: &mut dyn BoardSensor,
+    excitation: Excitation,
+) -> Result<SysidLog, SimError> {
+    let Excitation {
+        loop_hz,
+        seconds,
+        seed,
+        latency_ticks,
+    } = excitation;
+    let plate = plate_of(level);
+    let mut sim = BoardSim::new(&plate, sim_config)?;
     let mut rng = SplitMix64::new(seed ^ 0x5EED);
     let phases: Vec<[f64; 2]> = FREQUENCIES
         .iter()
@@ -54,17 +108,13 @@ pub fn excitation_run(
     let ticks = (seconds * loop_hz).round() as usize;
     let mut log = SysidLog {
         period_s: period,
-        latency_ticks: sensing.latency_ticks,
+        latency_ticks,
         outer: AxisLog::default(),
         inner: AxisLog::default(),
     };
     let mut recent: Vec<[f64; 2]> = Vec::new();
     for k in 0..ticks {
-        let z = if sim.status() == RunStatus::Rolling {
-            sensor.observe(&sim)
-        } else {
-            sensor.measure(None)
-        };
+        let z = sensor.sense(&sim);
         // PD on the measurements keeps the ball near the target (velocity over three ticks).
         if let Some(z) = z {
             recent.push(z);
@@ -124,7 +174,23 @@ pub fn identify_board(
     seed: u64,
 ) -> anyhow::Result<crate::estimation::EstimatorModel> {
     let log = excitation_run(level, sim_config, sensing, 50.0, seconds, seed)?;
-    let (outer, inner) = super::sysid::identify_both(&log)?;
+    model_from_log(&log)
+}
+
+/// [`identify_board`] seen through any sensor of the plate, e.g. the camera and the vision
+/// pipeline a session will run with: the measurement noise is then the pipeline's.
+pub fn identify_board_through(
+    level: &Level,
+    sim_config: SimConfig,
+    sensor: &mut dyn BoardSensor,
+    excitation: Excitation,
+) -> anyhow::Result<crate::estimation::EstimatorModel> {
+    let log = excitation_run_through(level, sim_config, sensor, excitation)?;
+    model_from_log(&log)
+}
+
+fn model_from_log(log: &SysidLog) -> anyhow::Result<crate::estimation::EstimatorModel> {
+    let (outer, inner) = super::sysid::identify_both(log)?;
     Ok(super::sysid::estimator_from(
         &outer,
         &inner,

@@ -5,6 +5,7 @@ pub mod background;
 pub mod ball;
 pub mod calibration;
 pub mod corners;
+pub mod feed;
 pub mod homography;
 pub mod markers;
 pub mod pipeline;

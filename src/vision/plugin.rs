@@ -2,15 +2,13 @@
 //! board, or from a webcam), Perceive runs the pipeline and writes the same `BallMeasurement` that
 //! simulated sensing writes, so a run switches between the two by which plugin it adds.
 
-use std::collections::VecDeque;
-
 use bevy::prelude::*;
 
 use super::calibration::CalibrationError;
-use super::corners::calibrate_synthetic;
+use super::feed::{CameraFeed, calibrated_camera};
 use super::markers::MarkerState;
 use super::pipeline::{Vision, VisionConfig};
-use crate::camera::{Frame, SyntheticCamera, SyntheticConfig};
+use crate::camera::{Frame, SyntheticConfig};
 use crate::schedule::{LoopSystems, LoopTick};
 use crate::signals::BallMeasurement;
 use crate::sim::{SensingConfig, SimBoard};
@@ -31,16 +29,9 @@ pub struct MarkerStatus {
 #[derive(Resource)]
 pub struct Pipeline(pub Vision);
 
-/// The synthetic camera and the frames it took that have not reached the application yet.
+/// The synthetic camera of the loop.
 #[derive(Resource)]
-struct Camera {
-    camera: SyntheticCamera,
-    in_flight: VecDeque<Frame>,
-    /// The board's ball placement the frames in flight show.
-    placement: u64,
-    latency_ticks: usize,
-    exposure_s: f64,
-}
+struct Camera(CameraFeed);
 
 /// Ticks between the moment a frame in `LatestFrame` was exposed and this tick (a webcam's
 /// transfer and decoding delay); the measurement is stamped with the exposure's tick.
@@ -62,10 +53,11 @@ impl VisionPlugin {
     /// A camera with the latency and exposure of `sensing` (its seed too), calibrated as a user
     /// calibrates a webcam (rendered checkerboard views), seen by the default pipeline.
     pub fn calibrated(sensing: &SensingConfig) -> Result<VisionPlugin, CalibrationError> {
-        let mut plugin = VisionPlugin::like(sensing, VisionConfig::default());
-        let c = calibrate_synthetic(&plugin.camera)?;
-        plugin.vision.intrinsics = Some(c.intrinsics);
-        Ok(plugin)
+        let (camera, vision) = calibrated_camera(sensing)?;
+        Ok(VisionPlugin {
+            camera,
+            ..VisionPlugin::like(sensing, vision)
+        })
     }
 
     /// A camera with the latency and exposure of `sensing` (its seed too), seen by `vision`.
@@ -89,13 +81,12 @@ impl Plugin for VisionPlugin {
             .get_resource::<SimBoard>()
             .map(|b| b.0.level().clone())
             .expect("VisionPlugin needs the SimPlugin first");
-        app.insert_resource(Camera {
-            camera: SyntheticCamera::new(&level, self.camera),
-            in_flight: VecDeque::new(),
-            placement: 0,
-            latency_ticks: self.latency_ticks,
-            exposure_s: self.exposure_s,
-        })
+        app.insert_resource(Camera(CameraFeed::new(
+            &level,
+            self.camera,
+            self.latency_ticks,
+            self.exposure_s,
+        )))
         .insert_resource(FrameLatency(self.latency_ticks as u64))
         .add_plugins(PerceivePlugin {
             vision: self.vision,
@@ -130,20 +121,7 @@ impl Plugin for PerceivePlugin {
 }
 
 fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
-    // Frames of a ball since put elsewhere (a new run's start): dropped, as the simulated
-    // sensor drops its measurements.
-    if board.0.placement() != camera.placement {
-        camera.placement = board.0.placement();
-        camera.in_flight.clear();
-    }
-    let view = board.0.camera_view(camera.exposure_s);
-    let frame = camera.camera.render(&view);
-    camera.in_flight.push_back(frame);
-    latest.0 = if camera.in_flight.len() > camera.latency_ticks {
-        camera.in_flight.pop_front()
-    } else {
-        None
-    };
+    latest.0 = camera.0.next(&board.0);
 }
 
 fn perceive(

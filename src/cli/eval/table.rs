@@ -55,7 +55,8 @@ pub(super) fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         .collect();
     let identified = in_parallel(pairs.len(), |k| {
         let (board, seed) = pairs[k];
-        args.model.estimator(&args.board, &boards[board], seed)
+        args.model
+            .estimator(&args.board, &boards[board], seed, args.sensing)
     })?;
     let model_of = |s: Scenario, seed: u64| {
         let board = board_index[Scenario::ALL.iter().position(|x| *x == s).expect("listed")];

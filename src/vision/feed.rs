@@ -1,0 +1,101 @@
+//! The synthetic camera as a webcam feeds an application: frames rendered from the simulated
+//! board, delivered a latency later, and those of a ball since put elsewhere dropped (as the
+//! simulated sensor drops its measurements). Plain Rust: the loop's Sense stage and the
+//! identification's excitation run both take their frames from it.
+
+use std::collections::VecDeque;
+
+use super::calibration::CalibrationError;
+use super::corners::calibrate_synthetic;
+use super::pipeline::{Vision, VisionConfig};
+use crate::camera::{Frame, SyntheticCamera, SyntheticConfig};
+use crate::estimation::excitation::BoardSensor;
+use crate::level::Level;
+use crate::sim::{BoardSim, SensingConfig};
+
+/// The synthetic camera and the frames it took that have not reached the application yet.
+pub struct CameraFeed {
+    camera: SyntheticCamera,
+    in_flight: VecDeque<Frame>,
+    /// The board's ball placement the frames in flight show.
+    placement: u64,
+    latency_ticks: usize,
+    exposure_s: f64,
+}
+
+impl CameraFeed {
+    pub fn new(
+        level: &Level,
+        camera: SyntheticConfig,
+        latency_ticks: usize,
+        exposure_s: f64,
+    ) -> CameraFeed {
+        CameraFeed {
+            camera: SyntheticCamera::new(level, camera),
+            in_flight: VecDeque::new(),
+            placement: 0,
+            latency_ticks,
+            exposure_s,
+        }
+    }
+
+    /// Takes this tick's frame; returns the one that reaches the application now, if any.
+    pub fn next(&mut self, board: &BoardSim) -> Option<Frame> {
+        if board.placement() != self.placement {
+            self.placement = board.placement();
+            self.in_flight.clear();
+        }
+        let view = board.camera_view(self.exposure_s);
+        self.in_flight.push_back(self.camera.render(&view));
+        if self.in_flight.len() > self.latency_ticks {
+            self.in_flight.pop_front()
+        } else {
+            None
+        }
+    }
+}
+
+/// The camera and the vision pipeline as one sensor of ball positions.
+pub struct CameraSensor {
+    feed: CameraFeed,
+    vision: Vision,
+}
+
+impl CameraSensor {
+    /// The camera of `sensing` (latency, exposure, seed) over `level`, calibrated as a user
+    /// calibrates a webcam, seen by the default pipeline: what `--sensing vision` runs.
+    pub fn calibrated(
+        level: &Level,
+        sensing: &SensingConfig,
+    ) -> Result<CameraSensor, CalibrationError> {
+        let (camera, vision) = calibrated_camera(sensing)?;
+        Ok(CameraSensor {
+            feed: CameraFeed::new(level, camera, sensing.latency_ticks, sensing.exposure_s),
+            vision: Vision::new(vision, level.surface, &level.markers),
+        })
+    }
+}
+
+/// The synthetic camera of `sensing` (its seed) and the default pipeline with the intrinsics
+/// calibrated from rendered checkerboard views of that camera.
+pub fn calibrated_camera(
+    sensing: &SensingConfig,
+) -> Result<(SyntheticConfig, VisionConfig), CalibrationError> {
+    let camera = SyntheticConfig {
+        seed: sensing.seed,
+        ..SyntheticConfig::default()
+    };
+    let vision = VisionConfig {
+        intrinsics: Some(calibrate_synthetic(&camera)?.intrinsics),
+        ..VisionConfig::default()
+    };
+    Ok((camera, vision))
+}
+
+impl BoardSensor for CameraSensor {
+    fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
+        let frame = self.feed.next(board)?;
+        let position = self.vision.process(&frame).position?;
+        position.iter().all(|v| v.is_finite()).then_some(position)
+    }
+}
