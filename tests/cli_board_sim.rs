@@ -58,7 +58,7 @@ impl BoardSim {
     fn start(level: &str, protocol: &str, faults: &[&str]) -> BoardSim {
         let mut child = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
             .args(["board-sim", "--level", level, "--protocol", protocol])
-            .args(["--seconds", "120"])
+            .args(["--seconds", "150"])
             .args(faults)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
@@ -135,13 +135,14 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 90 s leave
-/// room for two or three falls: in real time the PID falls in about one run of five (a run's
-/// ticks and frames land differently each session), and with 55 s CI once saw it finish none.
+/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 120 s leave
+/// room for three or four falls: in real time the PID falls in about one run of five (a run's
+/// ticks and frames land differently each session); CI saw it finish none in 55 s once, and in
+/// 90 s once (six falls, two of them 20 s in).
 fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(LEVEL, protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 90, model);
+    let (runs, stderr, last) = play(&board, protocol, 120, model);
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");

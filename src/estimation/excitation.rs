@@ -1,11 +1,13 @@
 //! Data for identification from the simulated board: a gentle PD hold that wanders slowly over
 //! the middle of the plate, plus a multisine on each axis, recorded through the simulated
-//! sensor. The wandering spreads the data over the surface, so that no one dent's slope biases
+//! sensor or a camera and the vision pipeline ([`BoardSensor`]). The wandering spreads the data over the surface, so that no one dent's slope biases
 //! the servo's parameters (held at one spot, a dent there biased them by up to 25 %).
 
 use crate::level::Level;
 use crate::rng::SplitMix64;
 use crate::sim::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
+
+use super::sysid::{AxisLog, SysidLog};
 
 /// What an excitation run sees the ball through: the simulated sensor, or a camera and the
 /// vision pipeline (whose noise the identified measurement noise should be).
@@ -35,8 +37,6 @@ pub fn plate_of(level: &Level) -> Level {
         ..level.clone()
     }
 }
-
-use super::sysid::{AxisLog, SysidLog};
 
 /// PD gains of the hold, rad/m and rad·s/m.
 const HOLD_GAIN: f64 = 1.0;
