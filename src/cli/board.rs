@@ -6,11 +6,11 @@ use std::path::PathBuf;
 use clap::Args;
 use labyrinth::estimation::EstimatorModel;
 use labyrinth::estimation::excitation::{
-    Excitation, describe, identify_board, identify_board_through, plate_of,
+    BoardSensor, Excitation, describe, identify_board_through, plate_of,
 };
 use labyrinth::level::Level;
 use labyrinth::runs::SensingMode;
-use labyrinth::sim::{BoardKind, SensingConfig, SimConfig};
+use labyrinth::sim::{BoardKind, SensingConfig, SimConfig, SimSensor};
 use labyrinth::vision::feed::CameraSensor;
 
 /// Seconds of excitation for the identification before a session (`labyrinth sysid` runs
@@ -47,7 +47,7 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The estimator's model and the line that says where it came from. Identified through the
     /// sensing the session will run with: with vision, the measurement noise is the pipeline's
-    /// (about a tenth of the simulated sensor's half millimetre; an estimator tuned for the
+    /// (about a third of the simulated sensor's half millimetre; an estimator tuned for the
     /// latter smooths the camera's positions too much and lags).
     pub fn estimator(
         &self,
@@ -69,21 +69,19 @@ impl ModelArgs {
             ..board.sim(seed, level)
         };
         let sensing_config = board.sensing(id_seed);
-        let model = match sensing {
-            SensingMode::Sim => {
-                identify_board(level, sim, sensing_config, IDENTIFY_SECONDS, id_seed)?
-            }
+        let mut sensor: Box<dyn BoardSensor> = match sensing {
+            SensingMode::Sim => Box::new(SimSensor::new(sensing_config)),
             SensingMode::Vision => {
-                let mut camera = CameraSensor::calibrated(&plate_of(level), &sensing_config)?;
-                let excitation = Excitation {
-                    loop_hz: 50.0,
-                    seconds: IDENTIFY_SECONDS,
-                    seed: id_seed,
-                    latency_ticks: sensing_config.latency_ticks,
-                };
-                identify_board_through(level, sim, &mut camera, excitation)?
+                Box::new(CameraSensor::calibrated(&plate_of(level), &sensing_config)?)
             }
         };
+        let excitation = Excitation {
+            loop_hz: 50.0,
+            seconds: IDENTIFY_SECONDS,
+            seed: id_seed,
+            latency_ticks: sensing_config.latency_ticks,
+        };
+        let model = identify_board_through(level, sim, sensor.as_mut(), excitation)?;
         let line = describe(&model);
         Ok((model, line))
     }

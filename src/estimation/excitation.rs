@@ -1,7 +1,8 @@
 //! Data for identification from the simulated board: a gentle PD hold that wanders slowly over
 //! the middle of the plate, plus a multisine on each axis, recorded through the simulated
-//! sensor or a camera and the vision pipeline ([`BoardSensor`]). The wandering spreads the data over the surface, so that no one dent's slope biases
-//! the servo's parameters (held at one spot, a dent there biased them by up to 25 %).
+//! sensor or a camera and the vision pipeline ([`BoardSensor`]). The wandering spreads the data
+//! over the surface, so that no one dent's slope biases the servo's parameters (held at one
+//! spot, a dent there biased them by up to 25 %).
 
 use crate::level::Level;
 use crate::rng::SplitMix64;

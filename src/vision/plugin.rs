@@ -53,11 +53,8 @@ impl VisionPlugin {
     /// A camera with the latency and exposure of `sensing` (its seed too), calibrated as a user
     /// calibrates a webcam (rendered checkerboard views), seen by the default pipeline.
     pub fn calibrated(sensing: &SensingConfig) -> Result<VisionPlugin, CalibrationError> {
-        let (camera, vision) = calibrated_camera(sensing)?;
-        Ok(VisionPlugin {
-            camera,
-            ..VisionPlugin::like(sensing, vision)
-        })
+        let (_, vision) = calibrated_camera(sensing)?;
+        Ok(VisionPlugin::like(sensing, vision))
     }
 
     /// A camera with the latency and exposure of `sensing` (its seed too), seen by `vision`.
