@@ -89,6 +89,41 @@ impl Drop for BoardSim {
     }
 }
 
+/// The synthetic webcam's calibration from rendered checkerboard views, made once, as a real
+/// board's first session makes one (`calibrate camera`): the identified model's measurement
+/// noise is a calibrated camera's (0.15 mm), and an uncalibrated lens errs by about 0.85 mm, so
+/// with the model and no calibration the filter trusts the measurements far too much
+/// (measured: the PID finished 1 of 6 runs on brio-easy in 90 s uncalibrated, 3 of 3
+/// calibrated).
+fn calibration() -> &'static PathBuf {
+    static CALIBRATION: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    &CALIBRATION
+        .get_or_init(|| {
+            let dir = tempfile::tempdir().unwrap();
+            let views = dir.path().join("views");
+            let path = dir.path().join("camera.ron");
+            let run = |command: &mut Command| {
+                let out = command.output().expect("the calibration runs");
+                assert!(
+                    out.status.success(),
+                    "{}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            };
+            let labyrinth = || Command::new(env!("CARGO_BIN_EXE_labyrinth"));
+            run(labyrinth()
+                .args(["vision", "render", "--checkerboard", "--out"])
+                .arg(&views));
+            run(labyrinth()
+                .args(["calibrate", "camera", "--frames"])
+                .arg(&views)
+                .arg("--out")
+                .arg(&path));
+            (dir, path)
+        })
+        .1
+}
+
 /// Plays `seconds` of the PID, with the estimator `model` (`None`: hardware's nominal one); the
 /// runs' lines (finished, duration) and what it said on stderr.
 fn play(
@@ -99,6 +134,8 @@ fn play(
 ) -> (Vec<(bool, f64)>, String, String) {
     let tmp = tempfile::tempdir().unwrap();
     let config = tmp.path().join("hardware.ron");
+    // hardware finds the camera's calibration beside its config file.
+    std::fs::copy(calibration(), tmp.path().join("camera.ron")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
         .args([
             "hardware",

@@ -41,7 +41,7 @@ fn sense_measures_the_ball_and_actuate_tilts_the_board() {
             latency_ticks: 0,
             dropout: 0.0,
             seed: 1,
-            exposure_s: 0.0,
+            ..SensingConfig::default()
         },
     );
     app.world_mut().resource_mut::<ControlSignal>().u = [0.05, 0.0];

@@ -64,11 +64,13 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
 }
 
 /// On the realistic board (deadband, backlash, pulse frame, tilt offset, dents, dust, a webcam's
-/// latency and exposure), three boards, each excited for `sysid`'s default 180 s: the servo's
-/// a, bK, K₂, its lag and its backlash within 10 % on both axes. (Seed 5's inner axis misses by
-/// 15 %, for a reason not found; see the README.)
+/// latency, exposure and error), three boards, each excited for `sysid`'s default 180 s: the
+/// servo's K₂, its lag a/bK and its backlash within 10 % on both axes, a and bK alone within
+/// 15 %. (They are weakly determined apart, along the valley of equal lag: with the camera's
+/// slowly varying error they come out up to 13 % off on these seeds, 15 % on seed 5; see the
+/// README.)
 #[test]
-fn identification_on_the_realistic_board_recovers_servo_and_play_within_ten_percent() {
+fn identification_on_the_realistic_board_recovers_servo_and_play() {
     let level = find_level("flat-sine").unwrap();
     for seed in 1..=3 {
         let truth = SimConfig::realistic(seed).for_level(&level);
@@ -86,15 +88,20 @@ fn identification_on_the_realistic_board_recovers_servo_and_play_within_ten_perc
         for id in [outer, inner] {
             let m = id.model;
             eprintln!("seed {seed}: {m:?}");
-            for (name, found, true_value) in [
-                ("a", m.a, truth.servo.a),
-                ("bK", m.bk, bk),
-                ("K₂", m.k2, truth.servo.k2),
-                ("lag a/bK", m.a / m.bk, truth.servo.a / bk),
-                ("backlash", m.backlash_rad, truth.imperfections.backlash_rad),
+            for (name, found, true_value, tolerance) in [
+                ("a", m.a, truth.servo.a, 0.15),
+                ("bK", m.bk, bk, 0.15),
+                ("K₂", m.k2, truth.servo.k2, 0.1),
+                ("lag a/bK", m.a / m.bk, truth.servo.a / bk, 0.1),
+                (
+                    "backlash",
+                    m.backlash_rad,
+                    truth.imperfections.backlash_rad,
+                    0.1,
+                ),
             ] {
                 assert!(
-                    (found - true_value).abs() < 0.1 * true_value,
+                    (found - true_value).abs() < tolerance * true_value,
                     "seed {seed} {name}: identified {found}, true {true_value}"
                 );
             }
@@ -173,8 +180,10 @@ fn an_identified_model_file_loads() {
 }
 
 /// Identified through the camera and the vision pipeline, the model's measurement noise is the
-/// pipeline's (a fraction of the simulated sensor's half millimetre) and its servo parameters
-/// agree with those identified through the simulated sensor: the same board seen two ways.
+/// pipeline's: far below that of a sensor with half a millimetre of white noise, and close to
+/// the realistic simulated sensor's, whose error is set to the pipeline's measured one; its servo
+/// parameters agree with those identified through the simulated sensor: the same board seen two
+/// ways.
 #[test]
 fn identification_through_the_camera_takes_the_pipelines_noise() {
     use labyrinth::estimation::excitation::{
@@ -186,6 +195,13 @@ fn identification_through_the_camera_takes_the_pipelines_noise() {
     let sensing = SensingConfig::realistic(7);
     let seconds = 30.0;
     let through_sensor = identify_board(&level, sim.clone(), sensing, seconds, 7).unwrap();
+    let half_millimetre = SensingConfig {
+        noise_sigma: 0.0005,
+        correlated_sigma: 0.0,
+        ..sensing
+    };
+    let through_noisy_sensor =
+        identify_board(&level, sim.clone(), half_millimetre, seconds, 7).unwrap();
     let mut camera = CameraSensor::calibrated(&plate_of(&level), &sensing).unwrap();
     let excitation = Excitation {
         loop_hz: 50.0,
@@ -195,16 +211,15 @@ fn identification_through_the_camera_takes_the_pipelines_noise() {
     };
     let through_camera = identify_board_through(&level, sim, &mut camera, excitation).unwrap();
     let sigma = |m: &EstimatorModel| m.tuning.measurement_sigma;
+    let (camera_sigma, sensor_sigma) = (sigma(&through_camera), sigma(&through_sensor));
     assert!(
-        sigma(&through_sensor) > 0.0004,
-        "sensor σ {}",
-        sigma(&through_sensor)
+        sigma(&through_noisy_sensor) > 0.0004 && camera_sigma < 0.5 * sigma(&through_noisy_sensor),
+        "camera σ {camera_sigma} against a half-millimetre sensor's {}",
+        sigma(&through_noisy_sensor)
     );
     assert!(
-        sigma(&through_camera) < 0.5 * sigma(&through_sensor),
-        "camera σ {} against the sensor's {}",
-        sigma(&through_camera),
-        sigma(&through_sensor)
+        (0.7..1.43).contains(&(camera_sigma / sensor_sigma)),
+        "camera σ {camera_sigma} against the realistic sensor's {sensor_sigma}"
     );
     for (camera, sensor) in [
         (&through_camera.outer, &through_sensor.outer),

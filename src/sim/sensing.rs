@@ -1,5 +1,6 @@
-//! Simulated sensing for runs without vision: the true ball position with Gaussian noise, a
-//! latency of whole ticks and random dropouts, deterministic per seed.
+//! Simulated sensing for runs without vision: the true ball position with Gaussian noise (white,
+//! plus on the realistic board a part correlated over a few tenths of a second, as the vision
+//! pipeline's error is), a latency of whole ticks and random dropouts, deterministic per seed.
 
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -19,6 +20,25 @@ pub struct SensingConfig {
     /// instant).
     #[serde(default)]
     pub exposure_s: f64,
+    /// Standard deviation of the slowly varying part of the error per axis, metres: a camera's
+    /// error at a spot (shading, the highlight, the lens model's residual) holds while the ball
+    /// stays near it.
+    #[serde(default)]
+    pub correlated_sigma: f64,
+    /// Correlation time of that part, seconds (a first-order process).
+    #[serde(default = "default_correlation_s")]
+    pub correlation_s: f64,
+    /// Time between measurements, seconds: the loop's tick, one camera frame.
+    #[serde(default = "default_frame_s")]
+    pub frame_s: f64,
+}
+
+fn default_correlation_s() -> f64 {
+    0.4
+}
+
+fn default_frame_s() -> f64 {
+    0.02
 }
 
 impl Default for SensingConfig {
@@ -31,6 +51,9 @@ impl Default for SensingConfig {
             dropout: 0.0,
             seed: 1,
             exposure_s: 0.0,
+            correlated_sigma: 0.0,
+            correlation_s: default_correlation_s(),
+            frame_s: default_frame_s(),
         }
     }
 }
@@ -38,9 +61,15 @@ impl Default for SensingConfig {
 impl SensingConfig {
     /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz;
     /// USB webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is
-    /// averaged, half a millimetre of noise.
+    /// averaged, and the error of this project's vision pipeline on the synthetic webcam's frames
+    /// (`vision run --truth`, flat-sine, seeds 101–105, calibrated): 0.15 mm RMS per axis pooled
+    /// (0.12–0.21 per seed), of which 0.075 mm white and the rest correlated over about 0.4 s
+    /// (the error's autocorrelation at 10 and 25 frames).
     pub fn realistic(seed: u64) -> SensingConfig {
         SensingConfig {
+            noise_sigma: 0.000075,
+            correlated_sigma: 0.00013,
+            correlation_s: 0.4,
             latency_ticks: 2,
             exposure_s: 0.01,
             seed,
@@ -55,15 +84,25 @@ pub struct SimSensor {
     config: SensingConfig,
     rng: SplitMix64,
     pipeline: VecDeque<Option<[f64; 2]>>,
+    /// The slowly varying part of the error now, per axis.
+    correlated: [f64; 2],
     /// The board's ball placement the measurements in flight belong to.
     placement: u64,
 }
 
 impl SimSensor {
     pub fn new(config: SensingConfig) -> SimSensor {
+        let mut rng = SplitMix64::new(config.seed);
+        // The slow part starts where it would be at any time, not at zero.
+        let correlated = if config.correlated_sigma > 0.0 {
+            [0; 2].map(|_| config.correlated_sigma * rng.gauss())
+        } else {
+            [0.0; 2]
+        };
         SimSensor {
-            rng: SplitMix64::new(config.seed),
+            rng,
             pipeline: VecDeque::new(),
+            correlated,
             placement: 0,
             config,
         }
@@ -78,9 +117,18 @@ impl SimSensor {
         // Draw every tick's random numbers whatever happens, so runs stay comparable.
         let (nx, ny, drop) = (self.rng.gauss(), self.rng.gauss(), self.rng.u01());
         let sigma = self.config.noise_sigma;
+        if self.config.correlated_sigma > 0.0 {
+            // First order, stationary at correlated_sigma.
+            let phi = (-self.config.frame_s / self.config.correlation_s.max(1e-9)).exp();
+            let drive = self.config.correlated_sigma * (1.0 - phi * phi).sqrt();
+            for c in &mut self.correlated {
+                *c = phi * *c + drive * self.rng.gauss();
+            }
+        }
+        let [cx, cy] = self.correlated;
         let seen = truth
             .filter(|_| drop >= self.config.dropout)
-            .map(|p| [p[0] + sigma * nx, p[1] + sigma * ny]);
+            .map(|p| [p[0] + sigma * nx + cx, p[1] + sigma * ny + cy]);
         self.pipeline.push_back(seen);
         if self.pipeline.len() > self.config.latency_ticks {
             self.pipeline.pop_front().flatten()
@@ -120,7 +168,7 @@ mod tests {
             latency_ticks: 2,
             dropout: 0.0,
             seed: 3,
-            exposure_s: 0.0,
+            ..SensingConfig::default()
         });
         assert_eq!(s.measure(Some([1.0, 0.0])), None);
         assert_eq!(s.measure(Some([2.0, 0.0])), None);
@@ -130,7 +178,7 @@ mod tests {
             latency_ticks: 0,
             dropout: 0.3,
             seed: 3,
-            exposure_s: 0.0,
+            ..SensingConfig::default()
         });
         let got: Vec<_> = (0..10_000).map(|_| s.measure(Some([0.0, 0.0]))).collect();
         let seen: Vec<[f64; 2]> = got.iter().flatten().copied().collect();
@@ -138,6 +186,31 @@ mod tests {
         assert!((rate - 0.7).abs() < 0.02, "{rate}");
         let sd = (seen.iter().map(|p| p[0] * p[0]).sum::<f64>() / seen.len() as f64).sqrt();
         assert!((sd - 0.001).abs() < 0.00005, "{sd}");
+    }
+
+    #[test]
+    fn the_correlated_error_has_its_size_and_correlation_time() {
+        let config = SensingConfig {
+            noise_sigma: 0.0,
+            correlated_sigma: 0.001,
+            correlation_s: 0.4,
+            latency_ticks: 0,
+            ..SensingConfig::default()
+        };
+        let mut s = SimSensor::new(config);
+        let e: Vec<f64> = (0..200_000)
+            .map(|_| s.measure(Some([0.0, 0.0])).unwrap()[0])
+            .collect();
+        let var = e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64;
+        assert!((var.sqrt() - 0.001).abs() < 0.0001, "sd {}", var.sqrt());
+        // 20 frames of 20 ms are 0.4 s, one correlation time: e^-1.
+        let lag = 20;
+        let cov = e.iter().zip(&e[lag..]).map(|(a, b)| a * b).sum::<f64>() / (e.len() - lag) as f64;
+        let rho = cov / var;
+        assert!(
+            (rho - (-1.0f64).exp()).abs() < 0.05,
+            "autocorrelation {rho}"
+        );
     }
 
     #[test]
@@ -150,7 +223,7 @@ mod tests {
             latency_ticks: 2,
             dropout: 0.0,
             seed: 3,
-            exposure_s: 0.0,
+            ..SensingConfig::default()
         });
         board.place_ball([0.05, 0.05], [0.0, 0.0]);
         for _ in 0..3 {
