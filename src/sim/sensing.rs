@@ -21,8 +21,8 @@ pub struct SensingConfig {
     #[serde(default)]
     pub exposure_s: f64,
     /// Standard deviation of the slowly varying part of the error per axis, metres: a camera's
-    /// error at a spot (shading, the highlight, the lens model's residual) holds while the ball
-    /// stays near it.
+    /// error (shading, the highlight, the lens model's residual) changes only as the ball moves
+    /// on, so it holds for a few tenths of a second.
     #[serde(default)]
     pub correlated_sigma: f64,
     /// Correlation time of that part, seconds (a first-order process).
