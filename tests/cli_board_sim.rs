@@ -56,6 +56,10 @@ struct BoardSim {
 
 impl BoardSim {
     fn start(level: &str, protocol: &str, faults: &[&str]) -> BoardSim {
+        // Made before the board's clock starts: the calibration takes seconds (more on a busy
+        // machine), and a fault scheduled at 5 s must not fire before hardware has opened the
+        // port (CI, once: the cut came first and hardware found no servo port).
+        calibration();
         let mut child = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
             .args(["board-sim", "--level", level, "--protocol", protocol])
             .args(["--seconds", "150"])
