@@ -245,3 +245,27 @@ fn unknown_or_bad_parameters_are_refused() {
     p.set("init_D", "4,1,1,3").unwrap();
     assert_eq!(p.init_d, vec![4.0, 1.0, 1.0, 3.0]);
 }
+
+/// `predict_covered` tells a region no field covers (None) from a prediction, and agrees with
+/// `predict` where a field does; `predict` gives 0 there, as the reference does.
+#[test]
+fn uncovered_queries_are_told_apart_from_predictions() {
+    let model = trained(2, 2000, 7);
+    let inside = [0.3, -0.2];
+    let far = [40.0, 40.0];
+    let covered = model.predict_covered(&inside, 0.2).unwrap()[0];
+    assert_eq!(covered, Some(model.predict(&inside, 0.2).unwrap()[0]));
+    assert!(
+        (covered.unwrap() - wave(&inside)).abs() < 0.2,
+        "{covered:?}"
+    );
+    assert_eq!(model.predict_covered(&far, 0.2).unwrap(), vec![None]);
+    assert_eq!(model.predict(&far, 0.2).unwrap(), vec![0.0]);
+    assert_eq!(
+        Lwpr::new(2, 1)
+            .unwrap()
+            .predict_covered(&inside, 0.001)
+            .unwrap(),
+        vec![None]
+    );
+}

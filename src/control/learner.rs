@@ -52,9 +52,12 @@ pub enum Support {
     /// this: acting on a field fitted on other data (a ball at rest, say) can lock it out of
     /// ever seeing the data it lacks.
     Data,
-    /// Any trustworthy field activated above the cutoff (LWPR's own confidence). For a learner
-    /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
-    /// half) the stricter rule hands it the ball at the worst places.
+    /// Any trustworthy field activated above the cutoff (LWPR's own confidence); where none is,
+    /// the learner holds its axis level instead of handing it to the PID. For a learner taught
+    /// first, whose fields already cover the path: where the PID is wrong (2b's bottom half)
+    /// the stricter rule hands it the ball at the worst places, and so does handing it the
+    /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
+    /// holding level, 53 with the PID there; 111–120: 153 and 129).
     Activation,
 }
 
@@ -175,8 +178,16 @@ impl Learner {
             if self.config.support == Support::Data && !self.supported(axis, &x) {
                 return None;
             }
-            let p = self.models[axis].predict(&x, CONFIDENT).ok()?;
-            p[0].is_finite().then_some(p[0])
+            let covered = self.models[axis].predict_covered(&x, CONFIDENT).ok()?[0];
+            // Uncovered, a learner that acts on LWPR's confidence holds its axis level rather
+            // than hand it to the PID (see `Support::Activation`); the data rule never gets here
+            // uncovered (a supported query has an activated trustworthy field).
+            let u = match (covered, self.config.support) {
+                (Some(u), _) => u,
+                (None, Support::Activation) => 0.0,
+                (None, Support::Data) => return None,
+            };
+            u.is_finite().then_some(u)
         })
     }
 
@@ -310,6 +321,17 @@ impl Learner {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where no field covers the query, a learner acting on LWPR's confidence holds the axis
+    /// level (Some(0)), one acting on the data rule leaves it to the PID (None).
+    #[test]
+    fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
+        let query = ([0.02, -0.01], [0.1, 0.1], [0.03, 0.0]);
+        let taught = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
+        assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
+        let fresh = Learner::new(Mapping::Lwpr4);
+        assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
+    }
 
     #[test]
     fn a_saved_learner_loads_back_and_commands_the_same() {

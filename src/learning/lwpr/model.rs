@@ -259,10 +259,23 @@ impl Lwpr {
     /// Predicts at `x`, averaging the trustworthy fields activated above `cutoff`
     /// (the reference uses 0.001). Returns 0 for an output no field covers.
     pub fn predict(&self, x: &[f64], cutoff: f64) -> Result<Vec<f64>, LwprError> {
+        Ok(self
+            .predict_covered(x, cutoff)?
+            .into_iter()
+            .map(|y| y.unwrap_or(0.0))
+            .collect())
+    }
+
+    /// Like [`Lwpr::predict`], but `None` for an output no trustworthy field activated above
+    /// `cutoff` covers, so that a caller can tell "no knowledge" from a prediction of 0.
+    pub fn predict_covered(&self, x: &[f64], cutoff: f64) -> Result<Vec<Option<f64>>, LwprError> {
         self.check("x", x, self.params.n_in)?;
         Ok(self.with_normalised(x, |xn| {
             (0..self.params.n_out)
-                .map(|dim| self.predict_one(dim, xn, cutoff, false).0 * self.params.norm_out[dim])
+                .map(|dim| {
+                    self.predict_one(dim, xn, cutoff, false)
+                        .map(|(y, _)| y * self.params.norm_out[dim])
+                })
                 .collect()
         }))
     }
@@ -273,7 +286,9 @@ impl Lwpr {
         Ok(self.with_normalised(x, |xn| {
             let (mut y, mut conf) = (Vec::new(), Vec::new());
             for dim in 0..self.params.n_out {
-                let (yd, cd) = self.predict_one(dim, xn, cutoff, true);
+                let (yd, cd) = self
+                    .predict_one(dim, xn, cutoff, true)
+                    .unwrap_or((0.0, 1e20));
                 y.push(yd * self.params.norm_out[dim]);
                 conf.push(cd * self.params.norm_out[dim]);
             }
@@ -331,7 +346,15 @@ impl Lwpr {
         kernel(self.params.kernel, quadratic_form(&rf.d, dx)).0
     }
 
-    fn predict_one(&self, dim: usize, xn: &[f64], cutoff: f64, with_conf: bool) -> (f64, f64) {
+    /// Prediction and confidence bound of output `dim` at normalised `xn`; `None` where no
+    /// trustworthy field is activated above `cutoff`.
+    fn predict_one(
+        &self,
+        dim: usize,
+        xn: &[f64],
+        cutoff: f64,
+        with_conf: bool,
+    ) -> Option<(f64, f64)> {
         let n = self.params.n_in;
         let sub = &self.subs[dim];
         let reach = &self.reach[dim];
@@ -390,9 +413,9 @@ impl Lwpr {
             } else {
                 0.0
             };
-            (y, conf)
+            Some((y, conf))
         } else {
-            (0.0, 1e20)
+            None
         }
     }
 
