@@ -319,7 +319,9 @@ fn the_pipeline_finds_the_ball_in_frames_of_the_3d_scene() {
 }
 
 /// `board-sim --renderer bevy` serves the game's 3D scene as its camera: frames stamped with
-/// their exposure, in which the vision finds the four markers and the ball.
+/// their exposure, in which the vision finds the four markers and the ball where `--truth` says
+/// it was then (the realistic board's tilt offset rolls it away from the start meanwhile:
+/// CI once found it 0.2 m from there, correctly).
 #[cfg(feature = "servo")]
 #[test]
 fn board_sim_streams_the_3d_scene_as_its_camera() {
@@ -331,11 +333,14 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
     use labyrinth::camera::{Grab, HttpCamera};
     use labyrinth::vision::{MarkerState, Vision, VisionConfig};
 
+    let dir = tempfile::tempdir().unwrap();
+    let truth = dir.path().join("truth.csv");
     let mut sim = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(env!("CARGO_BIN_EXE_labyrinth"))
         .args(["board-sim", "--renderer", "bevy", "--level", "brio-easy"])
-        .args(["--seconds", "60"])
+        .args(["--seconds", "60", "--truth"])
+        .arg(&truth)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         // Its own process group, so that xvfb-run, Xvfb and board-sim all stop with it.
@@ -373,11 +378,26 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
     let (detection, exposed_at) = seen.expect("frames from the 3D renderer");
     assert_eq!(detection.markers, [MarkerState::Seen; 4], "{detection:?}");
     let ball = detection.position.expect("the ball seen");
-    let from_start = (ball[0] - level.start[0]).hypot(ball[1] - level.start[1]);
-    assert!(
-        from_start < 0.03,
-        "ball at {ball:?}, start {:?}",
-        level.start
-    );
-    assert!(exposed_at.is_some(), "frames carry their exposure time");
+    let exposed_at = exposed_at
+        .expect("frames carry their exposure time")
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64();
+    let text = std::fs::read_to_string(&truth).unwrap();
+    let (t, x, y) = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split(',').filter_map(|f| f.parse().ok()).collect();
+            (v.len() == 3).then(|| (v[0], v[1], v[2]))
+        })
+        .min_by(|a, b| {
+            (a.0 - exposed_at)
+                .abs()
+                .total_cmp(&(b.0 - exposed_at).abs())
+        })
+        .expect("truth rows");
+    assert!((t - exposed_at).abs() < 0.011, "no truth at {exposed_at}");
+    let error = (ball[0] - x).hypot(ball[1] - y);
+    assert!(error < 0.005, "ball seen at {ball:?}, truly at [{x}, {y}]");
 }

@@ -74,6 +74,10 @@ pub struct BoardSimArgs {
     /// highlights; a window, so under Xvfb without a display; as fast as it draws).
     #[arg(long, value_enum, default_value_t = Renderer::Synthetic)]
     renderer: Renderer,
+    /// Write where the ball truly was after every step (CSV: `exposed_at_unix_s,x_m,y_m`, the
+    /// time on the clock of the frames' `X-Timestamp`), to check a vision against.
+    #[arg(long, value_name = "FILE")]
+    truth: Option<PathBuf>,
 }
 
 pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
@@ -115,6 +119,10 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         freeze_camera_at: args.freeze_camera_at,
         received: received.clone(),
         cut,
+        truth: match &args.truth {
+            Some(path) => Some(TruthLog::create(path)?),
+            None => None,
+        },
         over: Arc::new(AtomicBool::new(false)),
     };
     let result = match args.renderer {
@@ -254,6 +262,7 @@ struct BoardLoop {
     freeze_camera_at: Option<f64>,
     received: Arc<Mutex<Received>>,
     cut: Arc<AtomicBool>,
+    truth: Option<TruthLog>,
     /// Set when the session is over: by the loop at its end, or by the 3D renderer when its
     /// window closes (the loop then stops).
     over: Arc<AtomicBool>,
@@ -312,6 +321,12 @@ impl BoardLoop {
             } else {
                 done_since = None;
             }
+            // The board as it is at the end of this step, which the wall clock reaches a step
+            // from now: its frame is stamped with that time.
+            let exposed_at = start_clock + Duration::from_secs_f64(t + STEP_S);
+            if let Some(truth) = &mut self.truth {
+                truth.write(exposed_at, sim.ball().position)?;
+            }
             let frozen = self
                 .freeze_camera_at
                 .is_some_and(|s| (s..s + OUTAGE_S).contains(&wall));
@@ -319,14 +334,45 @@ impl BoardLoop {
             // a camera drops frames, rather than fall further behind.
             let late = Instant::now() > due + Duration::from_secs_f64(STEP_S);
             if !frozen && !late {
-                // The board as it is at the end of this step, which the wall clock reaches a
-                // step from now: the frame is stamped with that time.
-                let exposed_at = start_clock + Duration::from_secs_f64(t + STEP_S);
                 frames.exposed(sim, k, exposed_at)?;
             }
             frames.send_due(k);
         }
         Ok(())
+    }
+}
+
+/// `--truth`: the ball's true position after every step, flushed as it goes (a reader may
+/// follow it while the board runs).
+struct TruthLog {
+    path: PathBuf,
+    out: std::io::BufWriter<std::fs::File>,
+}
+
+impl TruthLog {
+    fn create(path: &std::path::Path) -> anyhow::Result<TruthLog> {
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("creating the truth file {}", path.display()))?;
+        let mut log = TruthLog {
+            path: path.to_path_buf(),
+            out: std::io::BufWriter::new(file),
+        };
+        log.line(format_args!("exposed_at_unix_s,x_m,y_m"))?;
+        Ok(log)
+    }
+
+    fn write(&mut self, at: SystemTime, position: [f64; 2]) -> anyhow::Result<()> {
+        let t = at
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .unwrap_or_default()
+            .as_secs_f64();
+        self.line(format_args!("{t:.6},{:.6},{:.6}", position[0], position[1]))
+    }
+
+    fn line(&mut self, text: std::fmt::Arguments) -> anyhow::Result<()> {
+        writeln!(self.out, "{text}")
+            .and_then(|()| self.out.flush())
+            .with_context(|| format!("writing the truth file {}", self.path.display()))
     }
 }
 
