@@ -108,7 +108,8 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
                 k + 1,
                 race.top.speed
             );
-            let next = race.after_run(finished, seconds, r.direction, &r.truth, period_s);
+            let end = r.score.outcome.into();
+            let next = race.after_run(end, seconds, r.direction, &r.truth, period_s);
             app.world_mut()
                 .resource_mut::<Planner>()
                 .follower

@@ -6,7 +6,7 @@ use bevy::prelude::*;
 
 use super::scene::{self, Plate};
 use crate::planning::{Planner, Race, TopSpeed};
-use crate::runs::{Outcome, RunLog, RunProtocol, ScoreRuns};
+use crate::runs::{RunLog, RunProtocol, ScoreRuns};
 use crate::schedule::LoopConfig;
 use crate::sim::SimBoard;
 
@@ -92,9 +92,8 @@ fn follow_runs(
     }
     for run in &log.runs[mode.seen..] {
         if mode.on {
-            let finished = run.score.outcome == Outcome::Finished;
             planner.follower.config.speed = mode.race.after_run(
-                finished,
+                run.score.outcome.into(),
                 run.score.duration_s,
                 run.direction,
                 &run.truth,

@@ -9,4 +9,4 @@ pub mod race;
 pub use path::{Direction, Located, PathFollower, PathTracker, Plan, PlannerConfig};
 pub use plugin::{Planner, PlanningPlugin};
 pub use profile::{ProfileConfig, SpeedProfile};
-pub use race::{BestRun, Race, TopSpeed};
+pub use race::{BestRun, Race, RaceEnd, TopSpeed};

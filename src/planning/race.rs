@@ -1,5 +1,5 @@
-//! Race mode's top speed: faster after a finished run, slower after one that failed, within
-//! bounds — a player pushing for a record.
+//! Race mode's top speed: faster after a finished run, slower after a fall, within bounds — a
+//! player pushing for a record.
 
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +16,18 @@ pub struct TopSpeed {
     pub max: f64,
 }
 
+/// How a run ended, as the race's speed sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RaceEnd {
+    Finished,
+    /// It fell, or strayed from the path for too long: too fast.
+    Failed,
+    /// It ran out of time without falling: too slow, if anything. A slower run would stall
+    /// more (measured: brio-hard, LWPR-4, seed 1, with time-outs counted as failures: the
+    /// speed sank to the 0.02 m/s floor by run 8 and runs 9–300 all timed out at 293 s).
+    TimedOut,
+}
+
 impl TopSpeed {
     /// Starting at `speed`, m/s: +10 % after a finished run, −20 % after a failed one (a fall
     /// costs more than a success gains, so the speed settles where most runs finish), between
@@ -30,9 +42,13 @@ impl TopSpeed {
         }
     }
 
-    /// The speed for the next run, after one that `finished` or not.
-    pub fn after_run(&mut self, finished: bool) -> f64 {
-        let factor = if finished { self.up } else { self.down };
+    /// The speed for the next run, after one that ended as `end`: up after a finished run or
+    /// one that timed out, down after a failed one.
+    pub fn after_run(&mut self, end: RaceEnd) -> f64 {
+        let factor = match end {
+            RaceEnd::Finished | RaceEnd::TimedOut => self.up,
+            RaceEnd::Failed => self.down,
+        };
         self.speed = (self.speed * factor).clamp(self.min, self.max);
         self.speed
     }
@@ -87,19 +103,19 @@ impl Race {
         }
     }
 
-    /// After a run that `finished` (or not) in `seconds` going `direction`, along `path`
-    /// (sampled every `period_s`): keeps it if it is the fastest finished run, and gives the
-    /// next run's top speed.
+    /// After a run that ended as `end` in `seconds` going `direction`, along `path` (sampled
+    /// every `period_s`): keeps it if it is the fastest finished run, and gives the next run's
+    /// top speed.
     pub fn after_run(
         &mut self,
-        finished: bool,
+        end: RaceEnd,
         seconds: f64,
         direction: Direction,
         path: &[[f32; 2]],
         period_s: f64,
     ) -> f64 {
         self.runs += 1;
-        if finished {
+        if end == RaceEnd::Finished {
             self.finished += 1;
             if self.best.as_ref().is_none_or(|b| seconds < b.seconds) {
                 self.best = Some(BestRun {
@@ -111,7 +127,7 @@ impl Race {
                 });
             }
         }
-        self.top.after_run(finished)
+        self.top.after_run(end)
     }
 
     /// `best time: X.XX s (run K), finished F/N`, the race's last line.
@@ -134,10 +150,16 @@ mod tests {
     fn the_best_run_is_the_fastest_finished_one_and_its_ghost_follows_it() {
         let mut race = Race::new(TopSpeed::starting_at(0.06));
         let path = [[0.0, 0.0], [0.01, 0.0], [0.01, 0.02]];
-        race.after_run(false, 5.0, Direction::Forward, &path, 0.02);
+        race.after_run(RaceEnd::Failed, 5.0, Direction::Forward, &path, 0.02);
         assert_eq!(race.summary(), "best time: none, finished 0/1");
-        race.after_run(true, 9.0, Direction::Forward, &path, 0.02);
-        race.after_run(true, 12.0, Direction::Forward, &path[..1], 0.02);
+        race.after_run(RaceEnd::Finished, 9.0, Direction::Forward, &path, 0.02);
+        race.after_run(
+            RaceEnd::Finished,
+            12.0,
+            Direction::Forward,
+            &path[..1],
+            0.02,
+        );
         let best = race.best.clone().unwrap();
         assert_eq!((best.run, best.seconds), (2, 9.0));
         assert_eq!(race.summary(), "best time: 9.00 s (run 2), finished 2/3");
@@ -149,24 +171,32 @@ mod tests {
         assert_eq!(best.position_at(-1.0), Some([0.0, 0.0]));
         assert_eq!(best.position_at(100.0), Some([0.01, 0.02]));
         assert_eq!(best.position_at(f64::NAN), Some([0.0, 0.0]));
-        race.after_run(true, 8.0, Direction::Forward, &[], 0.02);
+        race.after_run(RaceEnd::Finished, 8.0, Direction::Forward, &[], 0.02);
         assert_eq!(race.best.as_ref().unwrap().position_at(1.0), None);
     }
 
     #[test]
     fn finished_runs_raise_the_speed_and_a_fall_lowers_it() {
         let mut top = TopSpeed::starting_at(0.06);
-        let a = top.after_run(true);
+        let a = top.after_run(RaceEnd::Finished);
         assert!((a - 0.066).abs() < 1e-12);
-        let b = top.after_run(false);
+        let b = top.after_run(RaceEnd::Failed);
         assert!(b < a && (b - 0.0528).abs() < 1e-12);
         for _ in 0..100 {
-            top.after_run(true);
+            top.after_run(RaceEnd::Finished);
         }
         assert_eq!(top.speed, 0.5);
         for _ in 0..100 {
-            top.after_run(false);
+            top.after_run(RaceEnd::Failed);
         }
         assert_eq!(top.speed, 0.02);
+    }
+
+    #[test]
+    fn a_run_that_timed_out_raises_the_speed_from_the_floor() {
+        let mut top = TopSpeed::starting_at(0.02);
+        assert_eq!(top.after_run(RaceEnd::Failed), 0.02);
+        let up = top.after_run(RaceEnd::TimedOut);
+        assert!((up - 0.022).abs() < 1e-12, "{up}");
     }
 }

@@ -60,6 +60,17 @@ pub enum Outcome {
     OffPath,
 }
 
+impl From<Outcome> for crate::planning::RaceEnd {
+    fn from(outcome: Outcome) -> Self {
+        use crate::planning::RaceEnd;
+        match outcome {
+            Outcome::Finished => RaceEnd::Finished,
+            Outcome::TimedOut => RaceEnd::TimedOut,
+            Outcome::Lost | Outcome::OffPath => RaceEnd::Failed,
+        }
+    }
+}
+
 /// The score of a finished run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunScore {
