@@ -24,7 +24,7 @@ pub enum SensingMode {
     /// The simulator's position with noise, latency and dropouts.
     #[default]
     Sim,
-    /// A synthetic camera image every tick through the vision pipeline (about 20× slower).
+    /// A synthetic camera image every tick through the vision pipeline (about 12× slower).
     Vision,
 }
 
