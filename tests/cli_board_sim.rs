@@ -16,35 +16,48 @@ static REAL_TIME: Mutex<()> = Mutex::new(());
 
 const LEVEL: &str = "brio-easy";
 
-/// The simulated board's estimator model, identified once (board-sim's default seed, 1).
-fn model() -> &'static PathBuf {
-    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    &MODEL
+/// A file made once per test binary in its own temporary folder by `make` (given the folder),
+/// kept for every test that needs it.
+fn made_once(
+    cell: &'static OnceLock<(tempfile::TempDir, PathBuf)>,
+    make: impl FnOnce(&std::path::Path) -> PathBuf,
+) -> &'static PathBuf {
+    &cell
         .get_or_init(|| {
             let dir = tempfile::tempdir().unwrap();
-            let path = dir.path().join("board.ron");
-            let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-                .args([
-                    "sysid",
-                    "--level",
-                    LEVEL,
-                    "--seed",
-                    "1",
-                    "--seconds",
-                    "90",
-                    "--out",
-                ])
-                .arg(&path)
-                .output()
-                .expect("sysid runs");
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
+            let path = make(dir.path());
             (dir, path)
         })
         .1
+}
+
+/// Runs a `labyrinth` command to success, or fails the test with what it said.
+fn run_ok(command: &mut Command) {
+    let out = command.output().expect("labyrinth runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn labyrinth() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+}
+
+/// The simulated board's estimator model, identified once (board-sim's default seed, 1).
+fn model() -> &'static PathBuf {
+    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    made_once(&MODEL, |dir| {
+        let path = dir.join("board.ron");
+        run_ok(
+            labyrinth()
+                .args(["sysid", "--level", LEVEL, "--seed", "1", "--seconds", "90"])
+                .arg("--out")
+                .arg(&path),
+        );
+        path
+    })
 }
 
 struct BoardSim {
@@ -60,7 +73,7 @@ impl BoardSim {
         // machine), and a fault scheduled at 5 s must not fire before hardware has opened the
         // port (CI, once: the cut came first and hardware found no servo port).
         calibration();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+        let mut child = labyrinth()
             .args(["board-sim", "--level", level, "--protocol", protocol])
             .args(["--seconds", "150"])
             .args(faults)
@@ -101,31 +114,23 @@ impl Drop for BoardSim {
 /// calibrated).
 fn calibration() -> &'static PathBuf {
     static CALIBRATION: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    &CALIBRATION
-        .get_or_init(|| {
-            let dir = tempfile::tempdir().unwrap();
-            let views = dir.path().join("views");
-            let path = dir.path().join("camera.ron");
-            let run = |command: &mut Command| {
-                let out = command.output().expect("the calibration runs");
-                assert!(
-                    out.status.success(),
-                    "{}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-            };
-            let labyrinth = || Command::new(env!("CARGO_BIN_EXE_labyrinth"));
-            run(labyrinth()
+    made_once(&CALIBRATION, |dir| {
+        let views = dir.join("views");
+        let path = dir.join("camera.ron");
+        run_ok(
+            labyrinth()
                 .args(["vision", "render", "--checkerboard", "--out"])
-                .arg(&views));
-            run(labyrinth()
+                .arg(&views),
+        );
+        run_ok(
+            labyrinth()
                 .args(["calibrate", "camera", "--frames"])
                 .arg(&views)
                 .arg("--out")
-                .arg(&path));
-            (dir, path)
-        })
-        .1
+                .arg(&path),
+        );
+        path
+    })
 }
 
 /// Plays `seconds` of the PID, with the estimator `model` (`None`: hardware's nominal one); the
@@ -140,7 +145,7 @@ fn play(
     let config = tmp.path().join("hardware.ron");
     // hardware finds the camera's calibration beside its config file.
     std::fs::copy(calibration(), tmp.path().join("camera.ron")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+    let out = labyrinth()
         .args([
             "hardware",
             "--headless",

@@ -31,12 +31,14 @@ mod math;
 mod metric;
 mod model;
 mod params;
+mod predict;
 mod reach;
 mod rf;
 pub mod tasks;
 
 pub use error::LwprError;
 pub use io::{FORMAT_VERSION, ModelFile};
-pub use model::{Lwpr, Prediction, SubModel};
+pub use model::{Lwpr, SubModel};
 pub use params::{Kernel, Params};
+pub use predict::Prediction;
 pub use rf::ReceptiveField;

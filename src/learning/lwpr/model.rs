@@ -27,17 +27,9 @@ pub struct Lwpr {
     pub(crate) var_x: Vec<f64>,
     pub(crate) subs: Vec<SubModel>,
     pub(crate) reach: Vec<Reach>,
-    use_reach: bool,
+    pub(crate) use_reach: bool,
     ws: Workspace,
     xn: Vec<f64>,
-}
-
-/// A prediction with its confidence bound, per output.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Prediction {
-    pub y: Vec<f64>,
-    /// One-sigma confidence bound per output (1e20 where no field contributes).
-    pub conf: Vec<f64>,
 }
 
 impl Lwpr {
@@ -111,7 +103,12 @@ impl Lwpr {
         self.use_reach = on;
     }
 
-    fn check(&self, what: &'static str, v: &[f64], expected: usize) -> Result<(), LwprError> {
+    pub(super) fn check(
+        &self,
+        what: &'static str,
+        v: &[f64],
+        expected: usize,
+    ) -> Result<(), LwprError> {
         if v.len() != expected {
             return Err(LwprError::WrongLength {
                 what,
@@ -256,169 +253,6 @@ impl Lwpr {
         prediction
     }
 
-    /// Predicts at `x`, averaging the trustworthy fields activated above `cutoff`
-    /// (the reference uses 0.001). Returns 0 for an output no field covers.
-    pub fn predict(&self, x: &[f64], cutoff: f64) -> Result<Vec<f64>, LwprError> {
-        Ok(self
-            .predict_covered(x, cutoff)?
-            .into_iter()
-            .map(|y| y.unwrap_or(0.0))
-            .collect())
-    }
-
-    /// Like [`Lwpr::predict`], but `None` for an output no trustworthy field activated above
-    /// `cutoff` covers, so that a caller can tell "no knowledge" from a prediction of 0.
-    pub fn predict_covered(&self, x: &[f64], cutoff: f64) -> Result<Vec<Option<f64>>, LwprError> {
-        self.check("x", x, self.params.n_in)?;
-        Ok(self.with_normalised(x, |xn| {
-            (0..self.params.n_out)
-                .map(|dim| {
-                    self.predict_one(dim, xn, cutoff, false)
-                        .map(|(y, _)| y * self.params.norm_out[dim])
-                })
-                .collect()
-        }))
-    }
-
-    /// Like [`Lwpr::predict`], with confidence bounds.
-    pub fn predict_conf(&self, x: &[f64], cutoff: f64) -> Result<Prediction, LwprError> {
-        self.check("x", x, self.params.n_in)?;
-        Ok(self.with_normalised(x, |xn| {
-            let (mut y, mut conf) = (Vec::new(), Vec::new());
-            for dim in 0..self.params.n_out {
-                let (yd, cd) = self
-                    .predict_one(dim, xn, cutoff, true)
-                    .unwrap_or((0.0, 1e20));
-                y.push(yd * self.params.norm_out[dim]);
-                conf.push(cd * self.params.norm_out[dim]);
-            }
-            Prediction { y, conf }
-        }))
-    }
-
-    /// The largest activation of any field of each output at `x` (a full scan).
-    pub fn max_activation(&self, x: &[f64]) -> Result<Vec<f64>, LwprError> {
-        self.check("x", x, self.params.n_in)?;
-        Ok(self.with_normalised(x, |xn| {
-            self.subs
-                .iter()
-                .map(|sub| {
-                    sub.rfs
-                        .iter()
-                        .map(|rf| self.activation(rf, xn))
-                        .fold(0.0, f64::max)
-                })
-                .collect()
-        }))
-    }
-
-    fn with_normalised<T>(&self, x: &[f64], f: impl FnOnce(&[f64]) -> T) -> T {
-        let n = self.params.n_in;
-        let norm = |buf: &mut [f64]| {
-            for i in 0..n {
-                buf[i] = x[i] / self.params.norm_in[i];
-            }
-        };
-        if n <= STACK {
-            let mut buf = [0.0; STACK];
-            norm(&mut buf);
-            f(&buf[..n])
-        } else {
-            let mut buf = vec![0.0; n];
-            norm(&mut buf);
-            f(&buf)
-        }
-    }
-
-    fn activation(&self, rf: &ReceptiveField, xn: &[f64]) -> f64 {
-        let n = xn.len();
-        let mut dx = [0.0; STACK];
-        let mut heap = Vec::new();
-        let dx: &mut [f64] = if n <= STACK {
-            &mut dx[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
-        for i in 0..n {
-            dx[i] = xn[i] - rf.c[i];
-        }
-        kernel(self.params.kernel, quadratic_form(&rf.d, dx)).0
-    }
-
-    /// Prediction and confidence bound of output `dim` at normalised `xn`; `None` where no
-    /// trustworthy field is activated above `cutoff`.
-    fn predict_one(
-        &self,
-        dim: usize,
-        xn: &[f64],
-        cutoff: f64,
-        with_conf: bool,
-    ) -> Option<(f64, f64)> {
-        let n = self.params.n_in;
-        let sub = &self.subs[dim];
-        let reach = &self.reach[dim];
-        let screen = if self.use_reach {
-            Screen::new(self.params.kernel, cutoff)
-        } else {
-            None
-        };
-        let mut scratch = Scratch::new(n);
-        let (xc, xu, s) = scratch.split();
-        let (mut yp, mut sum_w, mut sum_wyy, mut sum_conf) = (0.0, 0.0, 0.0, 0.0);
-        let mut visit =
-            |rf: &ReceptiveField, q: f64, xc: &mut [f64], xu: &mut [f64], s: &mut [f64]| {
-                let w = kernel(self.params.kernel, q).0;
-                if w > cutoff && rf.trustworthy {
-                    let nr = rf.used_projections(n);
-                    let yp_n = rf.local_prediction(xn, nr, xc, xu, s);
-                    if with_conf {
-                        let mut sigma2 = 0.0;
-                        for i in 0..nr {
-                            sigma2 += s[i] * s[i] / rf.ss_s2[i];
-                        }
-                        let last = nr.max(1) - 1;
-                        sigma2 =
-                            rf.sum_e_cv2[last] / (rf.sum_w[last] - rf.ssp) * (1.0 + w * sigma2);
-                        sum_wyy += w * yp_n * yp_n;
-                        sum_conf += w * sigma2;
-                    }
-                    yp += w * yp_n;
-                    sum_w += w;
-                }
-            };
-        match &screen {
-            Some(screen) => {
-                let mut dx = Scratch::new(n);
-                let (dx, _, _) = dx.split();
-                reach.candidates(xn, screen, true, dx, |k, q| {
-                    visit(&sub.rfs[k], q, xc, xu, s)
-                });
-            }
-            None => {
-                for rf in &sub.rfs {
-                    for i in 0..n {
-                        xc[i] = xn[i] - rf.c[i];
-                    }
-                    let q = quadratic_form(&rf.d, xc);
-                    visit(rf, q, xc, xu, s);
-                }
-            }
-        }
-        if sum_w > 0.0 {
-            let sum_wy = yp;
-            let y = yp / sum_w;
-            let conf = if with_conf {
-                (sum_conf + sum_wyy - sum_wy * y).abs().sqrt() / sum_w
-            } else {
-                0.0
-            };
-            Some((y, conf))
-        } else {
-            None
-        }
-    }
-
     /// Rebuilds the far-field boxes (after loading).
     pub(crate) fn rebuild_reach(&mut self) {
         for (sub, reach) in self.subs.iter().zip(self.reach.iter_mut()) {
@@ -446,44 +280,9 @@ impl Lwpr {
     }
 }
 
-/// Inputs up to this many use stack scratch in predictions.
-const STACK: usize = 16;
-
-struct Scratch {
-    stack: [f64; 3 * STACK],
-    heap: Vec<f64>,
-    n: usize,
-}
-
-impl Scratch {
-    fn new(n: usize) -> Scratch {
-        Scratch {
-            stack: [0.0; 3 * STACK],
-            heap: if n > STACK {
-                vec![0.0; 3 * n]
-            } else {
-                Vec::new()
-            },
-            n,
-        }
-    }
-
-    fn split(&mut self) -> (&mut [f64], &mut [f64], &mut [f64]) {
-        let n = self.n;
-        let buf: &mut [f64] = if n > STACK {
-            &mut self.heap
-        } else {
-            &mut self.stack[..3 * n]
-        };
-        let (a, rest) = buf.split_at_mut(n);
-        let (b, c) = rest.split_at_mut(n);
-        (a, b, c)
-    }
-}
-
 /// Activation and its first two derivatives with respect to q.
 #[inline]
-fn kernel(kind: Kernel, q: f64) -> (f64, f64, f64) {
+pub(super) fn kernel(kind: Kernel, q: f64) -> (f64, f64, f64) {
     match kind {
         Kernel::Gaussian => {
             let w = (-0.5 * q).exp();
