@@ -332,3 +332,65 @@ fn a_level_sets_its_own_imperfections_and_bad_ones_are_rejected() {
     });
     assert_rejected(&bad, "imperfections", "rolling_spread");
 }
+
+#[test]
+fn the_planner_moves_the_brio_routes_away_from_holes_and_not_into_walls() {
+    use labyrinth::level::{BALL_RADIUS_M, WallMap};
+    use labyrinth::planning::{PathFollower, PlannerConfig};
+    for name in ["brio-hard", "brio-medium", "brio-easy"] {
+        let level = load_level(&levels_dir().join(format!("{name}.ron"))).unwrap();
+        let room_to_holes = |p: [f64; 2]| {
+            level
+                .holes
+                .iter()
+                .map(|h| (p[0] - h.centre[0]).hypot(p[1] - h.centre[1]) - h.radius)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let dense = |path: &[[f64; 2]]| -> Vec<[f64; 2]> {
+            path.windows(2)
+                .flat_map(|w| {
+                    (0..20).map(move |k| {
+                        let t = k as f64 / 20.0;
+                        [
+                            w[0][0] + t * (w[1][0] - w[0][0]),
+                            w[0][1] + t * (w[1][1] - w[0][1]),
+                        ]
+                    })
+                })
+                .collect()
+        };
+        let least = |path: &[[f64; 2]]| {
+            dense(path)
+                .into_iter()
+                .map(room_to_holes)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let follower = PathFollower::for_level(&level, PlannerConfig::default());
+        let route = follower.path();
+        let (before, after) = (least(&level.path), least(route));
+        if name == "brio-hard" {
+            // The traced route's tightest pass: 2.5 mm between the ball's centre and an edge.
+            assert!((before - 0.0025).abs() < 5e-4, "{before}");
+            assert!(after > 0.0045, "room {before} -> {after}");
+        } else {
+            // Where a wall stands behind the tightest pass there is nothing to win.
+            assert!(after > before - 1e-4, "{name}: room {before} -> {after}");
+        }
+        assert_eq!(route[0], level.path[0]);
+        assert_eq!(route.last(), level.path.last());
+        let walls = WallMap::for_level(&level, BALL_RADIUS_M);
+        let tightest = |path: &[[f64; 2]]| {
+            dense(path)
+                .into_iter()
+                .map(|p| walls.room(p).0)
+                .fold(f64::INFINITY, f64::min)
+        };
+        // The traced route grazes walls (0.6 mm into the ball's room on brio-hard); where a
+        // hole faces a wall the moved one may graze a little more, never more than a millimetre.
+        let (traced, moved) = (tightest(&level.path), tightest(route));
+        assert!(
+            moved > traced.min(0.0) - 1e-3,
+            "{name}: wall room {traced} -> {moved}"
+        );
+    }
+}

@@ -150,7 +150,14 @@ fn figures(
             format!("{}: run {} (none finished)", level.name, runs.len()),
         ),
     };
-    run_over_board(&dir.join("best_run.png"), &title, level, &runs[k - 1])?;
+    let follower = labyrinth::planning::PathFollower::for_level(level, Default::default());
+    run_over_board(
+        &dir.join("best_run.png"),
+        &title,
+        level,
+        follower.path(),
+        &runs[k - 1],
+    )?;
     // On stderr: the best time stays the last line of the output.
     eprintln!("wrote race_times.png and best_run.png to {}", dir.display());
     Ok(())

@@ -1,6 +1,10 @@
 //! The dual PID: one per tilt axis, on the position error toward the path, with the derivative
 //! taken on the estimated velocity against the planner's desired velocity (not by
-//! differencing), output limits and anti-windup.
+//! differencing), output limits and anti-windup. A second integral, on the velocity error,
+//! pushes harder while the ball lags the desired motion: the proportional term acts only across
+//! the path, so a ball held by a dent, a dusty patch or the servo's deadband along the path
+//! was otherwise pushed by the derivative term alone, `kd · v_desired`, which is too little at
+//! the slow speeds past holes (the ball stalled there until the run timed out).
 
 use serde::{Deserialize, Serialize};
 
@@ -12,6 +16,9 @@ pub struct PidGains {
     pub ki: f64,
     /// rad per m/s of velocity error.
     pub kd: f64,
+    /// rad per metre of integrated velocity error (the distance the ball lags the desired
+    /// motion).
+    pub ki_lag: f64,
     /// Largest command, radians.
     pub limit: f64,
 }
@@ -29,20 +36,36 @@ impl Default for PidGains {
             kp: 4.0,
             ki: 0.8,
             kd: 1.4,
+            ki_lag: KI_LAG,
             limit: 0.12,
         }
     }
 }
 
+/// Gain on the lag integral, chosen on brio-hard where the stalls were (the PID alone, tuning
+/// seeds 101–120, 10 runs each, finished of 200, before / after the route was cleared of
+/// holes): 0 30 (93 timed out); 0.06 – / 167; 0.12 110 / 173; 0.25 100 / 156; 0.5 99 / –;
+/// 1.0 75 / –. Above it the ball, once free, overshoots what it lagged. Tried and left out:
+/// building the lag only while the ball moves below 0.3 (or 0.6) of the desired speed and
+/// letting it fade otherwise (130 and 150 after).
+const KI_LAG: f64 = 0.12;
+
 /// One axis.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Pid {
     integral: f64,
+    /// ∫(v_desired − v) dt, metres.
+    lag: f64,
 }
 
 impl Pid {
     pub fn reset(&mut self) {
-        self.integral = 0.0;
+        *self = Pid::default();
+    }
+
+    /// Another controller played this tick: the lag it left is not the PID's to make up.
+    pub fn forget_lag(&mut self) {
+        self.lag = 0.0;
     }
 
     /// Command for position error `error`, velocity error `velocity_error`, over `dt`.
@@ -50,12 +73,18 @@ impl Pid {
         if !(error.is_finite() && velocity_error.is_finite()) {
             return 0.0;
         }
-        let unclamped =
-            gains.kp * error + gains.ki * (self.integral + error * dt) + gains.kd * velocity_error;
+        let unclamped = gains.kp * error
+            + gains.ki * (self.integral + error * dt)
+            + gains.kd * velocity_error
+            + gains.ki_lag * (self.lag + velocity_error * dt);
         let u = unclamped.clamp(-gains.limit, gains.limit);
         // Anti-windup: integrate only while the output is not pushed into its limit.
-        if u == unclamped || unclamped.signum() != error.signum() {
+        let free = u == unclamped;
+        if free || unclamped.signum() != error.signum() {
             self.integral += error * dt;
+        }
+        if free || unclamped.signum() != velocity_error.signum() {
+            self.lag += velocity_error * dt;
         }
         u
     }
@@ -75,5 +104,24 @@ mod tests {
         // After a long saturation the output leaves the limit as soon as the error turns.
         let u = pid.update(&g, -0.01, 0.0, 0.02);
         assert!(u < g.limit * 0.5, "{u}");
+    }
+
+    #[test]
+    fn a_ball_that_lags_the_desired_motion_is_pushed_harder_until_it_moves() {
+        let g = PidGains::default();
+        let mut pid = Pid::default();
+        // On the path (no position error), held still while it should move at 2 cm/s.
+        let first = pid.update(&g, 0.0, 0.02, 0.02);
+        let mut u = first;
+        for _ in 0..250 {
+            u = pid.update(&g, 0.0, 0.02, 0.02);
+        }
+        assert!(u > first + 0.01, "held for 5 s: {first} -> {u}");
+        // Once the ball moves as desired the push stops growing.
+        let moving = pid.update(&g, 0.0, 0.0, 0.02);
+        assert_eq!(pid.update(&g, 0.0, 0.0, 0.02), moving);
+        // Another controller's lag is forgotten.
+        pid.forget_lag();
+        assert_eq!(pid.update(&g, 0.0, 0.0, 0.02), 0.0);
     }
 }

@@ -17,9 +17,11 @@ use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays
 pub struct ChooseControl;
 
 /// Within this gap (metres) between the ball's centre and a hole's edge the learner does not
-/// act. A first choice, checked on tuning seeds 101–103 (LWPR-4 from scratch, 150 runs, runs
-/// 121–150 finished): brio-medium 66 of 90 with it, 36 without; brio-easy 89 against 73.
-const HOLE_FALLBACK_M: f64 = 0.01;
+/// act. Chosen on tuning seeds (LWPR-4 from scratch, 150 runs, runs 121–150 finished): first
+/// 10 mm (101–103: brio-medium 66 of 90 with it, 36 without; brio-easy 89 against 73); with the
+/// PID's lag integral and the route cleared of holes, on brio-hard (101–106, of 180) 3 mm 100,
+/// 6 mm 165, 10 mm 157, 15 mm 127, and on 107–112 6 mm 167, 10 mm 155.
+const HOLE_FALLBACK_M: f64 = 0.006;
 
 /// The controllers and what they did this run.
 #[derive(Resource)]
@@ -119,7 +121,14 @@ fn control(
     mut signal: ResMut<ControlSignal>,
 ) {
     let dt = config.period_s();
-    let gains = controllers.gains;
+    let mut gains = controllers.gains;
+    let taught = controllers.teacher.filter(|t| t.plays(log.runs.len()));
+    if taught.is_some() {
+        // The teacher plays as the paper's PID did, without the lag term: with it, its runs
+        // taught the learner less in 2b (LWPR-4, tuning seeds 101–110, late runs finished:
+        // 139 of 300 against 250; after the teacher the results are the same either way).
+        gains.ki_lag = 0.0;
+    }
     // Near a hole's edge the traditional controller plays (the learner still learns there):
     // a learner's mistake there ends the run.
     let learned = match learning.learner.as_ref() {
@@ -160,7 +169,7 @@ fn control(
         }
     };
     controllers.axis_ticks += 2;
-    if let Some(teacher) = controllers.teacher.filter(|t| t.plays(log.runs.len())) {
+    if let Some(teacher) = taught {
         let u = teacher.correct(base_u, state.position, controllers.depth);
         *signal = ControlSignal {
             u,
@@ -170,6 +179,7 @@ fn control(
     }
     match who.map(|w| (w.mode, w.human_u)) {
         Some((PlayMode::Human, u)) => {
+            controllers.pid.iter_mut().for_each(Pid::forget_lag);
             *signal = ControlSignal {
                 u: u.map(|v| v.clamp(-gains.limit, gains.limit)),
                 actor: Actor::Human,
@@ -191,6 +201,11 @@ fn control(
             (v + dither[i]).clamp(-gains.limit, gains.limit)
         })
     });
+    for (pid, learned) in controllers.pid.iter_mut().zip(learned) {
+        if learned.is_some() {
+            pid.forget_lag();
+        }
+    }
     let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
     controllers.learner_ticks += by_learner;
     let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {

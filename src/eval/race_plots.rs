@@ -57,11 +57,13 @@ pub fn race_times(path: &Path, title: &str, runs: &[RunRecord]) -> anyhow::Resul
     })
 }
 
-/// One run's measured path over the board: walls, holes, the desired path and the ball.
+/// One run's measured path over the board: walls, holes, the route the planner followed and
+/// the ball.
 pub fn run_over_board(
     path: &Path,
     title: &str,
     level: &Level,
+    route: &[[f64; 2]],
     run: &RunRecord,
 ) -> anyhow::Result<()> {
     png(path, |root| {
@@ -106,7 +108,7 @@ pub fn run_over_board(
             .map_err(plot_error)?;
         chart
             .draw_series(LineSeries::new(
-                level.path.iter().map(|p| mm(*p)),
+                route.iter().map(|p| mm(*p)),
                 RGBColor(120, 120, 120).stroke_width(1),
             ))
             .map_err(plot_error)?

@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 use bevy::prelude::*;
 
 use super::scene::{PlaceBoard, PlateInWorld};
+use crate::planning::Planner;
 use crate::signals::Target;
 use crate::sim::SimBoard;
 
@@ -44,9 +45,8 @@ fn draw(
     keys: Res<ButtonInput<KeyCode>>,
     mut show: ResMut<ShowOverlay>,
     board: Res<SimBoard>,
-    target: Res<Target>,
-    trail: Res<Trail>,
-    plate: Res<PlateInWorld>,
+    (target, trail, plate): (Res<Target>, Res<Trail>, Res<PlateInWorld>),
+    planner: Option<Res<Planner>>,
 ) {
     if keys.just_pressed(KeyCode::KeyG) {
         show.0 = !show.0;
@@ -57,7 +57,11 @@ fn draw(
     }
     let lift = 0.0015;
     let on_plate = |p: [f64; 2]| plate.transform_point(Vec3::new(p[0] as f32, p[1] as f32, lift));
-    let path = &board.0.level().path;
+    // The route the planner follows (the level's, moved away from holes).
+    let path = match &planner {
+        Some(planner) => planner.follower.path(),
+        None => &board.0.level().path,
+    };
     gizmos.linestrip(
         path.iter().map(|p| on_plate(*p)),
         Color::srgba(0.1, 0.9, 0.3, 0.8),

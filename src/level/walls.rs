@@ -86,6 +86,53 @@ impl WallMap {
     }
 }
 
+impl WallMap {
+    /// Room between the ball at `p` and the nearest wall or the rim (metres, negative inside
+    /// one), and the unit direction away from it.
+    pub fn room(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        let r = self.ball_radius;
+        let mut best = (f64::INFINITY, [0.0, 0.0]);
+        for wall in &self.walls {
+            let (gap, away) = gap_to_box(wall, p);
+            if gap - r < best.0 {
+                best = (gap - r, away);
+            }
+        }
+        let rims = [
+            (p[0], [1.0, 0.0]),
+            (self.surface[0] - p[0], [-1.0, 0.0]),
+            (p[1], [0.0, 1.0]),
+            (self.surface[1] - p[1], [0.0, -1.0]),
+        ];
+        for (gap, away) in rims {
+            if gap - r < best.0 {
+                best = (gap - r, away);
+            }
+        }
+        best
+    }
+}
+
+/// Distance from `p` to `wall`'s box (negative inside), and the direction away from it.
+fn gap_to_box(wall: &WallBox, p: [f64; 2]) -> (f64, [f64; 2]) {
+    let [ax, ay] = wall.along;
+    let (bx, by) = (-ay, ax);
+    let q = [p[0] - wall.centre[0], p[1] - wall.centre[1]];
+    let (s, t) = (q[0] * ax + q[1] * ay, q[0] * bx + q[1] * by);
+    let (hx, hy) = (wall.half_length, wall.half_thickness);
+    let (ds, dt) = (s.abs() - hx, t.abs() - hy);
+    let (gap, ns, nt) = if ds > 0.0 || dt > 0.0 {
+        let (es, et) = (ds.max(0.0), dt.max(0.0));
+        let d = es.hypot(et);
+        (d, es / d * s.signum_or_one(), et / d * t.signum_or_one())
+    } else if dt >= ds {
+        (dt, 0.0, t.signum_or_one())
+    } else {
+        (ds, s.signum_or_one(), 0.0)
+    };
+    (gap, [ns * ax + nt * bx, ns * ay + nt * by])
+}
+
 /// Removes the part of `v` against `normal` (pointing out of the wall), if any.
 fn stop_into(v: &mut [f64; 2], normal: [f64; 2]) {
     let into = v[0] * normal[0] + v[1] * normal[1];
@@ -203,6 +250,24 @@ mod tests {
         // Near the end: out along the wall through its end face.
         let (p, _) = map.constrain([0.1495, 0.1], [0.0, 0.0]);
         assert!((p[0] - 0.156).abs() < 1e-12 && p[1] == 0.1, "{p:?}");
+    }
+
+    #[test]
+    fn room_is_the_gap_to_the_nearest_wall_or_rim_and_points_away_from_it() {
+        let map = WallMap::for_level(&level_with_wall(), 0.006);
+        // 10 mm below the wall's lower face (0.0975): 4 mm of room, away is down.
+        let (room, away) = map.room([0.1, 0.0875]);
+        assert!(
+            (room - 0.004).abs() < 1e-12 && away == [0.0, -1.0],
+            "{room} {away:?}"
+        );
+        // Off the wall's end, diagonally: the distance to its corner.
+        let (room, away) = map.room([0.153, 0.1065]);
+        assert!((room - (0.005 - 0.006)).abs() < 1e-12, "{room}");
+        assert!((away[0] - 0.6).abs() < 1e-12 && (away[1] - 0.8).abs() < 1e-12);
+        // Near the rim the rim is nearest.
+        let (room, away) = map.room([0.008, 0.05]);
+        assert!((room - 0.002).abs() < 1e-12 && away == [1.0, 0.0]);
     }
 
     #[test]

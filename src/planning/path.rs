@@ -5,9 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::clearance::{ClearanceConfig, clear_of_holes};
 use super::profile::{ProfileConfig, SpeedProfile};
-use crate::level::Level;
 use crate::level::geometry::{distance, nearest_on_polyline_within, point_at_arc_length};
+use crate::level::{BALL_RADIUS_M, Level, WallMap};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlannerConfig {
@@ -18,6 +19,9 @@ pub struct PlannerConfig {
     /// How the speed follows the path's corners and holes.
     #[serde(default)]
     pub profile: ProfileConfig,
+    /// How far the route is moved away from the holes it passes.
+    #[serde(default)]
+    pub clearance: ClearanceConfig,
 }
 
 impl Default for PlannerConfig {
@@ -26,6 +30,7 @@ impl Default for PlannerConfig {
             look_ahead: 0.02,
             speed: 0.06,
             profile: ProfileConfig::default(),
+            clearance: ClearanceConfig::default(),
         }
     }
 }
@@ -66,10 +71,17 @@ impl PathFollower {
         PathFollower::build(path, &[], config)
     }
 
-    /// Follows a level's path past its holes.
+    /// Follows a level's path past its holes, moved away from them where the walls leave room.
     pub fn for_level(level: &Level, config: PlannerConfig) -> Self {
         let holes: Vec<_> = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
-        PathFollower::build(&level.path, &holes, config)
+        let walls = WallMap::for_level(level, BALL_RADIUS_M);
+        let path = clear_of_holes(&level.path, &holes, &walls, &config.clearance);
+        PathFollower::build(&path, &holes, config)
+    }
+
+    /// The route the follower tracks (the level's, moved away from holes).
+    pub fn path(&self) -> &[[f64; 2]] {
+        &self.path
     }
 
     fn build(path: &[[f64; 2]], holes: &[([f64; 2], f64)], config: PlannerConfig) -> Self {
