@@ -47,11 +47,12 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
     );
     // The README: on the ideal board the PID follows flat-sine at about 1.6 mm.
     assert!(mean > 1.0 && mean < 2.0, "{text}");
-    // The realistic board (the default) is harder for it.
+    // The realistic board (the default) is harder for it (measured 1.92 against 1.63 mm; the
+    // PID's lag integral took 0.1 mm off the realistic board's, which a margin of 0.3 missed).
     let real = tempfile::tempdir().unwrap();
     let (_, realistic) = eval_pid("realistic", real.path().to_str().unwrap());
     assert!(
-        realistic > mean + 0.3,
+        realistic > mean + 0.2,
         "realistic {realistic} mm vs ideal {mean} mm"
     );
     let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();

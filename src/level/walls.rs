@@ -133,6 +133,30 @@ fn gap_to_box(wall: &WallBox, p: [f64; 2]) -> (f64, [f64; 2]) {
     (gap, [ns * ax + nt * bx, ns * ay + nt * by])
 }
 
+/// A level of `surface` with `walls` and nothing else, for tests: a straight path along the
+/// bottom from start to goal.
+#[cfg(test)]
+pub(crate) fn bare_level(surface: [f64; 2], walls: Vec<super::Wall>) -> Level {
+    let (start, goal) = ([0.01, 0.01], [surface[0] - 0.01, 0.01]);
+    Level {
+        walls,
+        name: "t".into(),
+        description: String::new(),
+        surface,
+        holes: Vec::new(),
+        start,
+        goal: super::Goal {
+            centre: goal,
+            radius: 0.01,
+        },
+        path: vec![start, goal],
+        markers: Vec::new(),
+        unevenness: Default::default(),
+        perturbations: Vec::new(),
+        imperfections: None,
+    }
+}
+
 /// Removes the part of `v` against `normal` (pointing out of the wall), if any.
 fn stop_into(v: &mut [f64; 2], normal: [f64; 2]) {
     let into = v[0] * normal[0] + v[1] * normal[1];
@@ -188,31 +212,16 @@ impl SignumOrOne for f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::level::{Goal, Wall};
+    use crate::level::Wall;
 
     fn level_with_wall() -> Level {
-        Level {
-            walls: vec![Wall {
-                from: [0.05, 0.1],
-                to: [0.15, 0.1],
-                thickness: 0.005,
-                height: 0.006,
-            }],
-            name: "t".into(),
-            description: String::new(),
-            surface: [0.2, 0.2],
-            holes: Vec::new(),
-            start: [0.01, 0.01],
-            goal: Goal {
-                centre: [0.19, 0.01],
-                radius: 0.01,
-            },
-            path: vec![[0.01, 0.01], [0.19, 0.01]],
-            markers: Vec::new(),
-            unevenness: Default::default(),
-            perturbations: Vec::new(),
-            imperfections: None,
-        }
+        let wall = Wall {
+            from: [0.05, 0.1],
+            to: [0.15, 0.1],
+            thickness: 0.005,
+            height: 0.006,
+        };
+        bare_level([0.2, 0.2], vec![wall])
     }
 
     #[test]

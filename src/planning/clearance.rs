@@ -138,27 +138,10 @@ pub fn clear_of_holes(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::level::{Goal, Level};
+    use crate::level::walls::bare_level;
 
     fn open_board() -> WallMap {
-        let level = Level {
-            walls: Vec::new(),
-            name: "t".into(),
-            description: String::new(),
-            surface: [0.3, 0.2],
-            holes: Vec::new(),
-            start: [0.02, 0.1],
-            goal: Goal {
-                centre: [0.28, 0.1],
-                radius: 0.01,
-            },
-            path: vec![[0.02, 0.1], [0.28, 0.1]],
-            markers: Vec::new(),
-            unevenness: Default::default(),
-            perturbations: Vec::new(),
-            imperfections: None,
-        };
-        WallMap::for_level(&level, 0.006)
+        WallMap::for_level(&bare_level([0.3, 0.2], Vec::new()), 0.006)
     }
 
     fn room_to(path: &[[f64; 2]], hole: ([f64; 2], f64)) -> f64 {
