@@ -91,7 +91,7 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
 }
 
 #[test]
-fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
+fn lwpr4_takes_over_at_the_pids_level_on_a_shortened_protocol() {
     use labyrinth::control::{Learner, Mapping};
     let level = find_level("flat-sine").unwrap();
     let late_mean = |learner: Option<Mapping>| {
@@ -118,7 +118,9 @@ fn lwpr4_learns_past_the_pid_on_a_shortened_protocol() {
     let (pid, _) = late_mean(None);
     let (lwpr4, runs) = late_mean(Some(Mapping::Lwpr4));
     eprintln!("RMSOE of runs 31–40: PID {pid:.3} mm, LWPR-4 {lwpr4:.3} mm");
-    assert!(lwpr4 < pid, "LWPR-4 {lwpr4} vs PID {pid}");
+    // It was below the PID here until the PID got its lag integral; now they tie (1.569 mm
+    // both): the learner, playing nearly all of the late runs, must be at the PID's level.
+    assert!(lwpr4 < pid * 1.03, "LWPR-4 {lwpr4} vs PID {pid}");
     // The learner's share grows from nothing at the start to (nearly) all of the late runs.
     assert!(
         runs[0].learner_share < 0.9 && runs[35].learner_share > 0.95,
