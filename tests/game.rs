@@ -323,6 +323,9 @@ fn the_pipeline_finds_the_ball_in_frames_of_the_3d_scene() {
 /// it was then (the realistic board's tilt offset rolls it away from the start meanwhile:
 /// CI once found it 0.2 m from there, correctly).
 #[cfg(feature = "servo")]
+/// Frames with the board in view before the ball is looked for (2.7 frames a second here).
+const FRAMES_IN_VIEW: usize = 8;
+
 #[test]
 fn board_sim_streams_the_3d_scene_as_its_camera() {
     use std::io::{BufRead, BufReader};
@@ -362,13 +365,15 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
         };
         // The first frames come before the renderer's pipelines are ready (the clear colour
         // only), as a webcam's first frames are dark: frames until the board is in them, and
-        // two more so that the pipeline has its background.
+        // more so that the pipeline's background settles (with two, a spot above brio-easy's
+        // lowest wall was twice taken for the ball, at [0.163, 0.026], while the software
+        // renderer's first lit frames still changed there).
         let mut in_view = 0;
-        while in_view < 3 && started.elapsed() < Duration::from_secs(50) {
+        while in_view < FRAMES_IN_VIEW && started.elapsed() < Duration::from_secs(50) {
             let Ok(raw) = camera.grab() else { break };
             let detection = vision.process(&raw.decode().expect("a JPEG"));
             in_view += usize::from(detection.markers == [MarkerState::Seen; 4]);
-            seen = (in_view >= 3).then(|| (detection, camera.exposed_at()));
+            seen = (in_view >= FRAMES_IN_VIEW).then(|| (detection, camera.exposed_at()));
         }
     }
     let _ = Command::new("kill")
