@@ -366,7 +366,7 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
         // The first frames come before the renderer's pipelines are ready (the clear colour
         // only), as a webcam's first frames are dark: frames until the board is in them, and
         // more so that the pipeline's background settles (with two, a spot above brio-easy's
-        // lowest wall was twice taken for the ball, at [0.163, 0.026], while the software
+        // lowest wall was three times taken for the ball, at [0.163, 0.026], while the software
         // renderer's first lit frames still changed there).
         let mut in_view = 0;
         while in_view < FRAMES_IN_VIEW && started.elapsed() < Duration::from_secs(50) {

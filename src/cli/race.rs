@@ -124,7 +124,8 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
     let best = race.best.as_ref().map(|b| (b.seconds, b.run));
     if let Some(dir) = &args.out {
         let runs = &app.world().resource::<RunLog>().runs;
-        figures(dir, &level, &runs[..runs.len().min(args.runs)], best)?;
+        let route = app.world().resource::<Planner>().follower.path();
+        figures(dir, &level, route, &runs[..runs.len().min(args.runs)], best)?;
     }
     recording::end_session(&mut app, args.learner.save_model.as_deref())?;
     Ok(ExitCode::SUCCESS)
@@ -133,6 +134,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
 fn figures(
     dir: &std::path::Path,
     level: &labyrinth::level::Level,
+    route: &[[f64; 2]],
     runs: &[labyrinth::runs::RunRecord],
     best: Option<(f64, usize)>,
 ) -> anyhow::Result<()> {
@@ -150,12 +152,11 @@ fn figures(
             format!("{}: run {} (none finished)", level.name, runs.len()),
         ),
     };
-    let follower = labyrinth::planning::PathFollower::for_level(level, Default::default());
     run_over_board(
         &dir.join("best_run.png"),
         &title,
         level,
-        follower.path(),
+        route,
         &runs[k - 1],
     )?;
     // On stderr: the best time stays the last line of the output.

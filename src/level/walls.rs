@@ -169,33 +169,9 @@ fn stop_into(v: &mut [f64; 2], normal: [f64; 2]) {
 /// Where a ball of radius `r` at `p` overlapping `wall` would touch it from outside, and the
 /// outward normal there; `None` when it does not overlap.
 fn push_out(wall: &WallBox, p: [f64; 2], r: f64) -> Option<([f64; 2], [f64; 2])> {
-    let [ax, ay] = wall.along;
-    let (bx, by) = (-ay, ax);
-    let q = [p[0] - wall.centre[0], p[1] - wall.centre[1]];
-    let (s, t) = (q[0] * ax + q[1] * ay, q[0] * bx + q[1] * by);
-    let (hx, hy) = (wall.half_length, wall.half_thickness);
-    if s.abs() >= hx + r || t.abs() >= hy + r {
-        return None;
-    }
-    let (cs, ct) = (s.clamp(-hx, hx), t.clamp(-hy, hy));
-    let (ds, dt) = (s - cs, t - ct);
-    let d = ds.hypot(dt);
-    let (ns, nt, depth) = if d > 1e-12 {
-        if d >= r {
-            return None;
-        }
-        (ds / d, dt / d, r - d)
-    } else {
-        // The centre inside the box: out through the nearer face.
-        let (gap_s, gap_t) = (hx - s.abs(), hy - t.abs());
-        if gap_t <= gap_s {
-            (0.0, t.signum_or_one(), gap_t + r)
-        } else {
-            (s.signum_or_one(), 0.0, gap_s + r)
-        }
-    };
-    let normal = [ns * ax + nt * bx, ns * ay + nt * by];
-    Some(([p[0] + depth * normal[0], p[1] + depth * normal[1]], normal))
+    let (gap, normal) = gap_to_box(wall, p);
+    let depth = r - gap;
+    (depth > 0.0).then(|| ([p[0] + depth * normal[0], p[1] + depth * normal[1]], normal))
 }
 
 trait SignumOrOne {

@@ -1,6 +1,6 @@
 //! Room past the holes: the level's route is moved sideways, away from the holes it passes
 //! close to, as far as the walls and a bound on the shift allow. The measured BRIO routes are
-//! traced by hand and pass some holes with 4–6 mm between the ball and the edge where 15 mm was
+//! traced by hand and pass some holes with 2.5–6 mm between the ball and the edge where 15 mm was
 //! to be had (brio-hard at (0.247, 0.045), midway between two holes 45 mm apart but 5.5 mm from
 //! the upper one); a ball tracked to within a few millimetres falls there.
 //!
@@ -27,7 +27,8 @@ pub struct ClearanceConfig {
 impl Default for ClearanceConfig {
     /// The shift's bound from the boards' geometry (corridors 25–30 mm wide, the ball 12 mm);
     /// the reach chosen on brio-hard (the PID alone, tuning seeds 101–120, 10 runs each, runs
-    /// finished of 200; the lag integral at 0.12): not cleared 126; reach 0.007 169, 0.009 170,
+    /// finished of 200; the lag integral at 0.12, and the estimator's wall hold at 30 ticks,
+    /// since put back to 10, where not cleared is 110 and 9 mm 173): not cleared 126; reach 0.007 169, 0.009 170,
     /// 0.012 156, 0.014 132, 0.016 98 (a far reach pushes the route against walls, where the
     /// ball bounces); a shift of 14 mm 156 like 10 mm at reach 0.012; wall room 1.5 or 5 mm
     /// within 4 runs of 3 mm.
@@ -86,8 +87,9 @@ pub fn clear_of_holes(
         }
         let (room, away) = walls.room(p);
         if room < config.wall_room {
-            // Walls push much harder than holes: where a hole faces a wall the route keeps
-            // most of the wall room rather than settling into the wall.
+            // Walls push twice as hard as holes; where a hole faces a wall the route may still
+            // graze it (by 1.4 mm of the ball's room on brio-hard). A stiffer wall made this
+            // explicit relaxation unstable (10×: the PID finished 12 of 200 runs).
             let k = WALL_STIFFNESS * (config.wall_room - room);
             f[0] += k * away[0];
             f[1] += k * away[1];
