@@ -16,12 +16,21 @@ use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ChooseControl;
 
-/// Within this gap (metres) between the ball's centre and a hole's edge the learner does not
-/// act. Chosen on tuning seeds (LWPR-4 from scratch, 150 runs, runs 121–150 finished): first
+/// Around this gap (metres) between the ball's centre and a hole's edge the command passes
+/// from the learner to the traditional controller (see [`HOLE_BLEND_M`]). Chosen, as a sharp
+/// boundary, on tuning seeds (LWPR-4 from scratch, 150 runs, runs 121–150 finished): first
 /// 10 mm (101–103: brio-medium 66 of 90 with it, 36 without; brio-easy 89 against 73); with the
 /// PID's lag integral and the route cleared of holes, on brio-hard (101–106, of 180) 3 mm 100,
 /// 6 mm 165, 10 mm 157, 15 mm 127, and on 107–112 6 mm 167, 10 mm 155.
 const HOLE_FALLBACK_M: f64 = 0.006;
+/// Half the width of the band around [`HOLE_FALLBACK_M`] over which the command passes from
+/// the traditional controller to the learner in proportion to the gap. With a sharp boundary,
+/// where the route runs at about that gap the two took turns every time the ball crossed the
+/// route, each answering the other's swing (brio-hard, tuning seed 105: five falls at the hole
+/// at (0.219, 0.058), commands swinging ±90 mrad). LWPR-4 from scratch on brio-hard, tuning
+/// seeds 101–110, runs 121–150 finished: 266 of 300 sharp, 278 blended over ±3 mm (a first
+/// choice, not swept); brio-easy and brio-medium (101–106) 179 and 180 of 180 (sharp: 179, 176).
+const HOLE_BLEND_M: f64 = 0.003;
 
 /// The controllers and what they did this run.
 #[derive(Resource)]
@@ -64,11 +73,16 @@ impl Controllers {
         self.holes = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
     }
 
-    /// Whether the ball at `position` is within [`HOLE_FALLBACK_M`] of a hole's edge.
-    fn near_a_hole(&self, position: [f64; 2]) -> bool {
-        self.holes
+    /// The learner's share of the command with the ball at `position`: 0 within
+    /// [`HOLE_FALLBACK_M`] − [`HOLE_BLEND_M`] of a hole's edge, 1 beyond the same plus it, in
+    /// proportion between.
+    fn learner_weight(&self, position: [f64; 2]) -> f64 {
+        let gap = self
+            .holes
             .iter()
-            .any(|&(c, r)| (position[0] - c[0]).hypot(position[1] - c[1]) - r < HOLE_FALLBACK_M)
+            .map(|&(c, r)| (position[0] - c[0]).hypot(position[1] - c[1]) - r)
+            .fold(f64::INFINITY, f64::min);
+        learner_weight_at(gap)
     }
 }
 
@@ -129,12 +143,11 @@ fn control(
         // 139 of 300 against 250; after the teacher the results are the same either way).
         gains.ki_lag = 0.0;
     }
-    // Near a hole's edge the traditional controller plays (the learner still learns there):
-    // a learner's mistake there ends the run.
+    // Near a hole's edge the traditional controller plays, the learner's share growing with the
+    // gap (it learns there all the same): a learner's mistake there ends the run.
+    let weight = controllers.learner_weight(state.position);
     let learned = match learning.learner.as_ref() {
-        Some(l) if !controllers.near_a_hole(state.position) => {
-            l.command(state.velocity, state.position, target.velocity)
-        }
+        Some(l) if weight > 0.0 => l.command(state.velocity, state.position, target.velocity),
         _ => [None, None],
     };
     // The traditional controller: the LQR when chosen, else the PID. It plays on its own, under
@@ -198,15 +211,21 @@ fn control(
     let dither = controllers.exploration.offsets();
     let u = [0, 1].map(|i| {
         learned[i].map_or(base_u[i], |v| {
-            (v + dither[i]).clamp(-gains.limit, gains.limit)
+            let v = (v + dither[i]).clamp(-gains.limit, gains.limit);
+            weight * v + (1.0 - weight) * base_u[i]
         })
     });
     for (pid, learned) in controllers.pid.iter_mut().zip(learned) {
-        if learned.is_some() {
+        // The lag term stays while the PID has a share of the command.
+        if learned.is_some() && weight >= 1.0 {
             pid.forget_lag();
         }
     }
-    let by_learner = learned.iter().filter(|c| c.is_some()).count() as u32;
+    // An axis counts as the learner's where it has the larger share.
+    let by_learner = learned
+        .iter()
+        .filter(|c| c.is_some() && weight >= 0.5)
+        .count() as u32;
     controllers.learner_ticks += by_learner;
     let actor = match (by_learner, learning.learner.as_ref().map(|l| l.mapping)) {
         (2, Some(Mapping::Lwpr2)) => Actor::Lwpr2,
@@ -214,4 +233,26 @@ fn control(
         _ => base_actor,
     };
     *signal = ControlSignal { u, actor };
+}
+
+/// The learner's share of the command at `gap` metres from the nearest hole's edge.
+fn learner_weight_at(gap: f64) -> f64 {
+    ((gap - (HOLE_FALLBACK_M - HOLE_BLEND_M)) / (2.0 * HOLE_BLEND_M)).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_learner_takes_over_gradually_away_from_a_hole() {
+        assert_eq!(learner_weight_at(0.0), 0.0);
+        assert_eq!(learner_weight_at(HOLE_FALLBACK_M - HOLE_BLEND_M), 0.0);
+        assert!((learner_weight_at(HOLE_FALLBACK_M) - 0.5).abs() < 1e-12);
+        assert_eq!(learner_weight_at(HOLE_FALLBACK_M + HOLE_BLEND_M), 1.0);
+        assert_eq!(learner_weight_at(f64::INFINITY), 1.0);
+        let a = learner_weight_at(0.005);
+        let b = learner_weight_at(0.007);
+        assert!(0.0 < a && a < b && b < 1.0);
+    }
 }
