@@ -181,14 +181,15 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 120 s leave
-/// room for three or four falls: in real time the PID falls in about one run of five (a run's
+/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 180 s leave
+/// room for five or six falls: in real time the PID falls in about one run of five (a run's
 /// ticks and frames land differently each session); CI saw it finish none in 55 s once, and in
-/// 90 s once (six falls, two of them 20 s in).
+/// 90 s once (six falls, two of them 20 s in), and a full `cargo test` here none in 120 s once
+/// (SSC-32; the same test alone then finished in 135 s).
 fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(LEVEL, protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 120, model);
+    let (runs, stderr, last) = play(&board, protocol, 180, model);
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
     assert!(stderr.contains("0 write errors"), "{stderr}");

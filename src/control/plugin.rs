@@ -29,7 +29,8 @@ const HOLE_FALLBACK_M: f64 = 0.006;
 /// route, each answering the other's swing (brio-hard, tuning seed 105: five falls at the hole
 /// at (0.219, 0.058), commands swinging ±90 mrad). LWPR-4 from scratch on brio-hard, tuning
 /// seeds 101–110, runs 121–150 finished: 266 of 300 sharp, 278 blended over ±3 mm (a first
-/// choice, not swept); brio-easy and brio-medium (101–106) 179 and 180 of 180 (sharp: 179, 176).
+/// choice, not swept; on 111–120 280 and 284); brio-easy and brio-medium (101–106) 179 and 180
+/// of 180 (sharp: 179, 176).
 const HOLE_BLEND_M: f64 = 0.003;
 
 /// The controllers and what they did this run.
