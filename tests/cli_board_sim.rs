@@ -75,7 +75,8 @@ impl BoardSim {
         calibration();
         let mut child = labyrinth()
             .args(["board-sim", "--level", level, "--protocol", protocol])
-            .args(["--seconds", "150"])
+            // Longer than any test plays (killed when dropped).
+            .args(["--seconds", "240"])
             .args(faults)
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
