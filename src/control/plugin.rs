@@ -71,7 +71,7 @@ impl Controllers {
     /// Another board: its depth (for the teacher) and its holes.
     pub fn set_level(&mut self, level: &Level) {
         self.depth = level.surface[1];
-        self.holes = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
+        self.holes = level.hole_circles();
     }
 
     /// The learner's share of the command with the ball at `position`: 0 within

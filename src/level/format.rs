@@ -155,6 +155,11 @@ pub fn perturbed(perturbations: &[Perturbation], u: [f64; 2], ball: Vec2) -> [f6
 }
 
 impl Level {
+    /// The holes as (centre, radius), as the planner and the controllers take them.
+    pub fn hole_circles(&self) -> Vec<(Vec2, f64)> {
+        self.holes.iter().map(|h| (h.centre, h.radius)).collect()
+    }
+
     /// Length of the desired path, metres.
     pub fn path_length(&self) -> f64 {
         self.path

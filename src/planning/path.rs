@@ -73,7 +73,7 @@ impl PathFollower {
 
     /// Follows a level's path past its holes, moved away from them where the walls leave room.
     pub fn for_level(level: &Level, config: PlannerConfig) -> Self {
-        let holes: Vec<_> = level.holes.iter().map(|h| (h.centre, h.radius)).collect();
+        let holes = level.hole_circles();
         let walls = WallMap::for_level(level, BALL_RADIUS_M);
         let path = clear_of_holes(&level.path, &holes, &walls, &config.clearance);
         PathFollower::build(&path, &holes, config)
