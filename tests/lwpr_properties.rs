@@ -269,3 +269,45 @@ fn uncovered_queries_are_told_apart_from_predictions() {
         vec![None]
     );
 }
+
+/// With `extrapolation_sd`, a field whose metric is wider than its data answers a query far
+/// outside the data as it would at the data's edge, not by extending its slope; inside the data
+/// nothing changes, and the setting survives a save and a load.
+#[test]
+fn a_bounded_field_does_not_extrapolate_its_slope() {
+    let train = |bound: Option<f64>| {
+        let mut model = Lwpr::new(2, 1).unwrap();
+        let p = model.params_mut();
+        // One wide field that keeps its metric, fitted on a narrow band of x₂.
+        p.set("init_D", "0.1").unwrap();
+        p.set("update_D", "false").unwrap();
+        p.extrapolation_sd = bound;
+        let mut rng = SplitMix64::new(3);
+        for _ in 0..2000 {
+            let x = [2.0 * rng.u01() - 1.0, 0.1 * rng.u01()];
+            model.update(&x, &[x[0] + 10.0 * x[1]]).unwrap();
+        }
+        model
+    };
+    let (free, bounded) = (train(None), train(Some(3.0)));
+    let far = [0.0, 2.0];
+    let unbounded = free.predict(&far, 0.001).unwrap()[0];
+    let at_edge = bounded.predict(&far, 0.001).unwrap()[0];
+    assert!(
+        unbounded > 10.0,
+        "the slope extended to x₂ = 2: {unbounded}"
+    );
+    // 3 σ of a uniform band [0, 0.1] reaches x₂ ≈ 0.137, where the fit gives about 1.4.
+    assert!((0.5..2.0).contains(&at_edge), "{at_edge}");
+    let inside = [0.3, 0.05];
+    assert_eq!(
+        free.predict(&inside, 0.001).unwrap(),
+        bounded.predict(&inside, 0.001).unwrap()
+    );
+    let reloaded = Lwpr::from_ron(&bounded.to_ron().unwrap()).unwrap();
+    assert_eq!(reloaded.params().extrapolation_sd, Some(3.0));
+    let mut refused = Lwpr::new(2, 1).unwrap();
+    assert!(refused.params_mut().set("extrapolation_sd", "-1").is_err());
+    refused.params_mut().set("extrapolation_sd", "2.5").unwrap();
+    assert_eq!(refused.params().extrapolation_sd, Some(2.5));
+}

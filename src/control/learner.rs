@@ -1,6 +1,7 @@
 //! The learning controllers of the paper: per axis an LWPR inverse model from the current
 //! velocity and the wanted next velocity (LWPR-2), or those plus the ball's position (LWPR-4),
-//! to the control signal. Trained after every tick on what happened, whoever acted; where the
+//! to the control signal. The next velocity enters as its change from the current one (the
+//! same information; see [`Learner::input`]). Trained after every tick on what happened, whoever acted; where the
 //! model has no confident prediction yet, the PID acts.
 
 use serde::{Deserialize, Serialize};
@@ -28,9 +29,17 @@ impl Mapping {
     }
 }
 
-/// Scales that bring inputs and output to about unit size for LWPR's metric.
+/// Scales that bring inputs and output to about unit size for LWPR's metric (the velocity's
+/// change over the horizon has the velocity's scale: at 0.05 LWPR-4 in 2b finished 254 of 300
+/// late runs on the tuning seeds 101–110, at 0.2 176, at 0.1 290).
 const VELOCITY_SCALE: f64 = 0.1;
 const CONTROL_SCALE: f64 = 0.05;
+/// A field's linear model is not extrapolated beyond this many standard deviations of its own
+/// data (`Params::extrapolation_sd`). A field whose metric stays wider than its data (fitted on
+/// a narrow band of the path) answered queries 9 σ away in position with −1 rad, and a run of
+/// 2b ended against the wall (tuning seed 117, run 82). LWPR-4 in 2b, tuning seeds 101–120,
+/// late runs finished of 600: unbounded 439, 2 σ 375, 2.5 σ 499, 3 σ 522, 3.5 σ 484.
+const EXTRAPOLATION_SD: f64 = 3.0;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
 /// Ticks between a command and the velocity it is learned to produce ("the next state"): a
@@ -135,6 +144,7 @@ impl Learner {
             };
             p.norm_in = norm;
             p.norm_out = vec![CONTROL_SCALE];
+            p.extrapolation_sd = Some(EXTRAPOLATION_SD);
             p.set_init_d_spherical(4.0).expect("positive");
             p.set_init_alpha(50.0).expect("positive");
             p.w_gen = 0.2;
@@ -147,6 +157,13 @@ impl Learner {
         }
     }
 
+    /// Axis `axis`'s input: the velocity and the change to the next velocity, with the position
+    /// for LWPR-4. The change rather than the next velocity itself: along the path the two
+    /// velocities are nearly equal, and a local linear fit of (v, v⁺) weighed the command
+    /// against their common part; the change is what the command makes. LWPR-4 in 2b, tuning
+    /// seeds 101–120, late runs finished: 439 of 600 against 390 with (v, v⁺) (the outer axis's
+    /// learned gain had been a third of the teacher's on some boards), scenarios 1, 2a and 3
+    /// within 0.1 mm (101–103).
     fn input(
         &self,
         axis: usize,
@@ -155,12 +172,12 @@ impl Learner {
         next_velocity: [f64; 2],
     ) -> Vec<f64> {
         match self.mapping {
-            Mapping::Lwpr2 => vec![velocity[axis], next_velocity[axis]],
+            Mapping::Lwpr2 => vec![velocity[axis], next_velocity[axis] - velocity[axis]],
             Mapping::Lwpr4 => vec![
                 velocity[axis],
                 position[0],
                 position[1],
-                next_velocity[axis],
+                next_velocity[axis] - velocity[axis],
             ],
         }
     }
@@ -250,6 +267,9 @@ struct LearnerFile {
 }
 
 const LEARNER_FORMAT: &str = "labyrinth-learner";
+/// 2: the input holds the velocity's change, not the next velocity (a version 1 learner would
+/// answer the wrong question).
+const LEARNER_VERSION: u32 = 2;
 
 impl Learner {
     /// Writes both axes' models (RON, floats exact).
@@ -257,7 +277,7 @@ impl Learner {
         let [outer, inner] = [0, 1].map(|i| self.models[i].to_document());
         let file = LearnerFile {
             format: LEARNER_FORMAT.into(),
-            version: 1,
+            version: LEARNER_VERSION,
             mapping: self.mapping,
             config: self.config,
             outer,
@@ -273,9 +293,10 @@ impl Learner {
     /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
     pub fn load(path: &Path, mapping: Mapping) -> anyhow::Result<Learner> {
         let file: LearnerFile = crate::ron_file::read_ron(path)?;
-        if file.format != LEARNER_FORMAT || file.version != 1 {
+        if file.format != LEARNER_FORMAT || file.version != LEARNER_VERSION {
             anyhow::bail!(
-                "{}: not a learner of version 1 (format {:?}, version {})",
+                "{}: not a learner of version {LEARNER_VERSION} (format {:?}, version {}; learners \
+                 saved before the velocity-change input must be trained again)",
                 path.display(),
                 file.format,
                 file.version

@@ -203,6 +203,11 @@ fn check_values(file: &ModelFile) -> Result<(), LwprError> {
     ] {
         finite(name, v)?;
     }
+    if let Some(k) = p.extrapolation_sd.filter(|k| !(k.is_finite() && *k > 0.0)) {
+        return bad(format!(
+            "extrapolation_sd is {k}, must be a positive number"
+        ));
+    }
     for (name, v) in [("norm_in", &p.norm_in), ("norm_out", &p.norm_out)] {
         if let Some(i) = v.iter().position(|x| *x <= 0.0) {
             return bad(format!("{name}[{i}] is {}, must be positive", v[i]));

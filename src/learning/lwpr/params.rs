@@ -49,6 +49,13 @@ pub struct Params {
     pub norm_in: Vec<f64>,
     /// Outputs are divided by these before use and predictions multiplied back (default 1).
     pub norm_out: Vec<f64>,
+    /// Not in the reference: in a prediction, each field's linear model is evaluated at the
+    /// query moved to within this many standard deviations of the field's data per input, so
+    /// that a field whose metric is wider than its data does not extrapolate its slopes beyond
+    /// them (`None`, the default: the reference's unbounded extrapolation). Training is
+    /// unaffected.
+    #[serde(default)]
+    pub extrapolation_sd: Option<f64>,
 }
 
 impl Params {
@@ -81,6 +88,7 @@ impl Params {
             update_d: true,
             norm_in: vec![1.0; n_in],
             norm_out: vec![1.0; n_out],
+            extrapolation_sd: None,
         }
     }
 
@@ -218,6 +226,12 @@ impl Params {
                             format!("is gaussian or bisquare, got {other:?}"),
                         ));
                     }
+                }
+            }
+            "extrapolation_sd" => {
+                self.extrapolation_sd = match value.trim() {
+                    "none" | "off" => None,
+                    _ => Some(positive(key, one()?)?),
                 }
             }
             "meta_rate" => self.meta_rate = positive(key, one()?)?,

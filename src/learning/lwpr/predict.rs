@@ -94,12 +94,7 @@ impl Lwpr {
         let n = xn.len();
         let mut dx = [0.0; STACK];
         let mut heap = Vec::new();
-        let dx: &mut [f64] = if n <= STACK {
-            &mut dx[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
+        let dx = scratch_of(n, &mut dx, &mut heap);
         for i in 0..n {
             dx[i] = xn[i] - rf.c[i];
         }
@@ -131,7 +126,19 @@ impl Lwpr {
                 let w = kernel(self.params.kernel, q).0;
                 if w > cutoff && rf.trustworthy {
                     let nr = rf.used_projections(n);
-                    let yp_n = rf.local_prediction(xn, nr, xc, xu, s);
+                    let yp_n = match self.params.extrapolation_sd {
+                        None => rf.local_prediction(xn, nr, xc, xu, s),
+                        Some(k) => {
+                            let mut bounded = [0.0; STACK];
+                            let mut heap = Vec::new();
+                            let xq = scratch_of(n, &mut bounded, &mut heap);
+                            for i in 0..n {
+                                let reach = k * rf.var_x[i].max(0.0).sqrt();
+                                xq[i] = xn[i].clamp(rf.mean_x[i] - reach, rf.mean_x[i] + reach);
+                            }
+                            rf.local_prediction(xq, nr, xc, xu, s)
+                        }
+                    };
                     if with_conf {
                         let mut sigma2 = 0.0;
                         for i in 0..nr {
@@ -182,6 +189,16 @@ impl Lwpr {
 
 /// Inputs up to this many use stack scratch in predictions.
 const STACK: usize = 16;
+
+/// `n` values of scratch: on the stack when they fit, else in `heap`.
+fn scratch_of<'a>(n: usize, stack: &'a mut [f64; STACK], heap: &'a mut Vec<f64>) -> &'a mut [f64] {
+    if n <= STACK {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        heap
+    }
+}
 
 struct Scratch {
     stack: [f64; 3 * STACK],
