@@ -1,7 +1,9 @@
 //! The hardware loop played closed against the simulated board behind the real interfaces:
 //! `board-sim` decodes the servo protocol on a pseudo-terminal and serves its camera as MJPEG over
-//! HTTP; `hardware --headless` plays it through them in real time, on brio-easy, with the
-//! estimator's model identified first (`sysid`). With no model (the nominal hobby servo) the PID
+//! HTTP; `hardware --headless` plays it through them in real time, on flat-sine, with the
+//! estimator's model identified first (`sysid`). Flat-sine rather than a maze: what is tested is
+//! the plumbing, and on brio-easy whole sessions went by with the PID falling in every run (CI:
+//! Maestro 0 of 18 runs finished in 180 s, SSC-32 0 of 14; alone, the same test passed). With no model (the nominal hobby servo) the PID
 //! finished no run in 55 s through SSC-32 once in CI, so the tests do not rely on it.
 
 #![cfg(feature = "servo")]
@@ -14,7 +16,7 @@ use std::sync::{Mutex, OnceLock};
 /// Real-time sessions one at a time: two at once on a 2-core machine would miss their ticks.
 static REAL_TIME: Mutex<()> = Mutex::new(());
 
-const LEVEL: &str = "brio-easy";
+const LEVEL: &str = "flat-sine";
 
 /// A file made once per test binary in its own temporary folder by `make` (given the folder),
 /// kept for every test that needs it.
@@ -182,11 +184,8 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A brio-easy run takes the PID about 25 s and most falls come early (3-8 s in), so 180 s leave
-/// room for five or six falls: in real time the PID falls in about one run of five (a run's
-/// ticks and frames land differently each session); CI saw it finish none in 55 s once, and in
-/// 90 s once (six falls, two of them 20 s in), and a full `cargo test` here none in 120 s once
-/// (SSC-32; the same test alone then finished in 135 s).
+/// A flat-sine run takes the PID about 7 s, so 180 s play about 25 runs, and one must finish.
+/// (On brio-easy, 25 s a run, CI saw the PID finish none in 55 s, 90 s and 180 s.)
 fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(LEVEL, protocol, &[]);
