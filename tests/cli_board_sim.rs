@@ -3,8 +3,9 @@
 //! HTTP; `hardware --headless` plays it through them in real time, on flat-sine, with the
 //! estimator's model identified first (`sysid`). Flat-sine rather than a maze: what is tested is
 //! the plumbing, and on brio-easy whole sessions went by with the PID falling in every run (CI:
-//! Maestro 0 of 18 runs finished in 180 s, SSC-32 0 of 14; alone, the same test passed). With no model (the nominal hobby servo) the PID
-//! finished no run in 55 s through SSC-32 once in CI, so the tests do not rely on it.
+//! Maestro 0 of 18 runs finished in 180 s, SSC-32 0 of 14; alone, the same test passed). With
+//! no model (the nominal hobby servo) the PID finished no run in 55 s through SSC-32 once in CI,
+//! so the tests do not rely on it.
 
 #![cfg(feature = "servo")]
 

@@ -1,8 +1,8 @@
 //! The learning controllers of the paper: per axis an LWPR inverse model from the current
 //! velocity and the wanted next velocity (LWPR-2), or those plus the ball's position (LWPR-4),
 //! to the control signal. The next velocity enters as its change from the current one (the
-//! same information; see [`Learner::input`]). Trained after every tick on what happened, whoever acted; where the
-//! model has no confident prediction yet, the PID acts.
+//! same information; see [`Learner::input`]). Trained after every tick on what happened,
+//! whoever acted; where the model has no confident prediction yet, the PID acts.
 
 use serde::{Deserialize, Serialize};
 
