@@ -185,8 +185,8 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A flat-sine run takes the PID about 7 s, so 180 s play about 25 runs, and one must finish.
-/// (On brio-easy, 25 s a run, CI saw the PID finish none in 55 s, 90 s and 180 s.)
+/// A flat-sine run takes the PID about 7 s in `train`, so 180 s leave room for many; one must
+/// finish. (On brio-easy, 25 s a run, CI saw the PID finish none in 55 s, 90 s and 180 s.)
 fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(LEVEL, protocol, &[]);
