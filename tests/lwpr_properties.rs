@@ -311,3 +311,62 @@ fn a_bounded_field_does_not_extrapolate_its_slope() {
     refused.params_mut().set("extrapolation_sd", "2.5").unwrap();
     assert_eq!(refused.params().extrapolation_sd, Some(2.5));
 }
+
+/// With `weight_by_fit`, a field that fits its data badly (a wide one averaging two regimes)
+/// does not outvote a well-fitting local field that is about as activated: the prediction is
+/// the local field's. Which queries are covered does not change, and the setting survives a
+/// save and a load.
+#[test]
+fn a_badly_fitting_wide_field_does_not_outvote_a_good_local_one() {
+    let train = |by_fit: bool| {
+        let mut model = Lwpr::new(1, 1).unwrap();
+        let p = model.params_mut();
+        p.set("update_D", "false").unwrap();
+        p.weight_by_fit = by_fit;
+        // The target is −1 except on a plateau [0.3, 0.7] (+1). A narrow field on the plateau …
+        let target = |x: f64| if (0.3..=0.7).contains(&x) { 1.0 } else { -1.0 };
+        let mut rng = SplitMix64::new(5);
+        let sample = |model: &mut Lwpr, x: f64| model.update(&[x], &[target(x)]).unwrap();
+        p.set("init_D", "400").unwrap();
+        for _ in 0..500 {
+            sample(&mut model, 0.45 + 0.1 * rng.u01());
+        }
+        // … then a wide one over the whole range (created far from the plateau, so it does not
+        // copy the narrow one's metric), and data over the whole range for both.
+        model.params_mut().set("init_D", "0.1").unwrap();
+        sample(&mut model, -0.8);
+        for _ in 0..4000 {
+            sample(&mut model, 2.0 * rng.u01() - 1.0);
+        }
+        model
+    };
+    let (by_activation, by_fit) = (train(false), train(true));
+    assert_eq!(by_activation.num_rfs(), vec![2]);
+    assert_eq!(by_fit.num_rfs(), vec![2]);
+    let on_plateau = [0.5];
+    let averaged = by_activation.predict(&on_plateau, 0.001).unwrap()[0];
+    let weighed = by_fit.predict(&on_plateau, 0.001).unwrap()[0];
+    assert!(
+        averaged < 0.5,
+        "the wide field pulls the average down: {averaged}"
+    );
+    assert!(
+        (weighed - 1.0).abs() < 0.1,
+        "the local field's answer: {weighed}"
+    );
+    // Away from the plateau only the wide field is activated, and both answer alike.
+    let away = [-0.8];
+    let (a, b) = (
+        by_activation.predict_covered(&away, 0.2).unwrap()[0],
+        by_fit.predict_covered(&away, 0.2).unwrap()[0],
+    );
+    assert!(a.is_some() && b.is_some());
+    assert!((a.unwrap() - b.unwrap()).abs() < 0.05, "{a:?} {b:?}");
+    let reloaded = Lwpr::from_ron(&by_fit.to_ron().unwrap()).unwrap();
+    assert!(reloaded.params().weight_by_fit);
+    assert_eq!(reloaded.predict(&on_plateau, 0.001).unwrap()[0], weighed);
+    let mut set = Lwpr::new(1, 1).unwrap();
+    set.params_mut().set("weight_by_fit", "true").unwrap();
+    assert!(set.params().weight_by_fit);
+    assert!(set.params_mut().set("weight_by_fit", "maybe").is_err());
+}

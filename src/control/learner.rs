@@ -145,6 +145,14 @@ impl Learner {
             p.norm_in = norm;
             p.norm_out = vec![CONTROL_SCALE];
             p.extrapolation_sd = Some(EXTRAPOLATION_SD);
+            // Fields weighed by their fit as well as their activation: a field grown wide over
+            // both halves of 2b's board (data spread 54 mm in y, cross-validated error 32 mrad)
+            // answered a query in the reversed half with −37 mrad at activation 0.98 where the
+            // local field (7 mrad, activation 0.8) said +9, and the ball ran away in every run
+            // after (tuning seed 114, exploration 0.02). LWPR-4 in 2b, tuning seeds 101–120, late
+            // runs finished: 542 of 600 against 522, boards with 27 or more of 30 18 against 16;
+            // also leaving out fields worse than 25 mrad: 531 (15 mrad: 513).
+            p.weight_by_fit = true;
             p.set_init_d_spherical(4.0).expect("positive");
             p.set_init_alpha(50.0).expect("positive");
             p.w_gen = 0.2;

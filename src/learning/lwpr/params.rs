@@ -56,6 +56,13 @@ pub struct Params {
     /// unaffected.
     #[serde(default)]
     pub extrapolation_sd: Option<f64>,
+    /// Not in the reference: in a prediction, each activated field's weight is its activation
+    /// times its precision (the inverse of its mean squared cross-validated error), so that a
+    /// field that fits its data badly (a wide one averaging two regimes, say) does not outvote a
+    /// good local one that is nearly as activated (`false`, the default: activation alone, the
+    /// reference's). Which fields cover a query is unchanged, and training is unaffected.
+    #[serde(default)]
+    pub weight_by_fit: bool,
 }
 
 impl Params {
@@ -89,6 +96,7 @@ impl Params {
             norm_in: vec![1.0; n_in],
             norm_out: vec![1.0; n_out],
             extrapolation_sd: None,
+            weight_by_fit: false,
         }
     }
 
@@ -234,6 +242,7 @@ impl Params {
                     _ => Some(positive(key, one()?)?),
                 }
             }
+            "weight_by_fit" => self.weight_by_fit = flag()?,
             "meta_rate" => self.meta_rate = positive(key, one()?)?,
             "penalty" => self.penalty = non_negative(key, one()?)?,
             "w_gen" => self.w_gen = unit(key, one()?)?,
@@ -254,7 +263,7 @@ impl Params {
     }
 
     /// The names [`Params::set`] takes.
-    pub const NAMES: [&'static str; 17] = [
+    pub const NAMES: [&'static str; 19] = [
         "init_D",
         "init_alpha",
         "w_gen",
@@ -272,6 +281,8 @@ impl Params {
         "norm_in",
         "norm_out",
         "kernel",
+        "extrapolation_sd",
+        "weight_by_fit",
     ];
 }
 

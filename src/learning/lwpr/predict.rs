@@ -120,7 +120,10 @@ impl Lwpr {
         };
         let mut scratch = Scratch::new(n);
         let (xc, xu, s) = scratch.split();
-        let (mut yp, mut sum_w, mut sum_wyy, mut sum_conf) = (0.0, 0.0, 0.0, 0.0);
+        // Sums over the activated fields, each weighed by activation × precision (precision 1
+        // unless `weight_by_fit`), and the activations alone: the confidence bound is the
+        // reference's with the weights rescaled to the activations' total.
+        let (mut yp, mut sum_wp, mut sum_wyy, mut sum_conf, mut sum_w) = (0.0, 0.0, 0.0, 0.0, 0.0);
         let mut visit =
             |rf: &ReceptiveField, q: f64, xc: &mut [f64], xu: &mut [f64], s: &mut [f64]| {
                 let w = kernel(self.params.kernel, q).0;
@@ -139,18 +142,24 @@ impl Lwpr {
                             rf.local_prediction(xq, nr, xc, xu, s)
                         }
                     };
+                    let last = nr.max(1) - 1;
+                    let mse = rf.sum_e_cv2[last] / (rf.sum_w[last] - rf.ssp);
+                    let wp = if self.params.weight_by_fit {
+                        w * precision(mse)
+                    } else {
+                        w
+                    };
                     if with_conf {
                         let mut sigma2 = 0.0;
                         for i in 0..nr {
                             sigma2 += s[i] * s[i] / rf.ss_s2[i];
                         }
-                        let last = nr.max(1) - 1;
-                        sigma2 =
-                            rf.sum_e_cv2[last] / (rf.sum_w[last] - rf.ssp) * (1.0 + w * sigma2);
-                        sum_wyy += w * yp_n * yp_n;
-                        sum_conf += w * sigma2;
+                        sigma2 = mse * (1.0 + w * sigma2);
+                        sum_wyy += wp * yp_n * yp_n;
+                        sum_conf += wp * sigma2;
                     }
-                    yp += w * yp_n;
+                    yp += wp * yp_n;
+                    sum_wp += wp;
                     sum_w += w;
                 }
             };
@@ -172,11 +181,13 @@ impl Lwpr {
                 }
             }
         }
-        if sum_w > 0.0 {
+        if sum_wp > 0.0 {
             let sum_wy = yp;
-            let y = yp / sum_w;
+            let y = yp / sum_wp;
             let conf = if with_conf {
-                (sum_conf + sum_wyy - sum_wy * y).abs().sqrt() / sum_w
+                // With every weight scaled by sum_w / sum_wp (1 with activation weights).
+                let scale = sum_w / sum_wp;
+                ((sum_conf + sum_wyy - sum_wy * y) * scale).abs().sqrt() / sum_w
             } else {
                 0.0
             };
@@ -186,6 +197,20 @@ impl Lwpr {
         }
     }
 }
+
+/// A field's weight per unit activation under `weight_by_fit`: the inverse of its mean squared
+/// cross-validated error (normalised output units), bounded so that a field with (nearly) no
+/// error yet does not take the whole prediction, and 1 where the error is not a number yet.
+fn precision(mse: f64) -> f64 {
+    if mse.is_finite() && mse >= 0.0 {
+        1.0 / mse.max(MIN_MSE)
+    } else {
+        1.0
+    }
+}
+
+/// Smallest mean squared error `precision` believes: 1e-4 of the output's scale squared.
+const MIN_MSE: f64 = 1e-4;
 
 /// Inputs up to this many use stack scratch in predictions.
 const STACK: usize = 16;
