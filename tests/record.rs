@@ -274,58 +274,73 @@ fn train_records_and_replay_summarises_and_eval_refuses_a_foreign_recording() {
 
 #[test]
 fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
-    use labyrinth::control::Mapping;
-    use labyrinth::control::learner::HORIZON_TICKS;
-    use labyrinth::eval::{EvalOptions, Scenario, evaluate, fresh_learner};
-    use labyrinth::record::{level_hash, pretrain};
+    // As a user would: record the reversal-aware teacher's 40 runs of 2b on one board, then
+    // teach LWPR-4 from that file alone and let it play 30 runs of 2b on another board, with
+    // nobody else teaching (each command identifies its own board's estimator first).
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("teacher.csv");
-    let level = labyrinth::level::find_level("flat-sine").unwrap();
-    let h = Header {
-        level_hash: level_hash(&level),
-        ..header()
+    let rec = dir.path().join("teacher.csv");
+    let rec_s = rec.to_str().unwrap();
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let teach_out = out("teach");
+    common::labyrinth_ok([
+        "eval",
+        "--scenario",
+        "2b",
+        "--controller",
+        "pid",
+        "--runs",
+        "40",
+        "--seed",
+        "1",
+        "--record",
+        rec_s,
+        "--out",
+        &teach_out,
+    ]);
+    let finished_of = |out_dir: &str| {
+        let runs = std::fs::read_to_string(std::path::Path::new(out_dir).join("runs.csv")).unwrap();
+        let rows: Vec<&str> = runs.lines().skip(1).collect();
+        assert_eq!(rows.len(), 30, "{runs}");
+        rows.iter()
+            .filter(|row| row.split(',').nth(3) == Some("true"))
+            .count()
     };
-    // 40 runs of the reversal-aware teacher, recorded.
-    let teach = EvalOptions::for_scenario(Scenario::S2b, 40, 1);
-    let writer = RecordingWriter::create(&path, &h, false).unwrap();
-    let taught = evaluate(Scenario::S2b, None, &teach, Some(writer), &|_| {}).unwrap();
-    assert!(taught.recorded_rows.unwrap() > 40 * 300);
-    let rec = read_recording(&path).unwrap();
-    assert!(check_compatible(&rec.header, "flat-sine", &level_hash(&level), 50.0).is_ok());
-    // LWPR-4 taught from the file alone, then 30 runs of 2b with nobody else teaching.
-    let mut learner = fresh_learner(Mapping::Lwpr4, true);
-    let n = pretrain(&mut learner, std::slice::from_ref(&rec), HORIZON_TICKS);
-    assert!(n > 40 * 250, "{n} transitions");
-    let play = EvalOptions {
-        teacher: None,
-        ..EvalOptions::for_scenario(Scenario::S2b, 30, 2)
-    };
-    let finished_by = |learner| {
-        let result = evaluate(Scenario::S2b, Some(learner), &play, None, &|_| {}).unwrap();
-        let finished = result
-            .runs
-            .iter()
-            .filter(|r| r.score.outcome == Outcome::Finished)
-            .count();
-        (finished, result.summary())
+    let play = |out_dir: &str, pretrain: Option<&str>| {
+        let mut args = vec![
+            "eval",
+            "--scenario",
+            "2b",
+            "--controller",
+            "lwpr4",
+            "--runs",
+            "30",
+            "--seed",
+            "2",
+            "--teacher",
+            "none",
+            "--out",
+            out_dir,
+        ];
+        args.extend(
+            pretrain
+                .map(|file| ["--pretrain", file])
+                .into_iter()
+                .flatten(),
+        );
+        common::labyrinth_ok(args);
+        finished_of(out_dir)
     };
     // The same learner untaught, on the same board: the PID it starts beside pushes the wrong
     // way in the reversed half, and it finishes (almost) nothing.
-    let (untaught, summary) = finished_by(fresh_learner(Mapping::Lwpr4, false));
-    assert!(
-        untaught <= 3,
-        "untaught: {untaught}/30 finished: {summary:?}"
-    );
-    // Taught, it finishes a good share. Not all: how reliably a taught learner holds a board is
-    // the evaluation's question (README: 16 of 20 tuning boards hold ≥ 27 of 30 late runs, and
-    // a lost board loses nearly all); this board, taught from another's recording, finished 15
-    // of 30 with the velocity-change input, 24 or more before it.
-    let (finished, summary) = finished_by(learner);
-    eprintln!("2b from a recording: untaught {untaught}/30, taught {finished}/30 finished");
-    assert!(
-        finished >= 10,
-        "taught: {finished}/30 finished: {summary:?}"
-    );
+    let untaught = play(&out("untaught"), None);
+    assert!(untaught <= 3, "untaught: {untaught}/30 finished");
+    // Taught, it finishes a good share of its first 30 runs. Not all: how reliably a taught
+    // learner holds a board is the evaluation's question. Taught from another board's
+    // recording this way, tuning boards 101–110 (each from the next one's teacher) finished 256
+    // of 300 first runs, 8 of 30 on the worst; this board 21 of 30.
+    let taught = play(&out("taught"), Some(rec_s));
+    eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
+    assert!(taught >= 10, "taught: {taught}/30 finished");
 }
 
 #[test]

@@ -154,7 +154,11 @@ impl Learner {
             // also leaving out fields worse than 25 mrad: 531 (15 mrad: 513).
             p.weight_by_fit = true;
             p.set_init_d_spherical(4.0).expect("positive");
-            p.set_init_alpha(50.0).expect("positive");
+            // The distance metric's learning rate: fields that shrink faster to where their
+            // data agree. Tuning seeds 101–120, LWPR-4 in 2b, late runs finished of 600:
+            // 50 → 542, 100 → 568, 150 → 547, 200 → 519; brio-hard (runs 121–150, of 600)
+            // 548 → 553; scenarios 1, 2a, 3 on 101–103 within 0.14 mm (1 better by 0.14).
+            p.set_init_alpha(100.0).expect("positive");
             p.w_gen = 0.2;
             m
         };
