@@ -297,12 +297,25 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
         "--out",
         &teach_out,
     ]);
+    // The file holds the teacher's 40 runs, fit to teach on this level.
+    let recording = read_recording(&rec).unwrap();
+    assert!(recording.records.len() > 40 * 300);
+    let level = labyrinth::level::find_level("flat-sine-reversal").unwrap();
+    let hash = labyrinth::record::level_hash(&level);
+    let fits = check_compatible(&recording.header, "flat-sine-reversal", &hash, 50.0);
+    assert!(fits.is_ok(), "{fits:?}");
+    let horizon = labyrinth::control::learner::HORIZON_TICKS;
+    let n = transitions(&recording.records, horizon).len();
+    assert!(n > 40 * 250, "{n} transitions");
     let finished_of = |out_dir: &str| {
         let runs = std::fs::read_to_string(std::path::Path::new(out_dir).join("runs.csv")).unwrap();
-        let rows: Vec<&str> = runs.lines().skip(1).collect();
+        let mut lines = runs.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let column = header.iter().position(|&c| c == "finished").unwrap();
+        let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), 30, "{runs}");
         rows.iter()
-            .filter(|row| row.split(',').nth(3) == Some("true"))
+            .filter(|row| row.split(',').nth(column) == Some("true"))
             .count()
     };
     let play = |out_dir: &str, pretrain: Option<&str>| {
