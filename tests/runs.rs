@@ -331,9 +331,8 @@ fn pid_and_lwpr4(
     [pid, lwpr4]
 }
 
-/// With the learners' exploration (0.01 rad, the one set-up since 2026-12-15) LWPR-4 no longer
-/// ends below the PID in 2a on this short protocol of the ideal board (1.94 against 1.84 mm;
-/// without exploration it did): what holds is that it finishes and stays near the PID.
+/// On this short protocol of the ideal board what is asked is that LWPR-4 finishes and stays
+/// near the PID (with the exploration of 2026-12-15 it ended above it, 1.94 against 1.84 mm).
 #[test]
 fn in_2a_lwpr4_finishes_every_late_run_near_the_pid() {
     let [pid, lwpr4] = pid_and_lwpr4(labyrinth::eval::Scenario::S2a, 40, 30..40);

@@ -58,8 +58,8 @@ pub struct EvalArgs {
     /// Runs the teacher plays.
     #[arg(long, default_value_t = 40)]
     teacher_runs: usize,
-    /// Random exploration added to the learner's commands, radians, held 8 ticks (default:
-    /// the learners' one setting, 0.01).
+    /// Random exploration added to the learner's commands, radians, held over the learner's
+    /// horizon (default: the learners' one setting, none).
     #[arg(long)]
     explore: Option<f64>,
     /// Start from a learner saved by `--save-model` (not with `--table`).

@@ -6,13 +6,15 @@
 
 use crate::rng::SplitMix64;
 
-/// The learners' exploration, radians, whoever taught them and wherever they play. First chosen
+/// The learners' exploration, radians, whoever taught them and wherever they play: none since
+/// the learners pull back to the path themselves (`learner::PATH_PULL`). It had been 0.01, first
 /// for a taught learner in 2b (seed 1 of an earlier protocol: without it 23 mm and 0/30
-/// finished, with it 2.2 mm and 28/30); on the realistic board's tuning seeds 101–105 it helps an
-/// untaught LWPR-4 too (RMSOE of runs 171–200, all finished: scenario 1 2.67 → 2.33 mm, 2a
-/// 3.24 → 2.78 mm), so it is on for every learner. On the ideal board it costs a little instead
-/// (2a, seed 1, runs 31–40: LWPR-4 1.94 mm against the PID's 1.84; below the PID without it).
-pub const LEARNER_EXPLORATION: f64 = 0.01;
+/// finished, with it 2.2 mm and 28/30), and it had helped an untaught LWPR-4 on the realistic
+/// board (tuning seeds 101–105: scenario 1 2.67 → 2.33 mm). With the pull it only costs: LWPR-4
+/// in scenario 1 (101–105, pull 2, runs 171–200) 1.84 mm without, 1.96 at 0.005, 1.96 at 0.01,
+/// 2.54 at 0.02 (the PID 1.91); in 2b (101–105) 149 of 150 late runs finished without it, 147
+/// at 0.005, 147 at 0.01. `eval --explore` still sets it.
+pub const LEARNER_EXPLORATION: f64 = 0.0;
 
 /// Piecewise-constant random offsets per axis, uniform in ±`amplitude`.
 #[derive(Debug, Clone)]

@@ -1,7 +1,8 @@
 //! The learning controllers of the paper: per axis an LWPR inverse model from the current
 //! velocity and the wanted next velocity (LWPR-2), or those plus the ball's position (LWPR-4),
 //! to the control signal. The next velocity enters as its change from the current one (the
-//! same information; see [`Learner::input`]). Trained after every tick on what happened,
+//! same information; see [`Learner::input`]); the velocity asked for is the planner's plus a
+//! pull back to the path ([`wanted_velocity`]). Trained after every tick on what happened,
 //! whoever acted; where the model has no confident prediction yet, the PID acts.
 
 use serde::{Deserialize, Serialize};
@@ -44,12 +45,29 @@ const EXTRAPOLATION_SD: f64 = 3.0;
 const CONFIDENT: f64 = 0.2;
 /// Ticks between a command and the velocity it is learned to produce ("the next state"): a
 /// command shows in the ball's velocity only after the servo's lag and the sensing latency, so
-/// the velocity one tick later says little about it. Measured on flat-sine (RMSOE of runs 31–60,
-/// LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10; the PID gets 1.57. Checked on the
-/// realistic board's tuning seeds 101–105 (runs 171–200; physics at 500 Hz): LWPR-2 in
-/// scenario 1 2.31 mm at 5 ticks, 2.44 at 8, 3.27 at 11; LWPR-4 in 2b finished 49, 87 and 60 of
-/// 150. 8 is kept.
-pub const HORIZON_TICKS: usize = 8;
+/// the velocity one tick later says little about it. First measured on flat-sine (RMSOE of runs
+/// 31–60, LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10. Re-chosen with the
+/// [`PATH_PULL`] on the realistic board's tuning seeds (runs 171–200, no exploration): LWPR-4 in
+/// scenario 3 (101–103) 1.59 mm at 6 ticks, 1.61 at 7, 1.74 at 8, 2.35 at 10 (the PID 1.66); in 2b
+/// (101–120) 531, 549 and 557 of 600 late runs finished at 6, 7 and 8. 7: the learners at or
+/// below the PID in 1, 2a and 3 on 101–103 (at 8 LWPR-4 is above it in 3), for 8 fewer in 2b.
+pub const HORIZON_TICKS: usize = 7;
+/// The learner's own pull back to the path, (m/s) per metre off it: the velocity it is asked for
+/// is the planner's plus this times the way back to the path's nearest point. The planner's
+/// velocity points at the look-ahead point, which steers back only by its direction (3 s⁻¹ at
+/// 20 mm and 0.06 m/s, less where the profile slows), where the PID adds its own position gain
+/// on top. LWPR-4, realistic board, tuning seeds, runs 171–200: in scenario 1 (101–105, with the
+/// exploration then on) 2.08 mm without, 1.99 at 1, 1.96 at 2, 2.03 at 3, 2.13 at 4 (the PID
+/// 1.91); without exploration (101–103, 8 ticks) LWPR-4 / LWPR-2 at 2: 1.79 / 1.89 in 1, 1.96 /
+/// 2.16 in 2a, 1.77 / 1.82 in 3; at 3: 1.74 / 1.84, 1.83 / 1.95, 1.74 / 1.78; at 4: 1.77 / 1.86,
+/// 1.84 / 1.97, 1.81 / 1.81.
+pub const PATH_PULL: f64 = 3.0;
+
+/// The velocity a learner is asked for: the planner's `desired` one plus the [`PATH_PULL`] from
+/// `position` back to the path's `nearest` point.
+pub fn wanted_velocity(desired: [f64; 2], nearest: [f64; 2], position: [f64; 2]) -> [f64; 2] {
+    [0, 1].map(|i| desired[i] + PATH_PULL * (nearest[i] - position[i]))
+}
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;
 
@@ -364,6 +382,17 @@ mod tests {
         assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
         let fresh = Learner::new(Mapping::Lwpr4);
         assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
+    }
+
+    /// On the path the learner is asked for the planner's velocity; off it, for that plus a
+    /// velocity back toward the path in proportion to the distance.
+    #[test]
+    fn the_wanted_velocity_pulls_back_to_the_path() {
+        let desired = [0.06, 0.0];
+        assert_eq!(wanted_velocity(desired, [0.1, 0.1], [0.1, 0.1]), desired);
+        let off = wanted_velocity(desired, [0.1, 0.1], [0.1, 0.102]);
+        assert!((off[0] - 0.06).abs() < 1e-12);
+        assert!((off[1] + PATH_PULL * 0.002).abs() < 1e-12 && off[1] < 0.0);
     }
 
     #[test]

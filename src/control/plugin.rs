@@ -3,7 +3,7 @@
 
 use bevy::prelude::*;
 
-use super::learner::HORIZON_TICKS;
+use super::learner::{HORIZON_TICKS, wanted_velocity};
 use super::{Exploration, LqrAxis, Mapping, Pid, PidGains, Teacher};
 use crate::learning::Learning;
 use crate::level::{ActiveLevel, Level};
@@ -148,7 +148,10 @@ fn control(
     // gap (it learns there all the same): a learner's mistake there ends the run.
     let weight = controllers.learner_weight(state.position);
     let learned = match learning.learner.as_ref() {
-        Some(l) if weight > 0.0 => l.command(state.velocity, state.position, target.velocity),
+        Some(l) if weight > 0.0 => {
+            let wanted = wanted_velocity(target.velocity, target.nearest, state.position);
+            l.command(state.velocity, state.position, wanted)
+        }
         _ => [None, None],
     };
     // The traditional controller: the LQR when chosen, else the PID. It plays on its own, under
