@@ -60,7 +60,8 @@ pub const HORIZON_TICKS: usize = 7;
 /// exploration then on) 2.08 mm without, 1.99 at 1, 1.96 at 2, 2.03 at 3, 2.13 at 4 (the PID
 /// 1.91); without exploration (101–103, 8 ticks) LWPR-4 / LWPR-2 at 2: 1.79 / 1.89 in 1, 1.96 /
 /// 2.16 in 2a, 1.77 / 1.82 in 3; at 3: 1.74 / 1.84, 1.83 / 1.95, 1.74 / 1.78; at 4: 1.77 / 1.86,
-/// 1.84 / 1.97, 1.81 / 1.81.
+/// 1.84 / 1.97, 1.81 / 1.81. In 2b (101–120, 7 ticks) 497, 549 and 529 of 600 late runs
+/// finished at 2, 3 and 4.
 pub const PATH_PULL: f64 = 3.0;
 
 /// The velocity a learner is asked for: the planner's `desired` one plus the [`PATH_PULL`] from
@@ -68,6 +69,7 @@ pub const PATH_PULL: f64 = 3.0;
 pub fn wanted_velocity(desired: [f64; 2], nearest: [f64; 2], position: [f64; 2]) -> [f64; 2] {
     [0, 1].map(|i| desired[i] + PATH_PULL * (nearest[i] - position[i]))
 }
+
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;
 
