@@ -312,6 +312,62 @@ fn a_bounded_field_does_not_extrapolate_its_slope() {
     assert_eq!(refused.params().extrapolation_sd, Some(2.5));
 }
 
+/// With `extrapolation_sd_in`, each input has its own bound: the same narrow band of x₂ fitted,
+/// a far query extends the slope to the wider bound of x₂ and stops there, while x₁ keeps the
+/// common one; the bounds survive a save and a load, and a wrong count or a non-positive bound
+/// is refused.
+#[test]
+fn each_input_can_have_its_own_extrapolation_bound() {
+    let train = |per_input: &str| {
+        let mut model = Lwpr::new(2, 1).unwrap();
+        let p = model.params_mut();
+        p.set("init_D", "0.1").unwrap();
+        p.set("update_D", "false").unwrap();
+        p.set("extrapolation_sd", "3").unwrap();
+        if !per_input.is_empty() {
+            p.set("extrapolation_sd_in", per_input).unwrap();
+        }
+        let mut rng = SplitMix64::new(3);
+        for _ in 0..2000 {
+            let x = [0.1 * rng.u01(), 0.1 * rng.u01()];
+            model.update(&x, &[x[0] + 10.0 * x[1]]).unwrap();
+        }
+        model
+    };
+    let (common, wider) = (train(""), train("3, 6"));
+    let far_in_x2 = [0.05, 2.0];
+    let at_3 = common.predict(&far_in_x2, 0.001).unwrap()[0];
+    let at_6 = wider.predict(&far_in_x2, 0.001).unwrap()[0];
+    // A uniform band [0, 0.1] has σ ≈ 0.029: 3 σ reaches x₂ ≈ 0.137, 6 σ ≈ 0.223, where the
+    // fit gives about 1.4 and 2.3.
+    assert!((1.0..1.8).contains(&at_3), "{at_3}");
+    assert!((1.9..2.7).contains(&at_6), "{at_6}");
+    let far_in_x1 = [2.0, 0.05];
+    assert_eq!(
+        common.predict(&far_in_x1, 0.001).unwrap(),
+        wider.predict(&far_in_x1, 0.001).unwrap()
+    );
+    let reloaded = Lwpr::from_ron(&wider.to_ron().unwrap()).unwrap();
+    assert_eq!(reloaded.params().extrapolation_sd_in, vec![3.0, 6.0]);
+    let mut refused = Lwpr::new(2, 1).unwrap();
+    assert!(
+        refused
+            .params_mut()
+            .set("extrapolation_sd_in", "3")
+            .is_err()
+    );
+    assert!(
+        refused
+            .params_mut()
+            .set("extrapolation_sd_in", "3, 0")
+            .is_err()
+    );
+    let mut text = wider.to_ron().unwrap();
+    text = text.replace("extrapolation_sd_in: [", "extrapolation_sd_in: [1.0, ");
+    let err = Lwpr::from_ron(&text).unwrap_err().to_string();
+    assert!(err.contains("extrapolation_sd_in"), "{err}");
+}
+
 /// With `weight_by_fit`, a field that fits its data badly (a wide one averaging two regimes)
 /// does not outvote a well-fitting local field that is about as activated: the prediction is
 /// the local field's. Which queries are covered does not change, and the setting survives a

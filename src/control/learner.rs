@@ -41,8 +41,23 @@ const CONTROL_SCALE: f64 = 0.05;
 /// 2b ended against the wall (tuning seed 117, run 82). LWPR-4 in 2b, tuning seeds 101–120,
 /// late runs finished of 600: unbounded 439, 2 σ 375, 2.5 σ 499, 3 σ 522, 3.5 σ 484.
 const EXTRAPOLATION_SD: f64 = 3.0;
+/// The same bound along the input the learner is asked to reach, the velocity's change: there
+/// the field's slope is the inverse gain a controller needs (a larger change, a larger command,
+/// up to the servo's limit), and at 3 σ a ball far from its usual speed (running at twice the
+/// planner's toward a turn, or stuck at rest on a dusty patch) got a few mrad where it needed
+/// tens, and ran to the wall (2b, tuning seed 104, run 96). LWPR-4 in 2b, tuning seeds
+/// 101–120, late runs finished of 600: 3 σ 549, 4.5 σ 564, 6 σ 575, 9 σ 546, unbounded 516;
+/// scenarios 1, 2a and 3 on 101–103 within 0.07 mm (with [`UNCOVERED_CUTOFF`]).
+const COMMAND_EXTRAPOLATION_SD: f64 = 6.0;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
+/// Where no field reaches [`CONFIDENT`], a learner acting on LWPR's confidence asks the fields
+/// activated above this instead (the nearest ones dominate) and holds its axis level only where
+/// none is: a ball that cut the maze's turn near 2b's reversal had the inner axis held level
+/// for 0.6 s while it had to climb, and missed the turn in every forward run after (tuning seed
+/// 101). LWPR-4 in 2b (with [`COMMAND_EXTRAPOLATION_SD`]), tuning seeds 101–120, late runs
+/// finished of 600: held level 575, 0.01 581, 0.001 562.
+const UNCOVERED_CUTOFF: f64 = 0.01;
 /// Ticks between a command and the velocity it is learned to produce ("the next state"): a
 /// command shows in the ball's velocity only after the servo's lag and the sensing latency, so
 /// the velocity one tick later says little about it. First measured on flat-sine (RMSOE of runs
@@ -82,7 +97,8 @@ pub enum Support {
     /// ever seeing the data it lacks.
     Data,
     /// Any trustworthy field activated above the cutoff (LWPR's own confidence); where none is,
-    /// the learner holds its axis level instead of handing it to the PID. For a learner taught
+    /// the weakly activated fields answer ([`UNCOVERED_CUTOFF`]), and where none of those is
+    /// either, the learner holds its axis level instead of handing it to the PID. For a learner taught
     /// first, whose fields already cover the path: where the PID is wrong (2b's bottom half)
     /// the stricter rule hands it the ball at the worst places, and so does handing it the
     /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
@@ -165,6 +181,8 @@ impl Learner {
             p.norm_in = norm;
             p.norm_out = vec![CONTROL_SCALE];
             p.extrapolation_sd = Some(EXTRAPOLATION_SD);
+            p.extrapolation_sd_in = vec![EXTRAPOLATION_SD; n_in];
+            p.extrapolation_sd_in[n_in - 1] = COMMAND_EXTRAPOLATION_SD;
             // Fields weighed by their fit as well as their activation: a field grown wide over
             // both halves of 2b's board (data spread 54 mm in y, cross-validated error 32 mrad)
             // answered a query in the reversed half with −37 mrad at activation 0.98 where the
@@ -228,12 +246,16 @@ impl Learner {
                 return None;
             }
             let covered = self.models[axis].predict_covered(&x, CONFIDENT).ok()?[0];
-            // Uncovered, a learner that acts on LWPR's confidence holds its axis level rather
-            // than hand it to the PID (see `Support::Activation`); the data rule never gets here
-            // uncovered (a supported query has an activated trustworthy field).
+            // Uncovered, a learner that acts on LWPR's confidence asks the weakly activated
+            // fields, else holds its axis level, rather than hand it to the PID (see
+            // `Support::Activation`); the data rule never gets here uncovered (a supported query
+            // has an activated trustworthy field).
             let u = match (covered, self.config.support) {
                 (Some(u), _) => u,
-                (None, Support::Activation) => 0.0,
+                (None, Support::Activation) => self.models[axis]
+                    .predict_covered(&x, UNCOVERED_CUTOFF)
+                    .ok()?[0]
+                    .unwrap_or(0.0),
                 (None, Support::Data) => return None,
             };
             u.is_finite().then_some(u)
@@ -384,6 +406,39 @@ mod tests {
         assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
         let fresh = Learner::new(Mapping::Lwpr4);
         assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
+    }
+
+    /// Beyond the confident fields' reach, a learner acting on LWPR's confidence answers with
+    /// the weakly activated fields (the learned command, not level) as long as any reaches
+    /// [`UNCOVERED_CUTOFF`].
+    #[test]
+    fn a_taught_learner_asks_weak_fields_beyond_the_confident_ones() {
+        let mut learner = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
+        for k in 0..4000 {
+            let t = k as f64 * 0.01;
+            let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
+            let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
+            let next = [v[0] + dv[0], v[1] + dv[1]];
+            let p = [0.1 + 0.002 * (0.3 * t).sin(), 0.1 + 0.002 * (0.2 * t).cos()];
+            learner
+                .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], next)
+                .unwrap();
+        }
+        let (v, wanted) = ([0.01, 0.0], [0.03, 0.01]);
+        let weakly_covered = (1..200).map(|k| [0.1, 0.1 + 0.001 * k as f64]).find(|&p| {
+            let x = learner.input(0, v, p, wanted);
+            let model = &learner.models()[0];
+            model.predict_covered(&x, CONFIDENT).unwrap()[0].is_none()
+                && model.predict_covered(&x, UNCOVERED_CUTOFF).unwrap()[0].is_some()
+        });
+        let p = weakly_covered.expect("a query beyond the confident fields but near weak ones");
+        let x = learner.input(0, v, p, wanted);
+        let weak = learner.models()[0]
+            .predict_covered(&x, UNCOVERED_CUTOFF)
+            .unwrap()[0];
+        let command = learner.command(v, p, wanted)[0];
+        assert_eq!(command, weak);
+        assert!(command.is_some_and(|u| u != 0.0), "{command:?}");
     }
 
     /// On the path the learner is asked for the planner's velocity; off it, for that plus a

@@ -208,6 +208,20 @@ fn check_values(file: &ModelFile) -> Result<(), LwprError> {
             "extrapolation_sd is {k}, must be a positive number"
         ));
     }
+    let bounds = &p.extrapolation_sd_in;
+    if !(bounds.is_empty() || bounds.len() == p.n_in) {
+        return bad(format!(
+            "extrapolation_sd_in has {} entries, must be none or one per input ({})",
+            bounds.len(),
+            p.n_in
+        ));
+    }
+    if let Some(i) = bounds.iter().position(|k| !(k.is_finite() && *k > 0.0)) {
+        return bad(format!(
+            "extrapolation_sd_in[{i}] is {}, must be a positive number",
+            bounds[i]
+        ));
+    }
     for (name, v) in [("norm_in", &p.norm_in), ("norm_out", &p.norm_out)] {
         if let Some(i) = v.iter().position(|x| *x <= 0.0) {
             return bad(format!("{name}[{i}] is {}, must be positive", v[i]));

@@ -56,6 +56,12 @@ pub struct Params {
     /// unaffected.
     #[serde(default)]
     pub extrapolation_sd: Option<f64>,
+    /// Not in the reference: the same bound per input, replacing `extrapolation_sd` for the
+    /// inputs it lists (empty, the default: `extrapolation_sd` for every input). An inverse
+    /// model can then extrapolate its slope along the input it is asked to reach (a larger
+    /// change, a larger command) further than along the state it is evaluated at.
+    #[serde(default)]
+    pub extrapolation_sd_in: Vec<f64>,
     /// Not in the reference: in a prediction, each activated field's weight is its activation
     /// times its precision (the inverse of its mean squared cross-validated error), so that a
     /// field that fits its data badly (a wide one averaging two regimes, say) does not outvote a
@@ -96,6 +102,7 @@ impl Params {
             norm_in: vec![1.0; n_in],
             norm_out: vec![1.0; n_out],
             extrapolation_sd: None,
+            extrapolation_sd_in: Vec::new(),
             weight_by_fit: false,
         }
     }
@@ -242,6 +249,14 @@ impl Params {
                     _ => Some(positive(key, one()?)?),
                 }
             }
+            "extrapolation_sd_in" => {
+                let v = nums()?;
+                check_len("extrapolation_sd_in", v.len(), n)?;
+                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(invalid(key, "entries must be positive".into()));
+                }
+                self.extrapolation_sd_in = v;
+            }
             "weight_by_fit" => self.weight_by_fit = flag()?,
             "meta_rate" => self.meta_rate = positive(key, one()?)?,
             "penalty" => self.penalty = non_negative(key, one()?)?,
@@ -263,7 +278,7 @@ impl Params {
     }
 
     /// The names [`Params::set`] takes.
-    pub const NAMES: [&'static str; 19] = [
+    pub const NAMES: [&'static str; 20] = [
         "init_D",
         "init_alpha",
         "w_gen",
@@ -282,6 +297,7 @@ impl Params {
         "norm_out",
         "kernel",
         "extrapolation_sd",
+        "extrapolation_sd_in",
         "weight_by_fit",
     ];
 }

@@ -129,18 +129,24 @@ impl Lwpr {
                 let w = kernel(self.params.kernel, q).0;
                 if w > cutoff && rf.trustworthy {
                     let nr = rf.used_projections(n);
-                    let yp_n = match self.params.extrapolation_sd {
-                        None => rf.local_prediction(xn, nr, xc, xu, s),
-                        Some(k) => {
-                            let mut bounded = [0.0; STACK];
-                            let mut heap = Vec::new();
-                            let xq = scratch_of(n, &mut bounded, &mut heap);
-                            for i in 0..n {
-                                let reach = k * rf.var_x[i].max(0.0).sqrt();
-                                xq[i] = xn[i].clamp(rf.mean_x[i] - reach, rf.mean_x[i] + reach);
-                            }
-                            rf.local_prediction(xq, nr, xc, xu, s)
+                    let per_input = &self.params.extrapolation_sd_in;
+                    let yp_n = if self.params.extrapolation_sd.is_none() && per_input.is_empty() {
+                        rf.local_prediction(xn, nr, xc, xu, s)
+                    } else {
+                        let mut bounded = [0.0; STACK];
+                        let mut heap = Vec::new();
+                        let xq = scratch_of(n, &mut bounded, &mut heap);
+                        for i in 0..n {
+                            xq[i] = match per_input.get(i).copied().or(self.params.extrapolation_sd)
+                            {
+                                Some(k) => {
+                                    let reach = k * rf.var_x[i].max(0.0).sqrt();
+                                    xn[i].clamp(rf.mean_x[i] - reach, rf.mean_x[i] + reach)
+                                }
+                                None => xn[i],
+                            };
                         }
+                        rf.local_prediction(xq, nr, xc, xu, s)
                     };
                     let last = nr.max(1) - 1;
                     let mse = rf.sum_e_cv2[last] / (rf.sum_w[last] - rf.ssp);
