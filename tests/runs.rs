@@ -159,9 +159,9 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
         pid.summary()
     );
     // Board 1 (ideal) was one the taught learner lost later (0 of 30 late runs with the
-    // velocity-change input, 30 before it); its first six runs alone finish 6 (3 before the
-    // learners' 6 σ bound along the velocity's change and weak fields answering, 5 or more
-    // before the velocity-change input). That it finishes at all where the PID finishes none is
+    // velocity-change input, 30 before it); its first six runs alone finish 6 (3 when counted
+    // with the velocity-change input, before the fit weighing, the learners' pull back to the
+    // path and their 6 σ bound along the velocity's change; 5 or more before that input). That it finishes at all where the PID finishes none is
     // what is asserted here.
     assert!(
         finished_after_teacher(&lwpr4.runs[..]) >= 2,

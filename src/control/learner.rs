@@ -98,9 +98,9 @@ pub enum Support {
     Data,
     /// Any trustworthy field activated above the cutoff (LWPR's own confidence); where none is,
     /// the weakly activated fields answer ([`UNCOVERED_CUTOFF`]), and where none of those is
-    /// either, the learner holds its axis level instead of handing it to the PID. For a learner taught
-    /// first, whose fields already cover the path: where the PID is wrong (2b's bottom half)
-    /// the stricter rule hands it the ball at the worst places, and so does handing it the
+    /// either, the learner holds its axis level instead of handing it to the PID. For a learner
+    /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
+    /// half) the stricter rule hands it the ball at the worst places, and so does handing it the
     /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
     /// holding level, 53 with the PID there; 111–120: 153 and 129).
     Activation,
