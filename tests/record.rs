@@ -349,10 +349,10 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
     assert!(untaught <= 3, "untaught: {untaught}/30 finished");
     // Taught, it finishes a good share of its first 30 runs. Not all: how reliably a taught
     // learner holds a board is the evaluation's question. Taught from another board's
-    // recording this way, tuning boards 101–110 (each from the next one's teacher) finished 273
-    // of 300 first runs, 11 of 30 on the worst (103); this board 29 of 30 (release CLI, with the
-    // learners' 6 σ bound along the velocity's change and the weak fields answering; before them
-    // 230 of 300, worst 0, this board 24; before the learners' pull back to the path 256 and 21).
+    // recording this way, tuning boards 101–110 (each from the next one's teacher) finished 299
+    // of 300 first runs; this board 30 of 30 (the test's own count, 2026-12-18, with the simulated
+    // sensor's in-loop error model; with its earlier error 273 of 300, worst 11 of 30, this board
+    // 29; before the learners' 6 σ bound along the velocity's change 230, worst 0, this board 24).
     let taught = play(&out("taught"), Some(rec_s));
     eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
     assert!(taught >= 10, "taught: {taught}/30 finished");

@@ -140,6 +140,7 @@ fn the_camera_reports_the_mean_over_its_exposure_two_ticks_late() {
     let mut sensor = SimSensor::new(SensingConfig {
         noise_sigma: 0.0,
         correlated_sigma: 0.0,
+        offset: [0.0; 2],
         ..SensingConfig::realistic(3)
     });
     assert_eq!(sensor.config().latency_ticks, 2);

@@ -1,6 +1,7 @@
 //! Simulated sensing for runs without vision: the true ball position with Gaussian noise (white,
-//! plus on the realistic board a part correlated over a few tenths of a second, as the vision
-//! pipeline's error is), a latency of whole ticks and random dropouts, deterministic per seed.
+//! plus on the realistic board a constant and a part correlated over about a second, as the
+//! vision pipeline's error is), a latency of whole ticks and random dropouts, deterministic per
+//! seed.
 
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -31,6 +32,10 @@ pub struct SensingConfig {
     /// Time between measurements, seconds: the loop's tick, one camera frame.
     #[serde(default = "default_frame_s")]
     pub frame_s: f64,
+    /// A constant error per axis, metres: a calibrated camera's systematic residual (the
+    /// ball's shading, the lens model), the same wherever the ball is.
+    #[serde(default)]
+    pub offset: [f64; 2],
 }
 
 fn default_correlation_s() -> f64 {
@@ -54,6 +59,7 @@ impl Default for SensingConfig {
             correlated_sigma: 0.0,
             correlation_s: default_correlation_s(),
             frame_s: default_frame_s(),
+            offset: [0.0; 2],
         }
     }
 }
@@ -61,15 +67,18 @@ impl Default for SensingConfig {
 impl SensingConfig {
     /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz;
     /// USB webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is
-    /// averaged, and the error of this project's vision pipeline on the synthetic webcam's frames
-    /// (`vision run --truth`, flat-sine, seeds 101–105, calibrated): 0.15 mm RMS per axis pooled
-    /// (0.12–0.21 per seed), of which 0.075 mm white and the rest correlated over about 0.4 s
-    /// (the error's autocorrelation at 10 and 25 frames).
+    /// averaged, and the error of this project's vision pipeline in the loop it stands in for
+    /// (`eval --sensing vision`, LWPR-4, scenarios 1 and 3, 40 runs each on seeds 101–105,
+    /// calibrated camera, against the ball's mean over the exposure): 0.067 mm per axis about a
+    /// constant (−0.017, +0.057) mm, the same on every seed within 0.006; of the 0.067, 0.057 mm
+    /// white and 0.036 mm correlated over about 1.2 s (the error's autocorrelation, 0.29 at one
+    /// frame falling to 0.12 at 50, fitted as white plus first order).
     pub fn realistic(seed: u64) -> SensingConfig {
         SensingConfig {
-            noise_sigma: 0.000075,
-            correlated_sigma: 0.00013,
-            correlation_s: 0.4,
+            noise_sigma: 0.000057,
+            correlated_sigma: 0.000036,
+            correlation_s: 1.2,
+            offset: [-0.000017, 0.000057],
             latency_ticks: 2,
             exposure_s: 0.01,
             seed,
@@ -126,9 +135,10 @@ impl SimSensor {
             }
         }
         let [cx, cy] = self.correlated;
+        let [ox, oy] = self.config.offset;
         let seen = truth
             .filter(|_| drop >= self.config.dropout)
-            .map(|p| [p[0] + sigma * nx + cx, p[1] + sigma * ny + cy]);
+            .map(|p| [p[0] + ox + sigma * nx + cx, p[1] + oy + sigma * ny + cy]);
         self.pipeline.push_back(seen);
         if self.pipeline.len() > self.config.latency_ticks {
             self.pipeline.pop_front().flatten()
@@ -211,6 +221,18 @@ mod tests {
             (rho - (-1.0f64).exp()).abs() < 0.05,
             "autocorrelation {rho}"
         );
+    }
+
+    #[test]
+    fn the_constant_error_shifts_every_measurement() {
+        let mut s = SimSensor::new(SensingConfig {
+            noise_sigma: 0.0,
+            latency_ticks: 0,
+            offset: [-0.001, 0.002],
+            ..SensingConfig::default()
+        });
+        assert_eq!(s.measure(Some([0.1, 0.2])), Some([0.099, 0.202]));
+        assert_eq!(s.measure(None), None);
     }
 
     #[test]
