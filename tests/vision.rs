@@ -366,3 +366,35 @@ fn a_new_run_does_not_start_from_frames_of_the_run_before() {
     }
     assert!(estimated >= 15, "estimated in {estimated} of 20 ticks");
 }
+
+/// In the loop, the vision plugin keeps the pipeline's error against the ball the synthetic
+/// camera drew: every frame that reached the pipeline is counted, the ball found in (nearly)
+/// all of them, and the error is the pipeline's (sub-millimetre, not zero).
+#[test]
+fn the_loop_keeps_the_cameras_error_against_the_drawn_ball() {
+    use labyrinth::StepTicks;
+    use labyrinth::runs::{RunSetup, SensingMode, runs_app};
+    use labyrinth::vision::CameraErrorRecord;
+
+    let level = find_level("flat-sine").unwrap();
+    let setup = RunSetup {
+        sensing_mode: SensingMode::Vision,
+        ..RunSetup::default()
+    };
+    let latency = setup.sensing.latency_ticks as u64;
+    let mut app = runs_app(&level, setup).unwrap();
+    app.step_ticks(200);
+    let s = app
+        .world()
+        .resource::<CameraErrorRecord>()
+        .0
+        .summary()
+        .expect("detections");
+    assert_eq!(s.frames, 200 - latency, "{s}");
+    assert!(s.detected as f64 >= 0.99 * s.frames as f64, "{s}");
+    assert_eq!(s.outliers, 0, "{s}");
+    for i in 0..2 {
+        assert!(s.rms_mm[i] > 0.0 && s.rms_mm[i] < 0.5, "{s}");
+        assert!(s.sd_mm[i] <= s.rms_mm[i] + 1e-12, "{s}");
+    }
+}

@@ -324,6 +324,9 @@ fn one_seed(
     if let (Some(path), Some(rows)) = (&args.record, result.recorded_rows) {
         println!("recorded {rows} ticks to {}", path.display());
     }
+    if let Some(e) = &result.camera_error {
+        println!("{e}");
+    }
     if let Some(p) = pid {
         println!(
             "PID over the same runs: {:.2} mm, finished {}/{}",

@@ -12,6 +12,7 @@ use crate::level::{Level, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
 use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
 use crate::sim::BoardKind;
+use crate::vision::{CameraErrorRecord, CameraErrorSummary};
 
 /// The paper's scenarios.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -133,6 +134,8 @@ pub struct Evaluation {
     pub learner: Option<Learner>,
     /// Rows written, when the session was recorded.
     pub recorded_rows: Option<u64>,
+    /// With vision sensing: the pipeline's error against the ball the camera drew.
+    pub camera_error: Option<CameraErrorSummary>,
 }
 
 /// Mean and SD of RMSOE over the scored runs among the last 30, and how many finished.
@@ -270,6 +273,10 @@ pub fn evaluate(
     let mut runs = std::mem::take(&mut app.world_mut().resource_mut::<RunLog>().runs);
     runs.truncate(options.runs);
     let learner = app.world_mut().resource_mut::<Learning>().learner.take();
+    let camera_error = app
+        .world()
+        .get_resource::<CameraErrorRecord>()
+        .and_then(|r| r.0.summary());
     let recorded_rows = match app.world_mut().remove_resource::<Recorder>() {
         Some(r) => Some(r.writer.finish()?),
         None => None,
@@ -279,6 +286,7 @@ pub fn evaluate(
         runs,
         learner,
         recorded_rows,
+        camera_error,
     })
 }
 

@@ -16,7 +16,8 @@ use crate::sim::{BoardSim, SensingConfig};
 /// The synthetic camera and the frames it took that have not reached the application yet.
 pub struct CameraFeed {
     camera: SyntheticCamera,
-    in_flight: VecDeque<Frame>,
+    /// Frames in flight with where each drew the ball (board frame, the exposure's mean).
+    in_flight: VecDeque<(Frame, Option<[f64; 2]>)>,
     /// The board's ball placement the frames in flight show.
     placement: u64,
     latency_ticks: usize,
@@ -41,12 +42,23 @@ impl CameraFeed {
 
     /// Takes this tick's frame; returns the one that reaches the application now, if any.
     pub fn next(&mut self, board: &BoardSim) -> Option<Frame> {
+        self.next_with_truth(board).map(|(frame, _)| frame)
+    }
+
+    /// Like [`CameraFeed::next`], with where that frame drew the ball (`None`: not shown), for
+    /// measuring the pipeline's error ([`super::camera_error`]).
+    pub fn next_with_truth(&mut self, board: &BoardSim) -> Option<(Frame, Option<[f64; 2]>)> {
         if board.placement() != self.placement {
             self.placement = board.placement();
             self.in_flight.clear();
         }
         let view = board.camera_view(self.exposure_s);
-        self.in_flight.push_back(self.camera.render(&view));
+        // The blur's samples spread evenly from the exposure's start to its end.
+        let drawn = view.ball.map(|end| {
+            let start = view.ball_exposure_start.unwrap_or(end);
+            [0, 1].map(|i| 0.5 * (start[i] + end[i]))
+        });
+        self.in_flight.push_back((self.camera.render(&view), drawn));
         if self.in_flight.len() > self.latency_ticks {
             self.in_flight.pop_front()
         } else {

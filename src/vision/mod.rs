@@ -4,6 +4,7 @@
 pub mod background;
 pub mod ball;
 pub mod calibration;
+pub mod camera_error;
 pub mod corners;
 pub mod feed;
 pub mod homography;
@@ -12,7 +13,11 @@ pub mod pipeline;
 pub mod plugin;
 pub mod rectify;
 
+pub use camera_error::{CameraErrorLog, CameraErrorSummary};
 pub use homography::Homography;
 pub use markers::MarkerState;
 pub use pipeline::{Detection, Vision, VisionConfig};
-pub use plugin::{FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline, VisionPlugin};
+pub use plugin::{
+    CameraErrorRecord, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline,
+    VisionPlugin,
+};

@@ -5,6 +5,7 @@
 use bevy::prelude::*;
 
 use super::calibration::CalibrationError;
+use super::camera_error::CameraErrorLog;
 use super::feed::{CameraFeed, calibrated_camera};
 use super::markers::MarkerState;
 use super::pipeline::{Vision, VisionConfig};
@@ -28,6 +29,15 @@ pub struct MarkerStatus {
 /// The vision pipeline Perceive runs (its rectified view is for display).
 #[derive(Resource)]
 pub struct Pipeline(pub Vision);
+
+/// Where the synthetic camera drew the ball in the frame in `LatestFrame` (board frame).
+#[derive(Resource, Default, Clone, Copy)]
+struct DrawnBall(Option<[f64; 2]>);
+
+/// The pipeline's error against the drawn ball over the session, kept when the frames come
+/// from the synthetic camera (a webcam's frames have no truth).
+#[derive(Resource, Default)]
+pub struct CameraErrorRecord(pub CameraErrorLog);
 
 /// The synthetic camera of the loop.
 #[derive(Resource)]
@@ -85,6 +95,8 @@ impl Plugin for VisionPlugin {
             self.exposure_s,
         )))
         .insert_resource(FrameLatency(self.latency_ticks as u64))
+        .init_resource::<DrawnBall>()
+        .init_resource::<CameraErrorRecord>()
         .add_plugins(PerceivePlugin {
             vision: self.vision,
             surface: level.surface,
@@ -117,8 +129,15 @@ impl Plugin for PerceivePlugin {
     }
 }
 
-fn capture(board: Res<SimBoard>, mut camera: ResMut<Camera>, mut latest: ResMut<LatestFrame>) {
-    latest.0 = camera.0.next(&board.0);
+fn capture(
+    board: Res<SimBoard>,
+    mut camera: ResMut<Camera>,
+    mut latest: ResMut<LatestFrame>,
+    mut drawn: ResMut<DrawnBall>,
+) {
+    let (frame, truth) = camera.0.next_with_truth(&board.0).unzip();
+    latest.0 = frame;
+    drawn.0 = truth.flatten();
 }
 
 fn perceive(
@@ -128,6 +147,7 @@ fn perceive(
     latency: Option<Res<FrameLatency>>,
     mut measurement: ResMut<BallMeasurement>,
     mut status: ResMut<MarkerStatus>,
+    truth: Option<(Res<DrawnBall>, ResMut<CameraErrorRecord>)>,
 ) {
     let exposed = tick.0.saturating_sub(latency.map_or(0, |l| l.0));
     let Some(frame) = &latest.0 else {
@@ -145,6 +165,9 @@ fn perceive(
     };
     // A detection far off the board is not believed (NaN never reaches the estimator).
     let position = d.position.filter(|p| p.iter().all(|v| v.is_finite()));
+    if let Some((drawn, mut record)) = truth {
+        record.0.add(drawn.0, position);
+    }
     *measurement = BallMeasurement {
         position,
         tick: exposed,
