@@ -27,8 +27,11 @@ fn frames() -> &'static Path {
             "render",
             "--level",
             "brio-easy",
+            // The folder plays in real time from its opening, before the loop's first tick: 40
+            // frames left the loop 29-31 ticks of commands on a quiet machine and 20 on a loaded
+            // one (the test wants more than 20); 120 give it three times as long.
             "--frames",
-            "40",
+            "120",
             "--out",
             &out,
         ]);

@@ -142,7 +142,14 @@ impl LearnerConfig {
     /// confidence, 0/150 in 1 (it acts on the first tick's fields and never recovers); with the
     /// data rule 12/150 in 1 and 57/150 in 2b; with fields needing 1000 samples and no data
     /// region 99/150 and 3/150; acting only after 12 000 training ticks, 90/150 in 1 (it drifts
-    /// once it plays alone) and 145/150 in 2b.
+    /// once it plays alone) and 145/150 in 2b. Both sizes in one learner (each trained on every
+    /// tick; the data rule until an axis has 12 000 samples, LWPR's confidence after) helped
+    /// untaught (the narrower confidence bound's answer: 1.60 mm in 1 against the default's
+    /// 1.71, 1.42 in 3 against 1.55 for wide fields alone with the same switch), but in 2b only
+    /// the fine fields alone held: 14/150 choosing by confidence bound, 115 by the fields' fit
+    /// error, 119 fine wherever its data support it, 118 by each model's error on the recent
+    /// data of the position cell; needing the wide model 4× better there, 140/150, and then
+    /// 121/150 in 3 (the fine model acting alone where it looked better).
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],
