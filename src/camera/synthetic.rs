@@ -55,6 +55,17 @@ pub struct BoardView {
     pub time_s: f64,
 }
 
+impl BoardView {
+    /// Where the frame shows the ball on average (board frame x, y; `None`: not shown): the
+    /// mean of [`exposure_samples`], which spread evenly from the exposure's start to its end.
+    pub fn drawn_ball(&self) -> Option<[f64; 2]> {
+        self.ball.map(|end| {
+            let start = self.ball_exposure_start.unwrap_or(end);
+            [0, 1].map(|i| 0.5 * (start[i] + end[i]))
+        })
+    }
+}
+
 /// Sub-frames the ball is drawn at over an exposure.
 const BLUR_SAMPLES: usize = 6;
 /// Direction toward the light, room frame.

@@ -53,12 +53,8 @@ impl CameraFeed {
             self.in_flight.clear();
         }
         let view = board.camera_view(self.exposure_s);
-        // The blur's samples spread evenly from the exposure's start to its end.
-        let drawn = view.ball.map(|end| {
-            let start = view.ball_exposure_start.unwrap_or(end);
-            [0, 1].map(|i| 0.5 * (start[i] + end[i]))
-        });
-        self.in_flight.push_back((self.camera.render(&view), drawn));
+        self.in_flight
+            .push_back((self.camera.render(&view), view.drawn_ball()));
         if self.in_flight.len() > self.latency_ticks {
             self.in_flight.pop_front()
         } else {
