@@ -363,11 +363,10 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
             std::thread::sleep(Duration::from_millis(500));
             continue;
         };
-        // The first frames come before the renderer's pipelines are ready (the clear colour
-        // only), as a webcam's first frames are dark: frames until the board is in them, and
-        // more so that the pipeline's background settles (with two, a spot above brio-easy's
-        // lowest wall was three times taken for the ball, at [0.163, 0.026], while the software
-        // renderer's first lit frames still changed there).
+        // Frames until the board is in them, and more so that the pipeline's background
+        // settles. board-sim sends none until the renderer has compiled all its pipelines: it
+        // once did, and on a loaded machine the walls' shadows came after the lit board, so
+        // a spot above brio-easy's lowest wall, at [0.163, 0.026], was taken for the ball.
         let mut in_view = 0;
         while in_view < FRAMES_IN_VIEW && started.elapsed() < Duration::from_secs(50) {
             let Ok(raw) = camera.grab() else { break };

@@ -33,6 +33,39 @@ pub struct WebcamRenderOptions {
 /// shadow map follows).
 const SETTLE_FRAMES: u32 = 2;
 
+/// Whether every pipeline the renderer has been asked for is compiled, as the render world last
+/// saw. Until then a frame lacks what the waiting pipelines draw: Bevy compiles them in the
+/// background, and on a loaded machine the lit board came before the walls' shadows, whose
+/// arrival the vision's background took for the ball (CI, twice, above brio-easy's lowest wall).
+#[derive(Resource, Clone, Default)]
+struct PipelinesReady(Arc<AtomicBool>);
+
+impl PipelinesReady {
+    fn get(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
+/// Keeps [`PipelinesReady`] in the main world from the render world's pipeline cache.
+fn watch_pipelines(app: &mut App) {
+    use bevy::render::render_resource::PipelineCache;
+    use bevy::render::{Render, RenderApp, RenderSystems};
+    let ready = PipelinesReady::default();
+    app.insert_resource(ready.clone());
+    let note = |cache: Res<PipelineCache>, ready: Res<PipelinesReady>| {
+        let all_compiled = cache.waiting_pipelines().next().is_none();
+        ready.0.store(
+            all_compiled && cache.pipelines().next().is_some(),
+            Ordering::SeqCst,
+        );
+    };
+    if let Some(render) = app.get_sub_app_mut(RenderApp) {
+        render
+            .insert_resource(ready)
+            .add_systems(Render, note.in_set(RenderSystems::Cleanup));
+    }
+}
+
 #[derive(Resource)]
 struct Job {
     run: Wander,
@@ -52,6 +85,7 @@ pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
     let k = options.intrinsics;
     let board = BoardSim::new(&options.level, SimConfig::default())?;
     let mut app = webcam_window(format!("labyrinth webcam — {}", options.level.name), &k);
+    watch_pipelines(&mut app);
     let outcome = Arc::new(Mutex::new(None));
     app.insert_resource(SimBoard(board))
         .insert_resource(Job {
@@ -141,12 +175,13 @@ fn next_frame(
     mut poses: ResMut<Poses>,
     mut ball: Query<&mut Visibility, With<Ball>>,
     mut exit: MessageWriter<AppExit>,
+    ready: Res<PipelinesReady>,
 ) {
     if job.in_flight {
         return;
     }
     match job.settled {
-        Some(n) if n < SETTLE_FRAMES => job.settled = Some(n + 1),
+        Some(n) if n < SETTLE_FRAMES || !ready.get() => job.settled = Some(n + 1),
         Some(_) => {
             job.in_flight = true;
             let path = job.out.join(format!("frame_{:05}.png", job.saved));
@@ -222,6 +257,7 @@ pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
     let board = BoardSim::new(&options.level, SimConfig::default())?;
     let title = format!("labyrinth board-sim webcam — {}", options.level.name);
     let mut app = webcam_window(title, &k);
+    watch_pipelines(&mut app);
     app.insert_resource(SimBoard(board))
         .insert_resource(Stream {
             latest: options.latest,
@@ -293,6 +329,7 @@ fn stream_frame(
     mut poses: ResMut<Poses>,
     mut ball: Query<&mut Visibility, With<Ball>>,
     mut exit: MessageWriter<AppExit>,
+    ready: Res<PipelinesReady>,
 ) {
     if stream.over.load(Ordering::SeqCst) {
         exit.write(AppExit::Success);
@@ -302,11 +339,11 @@ fn stream_frame(
         return;
     };
     // Only a new view makes a frame to send (none while the camera is frozen: the same frame
-    // again would be a stale one stamped as new).
+    // again would be a stale one stamped as new), and only once the scene is drawn whole.
     let new = stream.latest.lock().ok().and_then(|mut l| l.take());
     let at = new.map(|(view, at)| {
         show_view(&view, &mut poses, &mut ball);
         at
     });
-    shared.drawn.push_back(at);
+    shared.drawn.push_back(at.filter(|_| ready.get()));
 }
