@@ -150,6 +150,16 @@ impl LearnerConfig {
     /// error, 119 fine wherever its data support it, 118 by each model's error on the recent
     /// data of the position cell; needing the wide model 4× better there, 140/150, and then
     /// 121/150 in 3 (the fine model acting alone where it looked better).
+    ///
+    /// The x scale does not matter to 2b: [1.0, 0.03] taught, 1.59 mm 150/150 (these fields
+    /// 1.56, 149/150). Those fields for both, with the data rule until an axis has 12 000
+    /// samples and LWPR's confidence after: 1.52 mm in 1 (the default 1.71), 1.57 in 2a (1.82),
+    /// 1.59 and 150/150 in 2b, but 94/150 in 3 (seed 101 0/30: good until run ~90, then off at
+    /// the path's first corner in every run; the default 1.56, 150/150). Switching when 99 % of
+    /// the recent training samples were supported instead: 3 on seed 101 the same (switched at
+    /// 8 000 and 37 000 samples); also handing uncovered queries to the PID: 4/30 there, and
+    /// 15/30 in 2b. With the data rule throughout: 1.55 in 1, 1.81 in 2a, 1.79 in 3, 2b 0/150.
+    /// At [1.0, 0.05] with the 12 000 switch: 3 120/150 (101 0/30), 2b 146/150.
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],
