@@ -232,6 +232,57 @@ fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
         "{csv}"
     );
     assert!(dir.path().join("runs_1_pid_seed5.csv").exists());
+    // No camera, no camera error.
+    assert!(!dir.path().join("camera_error.csv").exists());
+    assert!(!text.contains("camera error"), "{text}");
+}
+
+/// With vision sensing, the table keeps each cell's camera error against the ball the camera
+/// drew, and pools them on one line.
+#[test]
+fn a_table_through_the_camera_reports_the_cameras_error_per_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap().to_string();
+    let text = common::labyrinth_ok([
+        "eval",
+        "--table",
+        "--runs",
+        "1",
+        "--seeds",
+        "3",
+        "--board",
+        "ideal",
+        "--sensing",
+        "vision",
+        "--out",
+        &out,
+    ]);
+    let pooled = text
+        .lines()
+        .find(|l| l.starts_with("16 cells pooled: camera error"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(pooled.contains(" 0 false"), "{pooled}");
+    let csv = std::fs::read_to_string(dir.path().join("camera_error.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "scenario,controller,seed,frames,detected,false,bias_x_mm,bias_y_mm,sd_x_mm,sd_y_mm,\
+         rms_x_mm,rms_y_mm"
+    );
+    assert_eq!(lines.len(), 1 + 4 * 4, "{csv}");
+    for row in &lines[1..] {
+        let v: Vec<&str> = row.split(',').collect();
+        let number = |k: usize| v[k].parse::<f64>().unwrap();
+        let (frames, detected, false_ones) = (number(3), number(4), number(5));
+        // Every cell saw the ball, found it nearly always, never elsewhere, to sub-millimetre.
+        assert!(frames > 100.0 && detected >= 0.99 * frames, "{row}");
+        assert_eq!(false_ones, 0.0, "{row}");
+        assert!(
+            (10..12).all(|k| number(k) > 0.0 && number(k) < 0.5),
+            "{row}"
+        );
+    }
+    assert!(lines[1].starts_with("1,Pid,3,") && lines[16].starts_with("3,Lwpr4,3,"));
 }
 
 #[test]

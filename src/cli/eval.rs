@@ -324,7 +324,7 @@ fn one_seed(
     if let (Some(path), Some(rows)) = (&args.record, result.recorded_rows) {
         println!("recorded {rows} ticks to {}", path.display());
     }
-    if let Some(e) = &result.camera_error {
+    if let Some(e) = result.camera_error.as_ref().and_then(|log| log.summary()) {
         println!("{e}");
     }
     if let Some(p) = pid {

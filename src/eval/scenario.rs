@@ -12,7 +12,7 @@ use crate::level::{Level, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
 use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
 use crate::sim::BoardKind;
-use crate::vision::{CameraErrorRecord, CameraErrorSummary};
+use crate::vision::{CameraErrorLog, CameraErrorRecord};
 
 /// The paper's scenarios.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -135,7 +135,7 @@ pub struct Evaluation {
     /// Rows written, when the session was recorded.
     pub recorded_rows: Option<u64>,
     /// With vision sensing: the pipeline's error against the ball the camera drew.
-    pub camera_error: Option<CameraErrorSummary>,
+    pub camera_error: Option<CameraErrorLog>,
 }
 
 /// Mean and SD of RMSOE over the scored runs among the last 30, and how many finished.
@@ -276,7 +276,7 @@ pub fn evaluate(
     let camera_error = app
         .world()
         .get_resource::<CameraErrorRecord>()
-        .and_then(|r| r.0.summary());
+        .map(|r| r.0.clone());
     let recorded_rows = match app.world_mut().remove_resource::<Recorder>() {
         Some(r) => Some(r.writer.finish()?),
         None => None,

@@ -54,6 +54,17 @@ impl CameraErrorLog {
         }
     }
 
+    /// Adds `other`'s frames to these (the logs of several runs or cells, pooled).
+    pub fn merge(&mut self, other: &CameraErrorLog) {
+        self.frames += other.frames;
+        self.detected += other.detected;
+        self.outliers += other.outliers;
+        for i in 0..2 {
+            self.sum[i] += other.sum[i];
+            self.sum_sq[i] += other.sum_sq[i];
+        }
+    }
+
     /// The statistics so far; `None` before the first detection.
     pub fn summary(&self) -> Option<CameraErrorSummary> {
         if self.detected == 0 {
@@ -113,6 +124,36 @@ mod tests {
         assert!((s.bias_mm[0] - 0.2).abs() < 1e-9 && (s.bias_mm[1] + 0.1).abs() < 1e-9);
         assert!((s.sd_mm[0] - 0.1).abs() < 1e-9 && s.sd_mm[1] < 1e-6);
         assert!((s.rms_mm[0] - 0.05f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn merged_logs_equal_one_log_of_all_their_frames() {
+        type Shown = Option<[f64; 2]>;
+        let frames: Vec<(Shown, Shown)> = (0..40)
+            .map(|k| {
+                let t = [0.01 * k as f64, 0.2 - 0.003 * k as f64];
+                let seen = (k % 7 != 0).then(|| [t[0] + 1e-5 * (k % 5) as f64, t[1] - 2e-5]);
+                (Some(t), if k == 13 { Some([0.5, 0.5]) } else { seen })
+            })
+            .collect();
+        let mut all = CameraErrorLog::default();
+        let (mut first, mut second) = (CameraErrorLog::default(), CameraErrorLog::default());
+        for (k, (t, d)) in frames.iter().enumerate() {
+            all.add(*t, *d);
+            if k < 25 {
+                first.add(*t, *d)
+            } else {
+                second.add(*t, *d)
+            }
+        }
+        first.merge(&second);
+        let (a, b) = (all.summary().unwrap(), first.summary().unwrap());
+        assert_eq!((a.frames, a.detected, a.outliers), (40, 33, 1));
+        assert_eq!((b.frames, b.detected, b.outliers), (40, 33, 1));
+        for i in 0..2 {
+            assert!((a.bias_mm[i] - b.bias_mm[i]).abs() < 1e-9);
+            assert!((a.sd_mm[i] - b.sd_mm[i]).abs() < 1e-9);
+        }
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use anyhow::{Context, bail};
 use labyrinth::eval::{EvalOptions, Evaluation, Scenario, evaluate, fresh_learner, pooled};
 use labyrinth::level::{Level, find_level};
+use labyrinth::vision::CameraErrorLog;
 
 use super::super::train::Controller;
 use super::{EvalArgs, bar, cell, write_runs};
@@ -146,7 +147,55 @@ pub(super) fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     }
     labyrinth::ron_file::write_atomic(&args.out.join("table.csv"), csv.as_bytes())
         .with_context(|| format!("writing {}", args.out.join("table.csv").display()))?;
+    camera_errors(&args.out, &jobs, &results)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// With vision sensing, each cell's camera error against the ball the camera drew in
+/// `DIR/camera_error.csv`, and all cells pooled on one line, so that the sensor the table was
+/// measured through can be checked as `eval --scenario` checks it.
+fn camera_errors(
+    out: &std::path::Path,
+    jobs: &[(Scenario, Controller, u64)],
+    results: &[Evaluation],
+) -> anyhow::Result<()> {
+    let mut csv = String::from(
+        "scenario,controller,seed,frames,detected,false,bias_x_mm,bias_y_mm,sd_x_mm,sd_y_mm,\
+         rms_x_mm,rms_y_mm\n",
+    );
+    let mut all = CameraErrorLog::default();
+    let mut cells = 0;
+    for ((s, c, seed), r) in jobs.iter().zip(results) {
+        let Some(log) = &r.camera_error else { continue };
+        all.merge(log);
+        cells += 1;
+        let (frames, detected, outliers, [bx, by], [sx, sy], [rx, ry]) = match log.summary() {
+            Some(e) => (
+                e.frames, e.detected, e.outliers, e.bias_mm, e.sd_mm, e.rms_mm,
+            ),
+            None => (0, 0, 0, [f64::NAN; 2], [f64::NAN; 2], [f64::NAN; 2]),
+        };
+        writeln!(
+            csv,
+            "{},{c:?},{seed},{frames},{detected},{outliers},{bx:.4},{by:.4},{sx:.4},{sy:.4},\
+             {rx:.4},{ry:.4}",
+            s.name()
+        )?;
+    }
+    if cells == 0 {
+        return Ok(());
+    }
+    let path = out.join("camera_error.csv");
+    labyrinth::ron_file::write_atomic(&path, csv.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    match all.summary() {
+        Some(e) => println!("{cells} cells pooled: {e}; each in {}", path.display()),
+        None => println!(
+            "{cells} cells: the camera detected no ball; see {}",
+            path.display()
+        ),
+    }
+    Ok(())
 }
 
 /// Runs `job(0..n)` on all cores; the results in order, or the first error.
