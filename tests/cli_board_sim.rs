@@ -199,8 +199,10 @@ fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
         model.is_none(),
         "{stderr}"
     );
-    // Every frame said when it was exposed, so each measurement was stamped with its tick:
-    // "…; K of N timestamped by the camera)" with K = N.
+    // Every frame says when it was exposed, so measurements are stamped with their tick:
+    // "…; K of N timestamped by the camera)". Nearly all, not all: a stamp more than 10 s
+    // from the clock is rightly taken for no stamp, and a fresh-clone CI once saw 433 of 8548
+    // so (frames 1.45 s old on average, the loop twice without frames: the machine stalled).
     let counts: Vec<u64> = stderr
         .split(" timestamped by the camera")
         .next()
@@ -208,7 +210,7 @@ fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
         .map(|kn| kn.split(" of ").filter_map(|v| v.parse().ok()).collect())
         .unwrap_or_default();
     assert!(
-        counts.len() == 2 && counts[0] == counts[1] && counts[0] > 0,
+        counts.len() == 2 && counts[0] as f64 >= 0.9 * counts[1] as f64 && counts[0] > 0,
         "{counts:?}\n{stderr}"
     );
 }
