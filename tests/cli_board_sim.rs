@@ -259,3 +259,24 @@ fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
         .count();
     assert!(late_finished >= 2, "{runs:?}\n{stderr}");
 }
+
+/// A slow webcam: frames sent 200 ms after exposure, over 10 loop ticks old when used. The
+/// estimator puts each where it belongs and the PID finishes runs (CI, once, with frames 199 ms
+/// old on a loaded machine and the estimator keeping 160 ms: every measurement dropped as too
+/// late, 0 of 16 runs finished).
+#[test]
+fn a_slow_camera_is_played_through() {
+    let model = model();
+    let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let board = BoardSim::start("flat-sine", "maestro", &["--camera-latency", "0.2"]);
+    let (runs, stderr, _) = play(&board, "maestro", 40, Some(model));
+    let mean_age_ms: f64 = stderr
+        .split(" ms old on average")
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_default();
+    assert!(mean_age_ms > 200.0, "{stderr}");
+    let finished = runs.iter().filter(|r| r.0).count();
+    assert!(finished >= 2, "{runs:?}\n{stderr}");
+}

@@ -37,6 +37,8 @@ const PUT_BACK_S: f64 = 1.0;
 /// held level for `LEVEL_WAIT_S` is put at the start.
 const AT_START_M: f64 = 0.01;
 const LEVEL_WAIT_S: f64 = 2.0;
+/// The longest `--camera-latency`, seconds (frames queue for it in memory).
+const MAX_CAMERA_LATENCY_S: f64 = 2.0;
 /// How long the serial line stays down, and the camera frozen, when the fault plan says so.
 const OUTAGE_S: f64 = 2.0;
 /// The Arduino sketch levels the board after this long without a command.
@@ -78,9 +80,18 @@ pub struct BoardSimArgs {
     /// time on the clock of the frames' `X-Timestamp`), to check a vision against.
     #[arg(long, value_name = "FILE")]
     truth: Option<PathBuf>,
+    /// The synthetic camera's latency from exposure to sending, seconds, in place of the
+    /// board's (a slow webcam; encoding, HTTP and decoding add theirs).
+    #[arg(long, value_name = "S")]
+    camera_latency: Option<f64>,
 }
 
 pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
+    if let Some(s) = args.camera_latency
+        && !(0.0..=MAX_CAMERA_LATENCY_S).contains(&s)
+    {
+        anyhow::bail!("--camera-latency must lie within 0–{MAX_CAMERA_LATENCY_S} s, got {s}");
+    }
     let level = find_level(&args.level)?;
     let (config, _) = load_config(args.config.clone())?;
     let calibration = config.calibration;
@@ -140,7 +151,11 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             board.run(Frames::Synthetic {
                 camera: Box::new(camera),
                 exposure_s: sensing.exposure_s,
-                latency_steps: sensing.latency_ticks as u64,
+                latency_steps: args
+                    .camera_latency
+                    .map_or(sensing.latency_ticks as u64, |s| {
+                        (s / STEP_S).round() as u64
+                    }),
                 in_flight: VecDeque::new(),
                 server,
             })

@@ -111,8 +111,12 @@ impl EstimatorModel {
     }
 }
 
-/// The oldest measurement, in ticks, the filters can still put where it belongs.
-const MAX_LAG_TICKS: usize = 8;
+/// The oldest measurement, in ticks, the filters can still put where it belongs: 0.5 s at the
+/// loop's 50 Hz. Webcams are slow, and more so on a busy machine: with 8 ticks (160 ms) a board
+/// whose frames arrived 230 ms after exposure had every measurement dropped as too late, and the
+/// PID, steering by a coasting estimate, finished none of 36 runs (`board-sim --camera-latency
+/// 0.2`); keeping more ticks costs a few snapshots.
+const MAX_LAG_TICKS: usize = 25;
 
 /// The two filters of the Estimate stage.
 #[derive(Resource)]
