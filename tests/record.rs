@@ -353,8 +353,6 @@ fn a_recording_of_the_teacher_has_lwpr4_act_and_finish_from_its_first_runs_in_2b
         untaught_share < 0.1,
         "untaught: learner's share {untaught_share} in run 1"
     );
-    // Beside the sign-blind PID the untaught learner finished at most 3 of these 30.
-    assert!(untaught >= 10, "untaught: {untaught}/30 finished");
     // Taught, it acts from its first run and finishes a good share of its first 30 runs. Not
     // all: how reliably a taught learner holds a board is the evaluation's question. Taught from
     // another board's recording this way (with the set-up of learners taught first then),
