@@ -30,9 +30,6 @@ pub struct BallState {
     pub tilt_rate: [f64; 2],
     /// True when no measurement has arrived for a while and the state is only predicted.
     pub stale: bool,
-    /// Per axis, whether the command currently appears to act negated (the estimator's
-    /// sign-tolerant pair follows the negated filter).
-    pub reversed: [bool; 2],
 }
 
 /// What the planner wants (Plan writes it).

@@ -273,7 +273,7 @@ fn train_records_and_replay_summarises_and_eval_refuses_a_foreign_recording() {
 }
 
 #[test]
-fn a_recording_of_the_teacher_has_lwpr4_act_and_finish_from_its_first_runs_in_2b() {
+fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
     // As a user would: record the reversal-aware teacher's 40 runs of 2b on one board, then
     // teach LWPR-4 from that file alone and let it play 30 runs of 2b on another board, with
     // nobody else teaching (each command identifies its own board's estimator first).
@@ -307,18 +307,16 @@ fn a_recording_of_the_teacher_has_lwpr4_act_and_finish_from_its_first_runs_in_2b
     let horizon = labyrinth::control::learner::HORIZON_TICKS;
     let n = transitions(&recording.records, horizon).len();
     assert!(n > 40 * 250, "{n} transitions");
-    // (finished runs, the learner's share of the first run's commands)
-    let finished_and_first_share = |out_dir: &str| {
+    let finished_of = |out_dir: &str| {
         let runs = std::fs::read_to_string(std::path::Path::new(out_dir).join("runs.csv")).unwrap();
         let mut lines = runs.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-        let column = |name: &str| header.iter().position(|&c| c == name).unwrap();
-        let (finished, share) = (column("finished"), column("learner_share"));
-        let rows: Vec<Vec<&str>> = lines.map(|row| row.split(',').collect()).collect();
+        let column = header.iter().position(|&c| c == "finished").unwrap();
+        let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), 30, "{runs}");
-        let first_share: f64 = rows[0][share].parse().unwrap();
-        let count = rows.iter().filter(|row| row[finished] == "true").count();
-        (count, first_share)
+        rows.iter()
+            .filter(|row| row.split(',').nth(column) == Some("true"))
+            .count()
     };
     let play = |out_dir: &str, pretrain: Option<&str>| {
         let mut args = vec![
@@ -343,30 +341,20 @@ fn a_recording_of_the_teacher_has_lwpr4_act_and_finish_from_its_first_runs_in_2b
                 .flatten(),
         );
         common::labyrinth_ok(args);
-        finished_and_first_share(out_dir)
+        finished_of(out_dir)
     };
-    // The same learner untaught, on the same board, starts with nothing to act on: the PID
-    // beside it plays its first run (with the estimator's sign, so it finishes runs of 2b too,
-    // and the learner learns from them: 30 of 30 here, share 0.83 over the 30 runs).
-    let (untaught, untaught_share) = play(&out("untaught"), None);
-    assert!(
-        untaught_share < 0.1,
-        "untaught: learner's share {untaught_share} in run 1"
-    );
-    // Taught, it acts from its first run and finishes a good share of its first 30 runs. Not
-    // all: how reliably a taught learner holds a board is the evaluation's question. Taught from
-    // another board's recording this way (with the set-up of learners taught first then),
-    // tuning boards 101–110 (each from the next one's teacher) finished 299 of 300 first runs;
-    // this board 30 of 30, share 0.92 in run 1 (2026-12-20, one set-up for every learner).
-    let (taught, taught_share) = play(&out("taught"), Some(rec_s));
-    eprintln!(
-        "2b from a recording: untaught {untaught}/30 finished, share {untaught_share} in run 1; \
-         taught {taught}/30, {taught_share}"
-    );
-    assert!(
-        taught_share > 0.5,
-        "taught: learner's share {taught_share} in run 1"
-    );
+    // The same learner untaught, on the same board: the PID it starts beside pushes the wrong
+    // way in the reversed half, and it finishes (almost) nothing.
+    let untaught = play(&out("untaught"), None);
+    assert!(untaught <= 3, "untaught: {untaught}/30 finished");
+    // Taught, it finishes a good share of its first 30 runs. Not all: how reliably a taught
+    // learner holds a board is the evaluation's question. Taught from another board's
+    // recording this way, tuning boards 101–110 (each from the next one's teacher) finished 299
+    // of 300 first runs; this board 30 of 30 (the test's own count, 2026-12-18, with the simulated
+    // sensor's in-loop error model; with its earlier error 273 of 300, worst 11 of 30, this board
+    // 29; before the learners' 6 σ bound along the velocity's change 230, worst 0, this board 24).
+    let taught = play(&out("taught"), Some(rec_s));
+    eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
     assert!(taught >= 10, "taught: {taught}/30 finished");
 }
 

@@ -102,9 +102,7 @@ pub enum Support {
     /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
     /// half) the stricter rule hands it the ball at the worst places, and so does handing it the
     /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
-    /// holding level, 53 with the PID there; 111–120: 153 and 129). The rule of the learners
-    /// taught first until one set-up replaced it (see [`LearnerConfig::default`]); a model saved
-    /// with it still acts so.
+    /// holding level, 53 with the PID there; 111–120: 153 and 129).
     Activation,
 }
 
@@ -118,29 +116,54 @@ pub struct LearnerConfig {
 }
 
 impl Default for LearnerConfig {
-    /// One set-up for every scenario, taught first or not: wide in x, fine in y, acting only where
-    /// its data support the query (the PID, with the estimator's sign, acts elsewhere: see
-    /// `SIGN_TRUSTED_AFTER_TICKS` in the control plugin). Fine position fields resolve 2b's
-    /// reversal at half depth (it flips the sign of the mapping, which wide linear fields
-    /// average away); the x scale does not matter to 2b. LWPR-4, realistic board, tuning seeds
-    /// 101–105, runs 171–200 (RMSOE mm, finished of 150), against the two set-ups before it
-    /// (untaught [1, 1] m with the data rule; taught [0.1, 0.03] m acting on LWPR's confidence):
-    /// 1.57 in 1 (1.71), 1.64 in 2a (1.82), 1.79 in 3 (1.56; the PID 1.65), 2b 149/150 at 5.12
-    /// (1.56, 149/150). [1, 1] with the sign-aware fallback: 2b 125/150 at 9.8; [1, 0.05]: 2b
-    /// 142/150, 3 1.74. Fine fields cost scenario 3, where nothing depends on position, about
-    /// 0.2 mm: each field sees less of the path.
-    ///
-    /// Tried before, on the same seeds, none holding in both 1 and 2b: fine fields acting on
-    /// LWPR's confidence from the start (0/150 in 1: it acts on the first tick's fields and
-    /// never recovers); the data rule until an axis has 12 000 samples and LWPR's confidence
-    /// after (1.52 in 1, 1.57 in 2a, 2b 150/150, but 3 94/150: seed 101 off at the first corner
-    /// in every run after run ~90); both sizes in one learner, chosen by confidence bound, fit
-    /// error or recent error (2b 14–140/150); the data rule with the sign-blind PID beside it (2b
-    /// 0/150: the PID, wrong in the reversed half, acted on a third of the ticks).
+    /// For a learner that starts from nothing with the PID beside it. Wide in position: the
+    /// position dependence (2a's offset in half the board) is learned by the metrics narrowing
+    /// where it matters; narrow fields from the start left LWPR-4 with too little data per field
+    /// (measured in scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m).
     fn default() -> Self {
         LearnerConfig {
-            position_scale: [1.0, 0.03],
+            position_scale: [1.0, 1.0],
             support: Support::Data,
+        }
+    }
+}
+
+impl LearnerConfig {
+    /// For a learner taught first (by a teacher or from recordings): fine position fields, so
+    /// that 2b's reversal at half depth is resolved (it flips the sign of the mapping, which wide
+    /// linear fields average away), and LWPR's own confidence to act. Measured in 2b after 40
+    /// teacher runs, with exploration 0.01 rad (RMSOE of runs 171–200, finished): 2.2 mm 28/30,
+    /// seeds 2 and 3 1.9 mm 30/30 and 2.7 mm 30/30; wide fields (1 m) 32.7 mm 0/30; y at 0.05 m
+    /// 9.3 mm 6/30; without exploration 23 mm 0/30. On the realistic board's tuning seeds
+    /// 101–105: 3.90 mm, 145/150 (wide fields with the data rule: 0/150).
+    ///
+    /// One set-up for both is still wanted (issue 17). Tried on those seeds, none held in both
+    /// scenario 1 (untaught) and 2b (taught): these fine fields untaught, acting on LWPR's
+    /// confidence, 0/150 in 1 (it acts on the first tick's fields and never recovers); with the
+    /// data rule 12/150 in 1 and 57/150 in 2b; with fields needing 1000 samples and no data
+    /// region 99/150 and 3/150; acting only after 12 000 training ticks, 90/150 in 1 (it drifts
+    /// once it plays alone) and 145/150 in 2b. Both sizes in one learner (each trained on every
+    /// tick; the data rule until an axis has 12 000 samples, LWPR's confidence after) helped
+    /// untaught (the narrower confidence bound's answer: 1.60 mm in 1 against the default's
+    /// 1.71, 1.42 in 3 against 1.55 for wide fields alone with the same switch), but in 2b only
+    /// the fine fields alone held: 14/150 choosing by confidence bound, 115 by the fields' fit
+    /// error, 119 fine wherever its data support it, 118 by each model's error on the recent
+    /// data of the position cell; needing the wide model 4× better there, 140/150, and then
+    /// 121/150 in 3 (the fine model acting alone where it looked better).
+    ///
+    /// The x scale does not matter to 2b: [1.0, 0.03] taught, 1.59 mm 150/150 (these fields
+    /// 1.56, 149/150). Those fields for both, with the data rule until an axis has 12 000
+    /// samples and LWPR's confidence after: 1.52 mm in 1 (the default 1.71), 1.57 in 2a (1.82),
+    /// 1.59 and 150/150 in 2b, but 94/150 in 3 (seed 101 0/30: good until run ~90, then off at
+    /// the path's first corner in every run; the default 1.56, 150/150). Switching when 99 % of
+    /// the recent training samples were supported instead: 3 on seed 101 the same (switched at
+    /// 8 000 and 37 000 samples); also handing uncovered queries to the PID: 4/30 there, and
+    /// 15/30 in 2b. With the data rule throughout: 1.55 in 1, 1.81 in 2a, 1.79 in 3, 2b 0/150.
+    /// At [1.0, 0.05] with the 12 000 switch: 3 120/150 (101 0/30), 2b 146/150.
+    pub fn taught() -> Self {
+        LearnerConfig {
+            position_scale: [0.1, 0.03],
+            support: Support::Activation,
         }
     }
 }
@@ -391,18 +414,12 @@ impl Learner {
 mod tests {
     use super::*;
 
-    /// The set-up of the learners taught first before there was one for all.
-    const ON_CONFIDENCE: LearnerConfig = LearnerConfig {
-        position_scale: [0.1, 0.03],
-        support: Support::Activation,
-    };
-
     /// Where no field covers the query, a learner acting on LWPR's confidence holds the axis
     /// level (Some(0)), one acting on the data rule leaves it to the PID (None).
     #[test]
     fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
         let query = ([0.02, -0.01], [0.1, 0.1], [0.03, 0.0]);
-        let taught = Learner::with_config(Mapping::Lwpr4, ON_CONFIDENCE);
+        let taught = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
         assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
         let fresh = Learner::new(Mapping::Lwpr4);
         assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
@@ -412,8 +429,8 @@ mod tests {
     /// the weakly activated fields (the learned command, not level) as long as any reaches
     /// [`UNCOVERED_CUTOFF`].
     #[test]
-    fn a_learner_on_confidence_asks_weak_fields_beyond_the_confident_ones() {
-        let mut learner = Learner::with_config(Mapping::Lwpr4, ON_CONFIDENCE);
+    fn a_taught_learner_asks_weak_fields_beyond_the_confident_ones() {
+        let mut learner = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
         for k in 0..4000 {
             let t = k as f64 * 0.01;
             let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];

@@ -1,7 +1,5 @@
 //! The Control stage: who plays (a person, the PID, a learner where it is confident, or a
 //! scripted teacher for the first runs) turns the state and the target into the `ControlSignal`.
-//! Beside a learner, the PID or LQR that acts where it is not confident takes each axis's sign
-//! from the estimator.
 
 use bevy::prelude::*;
 
@@ -35,16 +33,6 @@ const HOLE_FALLBACK_M: f64 = 0.006;
 /// of 180 (sharp: 179, 176).
 const HOLE_BLEND_M: f64 = 0.003;
 
-/// Ticks the estimator must have found an axis's command acting negated before a learner's
-/// fallback controller pushes that axis the other way. The PID column is the paper's and knows
-/// no sign; beside a learner the fallback does, or where the board is reversed (2b's bottom
-/// half) the learner's own data are spoilt by a fallback pushing the ball the wrong way. At 0
-/// the estimator's brief misreadings of 2a's offset as a reversal (22 % of the outer axis's
-/// ticks on tuning seed 101) cost the learner there. LWPR-4, tuning seeds 101–105, runs 171–200:
-/// in 2a 2.19 mm at 0, 1.63 at 12, 1.64 at 25; in 2b 150, 149, 149 and (at 50) 113 of 150
-/// finished.
-const SIGN_TRUSTED_AFTER_TICKS: u32 = 25;
-
 /// The controllers and what they did this run.
 #[derive(Resource)]
 pub struct Controllers {
@@ -61,8 +49,6 @@ pub struct Controllers {
     /// Axis-ticks of this run, and how many of them the learner commanded.
     axis_ticks: u32,
     learner_ticks: u32,
-    /// Per axis, ticks in a row the estimator has found the command acting negated.
-    reversed_ticks: [u32; 2],
 }
 
 impl Controllers {
@@ -129,7 +115,6 @@ impl Plugin for ControlPlugin {
             exploration: Exploration::new(self.exploration, HORIZON_TICKS as u32, 0x5eed),
             axis_ticks: 0,
             learner_ticks: 0,
-            reversed_ticks: [0; 2],
         };
         controllers.set_level(&level);
         app.insert_resource(controllers).add_systems(
@@ -201,9 +186,6 @@ fn control(
         }
     };
     controllers.axis_ticks += 2;
-    for (ticks, reversed) in controllers.reversed_ticks.iter_mut().zip(state.reversed) {
-        *ticks = if reversed { ticks.saturating_add(1) } else { 0 };
-    }
     if let Some(teacher) = taught {
         let u = teacher.correct(base_u, state.position, controllers.depth);
         *signal = ControlSignal {
@@ -231,12 +213,6 @@ fn control(
         Some((PlayMode::Learner(_), _)) | None => {}
     }
     let dither = controllers.exploration.offsets();
-    // Beside a learner, the fallback pushes each axis the way the estimator finds it acts.
-    let base_u = [0, 1].map(|i| {
-        let reversed =
-            learning.learner.is_some() && controllers.reversed_ticks[i] >= SIGN_TRUSTED_AFTER_TICKS;
-        if reversed { -base_u[i] } else { base_u[i] }
-    });
     let u = [0, 1].map(|i| {
         learned[i].map_or(base_u[i], |v| {
             let v = (v + dither[i]).clamp(-gains.limit, gains.limit);

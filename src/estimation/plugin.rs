@@ -221,7 +221,6 @@ fn estimate(
             tilt_offset: [a[4], b[4]],
             tilt_rate: [a[3], b[3]],
             stale: axes.iter().any(SignTolerantFilter::is_stale),
-            reversed: [axes[0].sign() < 0.0, axes[1].sign() < 0.0],
         };
     }
 }
