@@ -160,6 +160,13 @@ impl LearnerConfig {
     /// 8 000 and 37 000 samples); also handing uncovered queries to the PID: 4/30 there, and
     /// 15/30 in 2b. With the data rule throughout: 1.55 in 1, 1.81 in 2a, 1.79 in 3, 2b 0/150.
     /// At [1.0, 0.05] with the 12 000 switch: 3 120/150 (101 0/30), 2b 146/150.
+    ///
+    /// With the fallback PID taking each axis's sign from the estimator (trusted after 25
+    /// ticks; the PID column sign-blind), [1.0, 0.03] with the data rule for both (session of
+    /// 2026-12-20, not kept): 1.57 in 1, 1.64 in 2a, 1.79 in 3, 2b 149/150 at 5.1 mm — but on
+    /// the mazes (LWPR-4 from scratch, runs 121–150 of 150) brio-hard 3 and 21 of 30 on tuning
+    /// seeds 102 and 103 (28 and 29 with the default), brio-medium 103 21 (29): fine y fields
+    /// starve a maze's learner. The default's [1, 1] with that fallback: 2b 125/150 at 9.8 mm.
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],
