@@ -164,9 +164,9 @@ impl LearnerConfig {
     /// With the fallback PID taking each axis's sign from the estimator (trusted after 25
     /// ticks; the PID column sign-blind), [1.0, 0.03] with the data rule for both (session of
     /// 2026-12-20, not kept): 1.57 in 1, 1.64 in 2a, 1.79 in 3, 2b 149/150 at 5.1 mm — but on
-    /// the mazes (LWPR-4 from scratch, runs 121–150 of 150) brio-hard 3 and 21 of 30 on tuning
-    /// seeds 102 and 103 (28 and 29 with the default), brio-medium 103 21 (29): fine y fields
-    /// starve a maze's learner. The default's [1, 1] with that fallback: 2b 125/150 at 9.8 mm.
+    /// the mazes (LWPR-4 from scratch, runs 121–150 of 150) brio-hard 28, 3 and 21 of 30 on
+    /// tuning seeds 101–103 (the default 29 on 101, 278 of 300 on 101–110), brio-medium 28,
+    /// 30, 21 (the default 25, 29, 29): fine y fields starve a maze's learner. The default's [1, 1] with that fallback: 2b 125/150 at 9.8 mm.
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],
