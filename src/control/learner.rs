@@ -161,12 +161,9 @@ impl LearnerConfig {
     /// 15/30 in 2b. With the data rule throughout: 1.55 in 1, 1.81 in 2a, 1.79 in 3, 2b 0/150.
     /// At [1.0, 0.05] with the 12 000 switch: 3 120/150 (101 0/30), 2b 146/150.
     ///
-    /// With the fallback PID taking each axis's sign from the estimator (trusted after 25
-    /// ticks; the PID column sign-blind), [1.0, 0.03] with the data rule for both (session of
-    /// 2026-12-20, not kept): 1.57 in 1, 1.64 in 2a, 1.79 in 3, 2b 149/150 at 5.1 mm — but on
-    /// the mazes (LWPR-4 from scratch, runs 121–150 of 150) brio-hard 28, 3 and 21 of 30 on
-    /// tuning seeds 101–103 (the default 29 on 101, 278 of 300 on 101–110), brio-medium 28,
-    /// 30, 21 (the default 25, 29, 29): fine y fields starve a maze's learner. The default's [1, 1] with that fallback: 2b 125/150 at 9.8 mm.
+    /// A fallback PID with the estimator's sign and [1.0, 0.03] for both served the four
+    /// scenarios but starved the mazes' learner (2026-12-20, not kept; brio-hard tuning seeds
+    /// 101–103 28, 3, 21 of 30, brio-medium 28, 30, 21; more in the README's One configuration).
     pub fn taught() -> Self {
         LearnerConfig {
             position_scale: [0.1, 0.03],
@@ -418,89 +415,4 @@ impl Learner {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Where no field covers the query, a learner acting on LWPR's confidence holds the axis
-    /// level (Some(0)), one acting on the data rule leaves it to the PID (None).
-    #[test]
-    fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
-        let query = ([0.02, -0.01], [0.1, 0.1], [0.03, 0.0]);
-        let taught = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
-        assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
-        let fresh = Learner::new(Mapping::Lwpr4);
-        assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
-    }
-
-    /// Beyond the confident fields' reach, a learner acting on LWPR's confidence answers with
-    /// the weakly activated fields (the learned command, not level) as long as any reaches
-    /// [`UNCOVERED_CUTOFF`].
-    #[test]
-    fn a_taught_learner_asks_weak_fields_beyond_the_confident_ones() {
-        let mut learner = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
-        for k in 0..4000 {
-            let t = k as f64 * 0.01;
-            let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
-            let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
-            let next = [v[0] + dv[0], v[1] + dv[1]];
-            let p = [0.1 + 0.002 * (0.3 * t).sin(), 0.1 + 0.002 * (0.2 * t).cos()];
-            learner
-                .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], next)
-                .unwrap();
-        }
-        let (v, wanted) = ([0.01, 0.0], [0.03, 0.01]);
-        let weakly_covered = (1..200).map(|k| [0.1, 0.1 + 0.001 * k as f64]).find(|&p| {
-            let x = learner.input(0, v, p, wanted);
-            let model = &learner.models()[0];
-            model.predict_covered(&x, CONFIDENT).unwrap()[0].is_none()
-                && model.predict_covered(&x, UNCOVERED_CUTOFF).unwrap()[0].is_some()
-        });
-        let p = weakly_covered.expect("a query beyond the confident fields but near weak ones");
-        let x = learner.input(0, v, p, wanted);
-        let weak = learner.models()[0]
-            .predict_covered(&x, UNCOVERED_CUTOFF)
-            .unwrap()[0];
-        let command = learner.command(v, p, wanted)[0];
-        assert_eq!(command, weak);
-        assert!(command.is_some_and(|u| u != 0.0), "{command:?}");
-    }
-
-    /// On the path the learner is asked for the planner's velocity; off it, for that plus a
-    /// velocity back toward the path in proportion to the distance.
-    #[test]
-    fn the_wanted_velocity_pulls_back_to_the_path() {
-        let desired = [0.06, 0.0];
-        assert_eq!(wanted_velocity(desired, [0.1, 0.1], [0.1, 0.1]), desired);
-        let off = wanted_velocity(desired, [0.1, 0.1], [0.1, 0.102]);
-        assert!((off[0] - 0.06).abs() < 1e-12);
-        assert!((off[1] + PATH_PULL * 0.002).abs() < 1e-12 && off[1] < 0.0);
-    }
-
-    #[test]
-    fn a_saved_learner_loads_back_and_commands_the_same() {
-        let mut learner = Learner::new(Mapping::Lwpr4);
-        for k in 0..3000 {
-            let t = k as f64 * 0.01;
-            let v = [0.05 * t.sin(), 0.04 * t.cos()];
-            let p = [0.1 + 0.05 * (0.3 * t).sin(), 0.1];
-            let next = [v[0] * 1.1 + 0.001, v[1] * 0.9];
-            learner
-                .learn(v, p, [next[0] - v[0], next[1] - v[1]], next)
-                .unwrap();
-        }
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("m.ron");
-        learner.save(&path).unwrap();
-        let back = Learner::load(&path, Mapping::Lwpr4).unwrap();
-        let query = ([0.02, 0.01], [0.12, 0.1], [0.03, 0.0]);
-        assert_eq!(
-            learner.command(query.0, query.1, query.2),
-            back.command(query.0, query.1, query.2)
-        );
-        assert_eq!(learner.receptive_fields(), back.receptive_fields());
-        let err = Learner::load(&path, Mapping::Lwpr2)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("Lwpr4"), "{err}");
-    }
-}
+mod tests;
