@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use super::servos::Calibration;
 use crate::vision::VisionConfig;
 
-/// More than this and the frames are too old to steer with (the estimator keeps 8 ticks).
+/// The largest latency a config may assume for frames without a timestamp. Set when the
+/// estimator kept 8 ticks (160 ms); it keeps 25 now (stamped frames are used up to 0.5 s old),
+/// and this bound was left as it was.
 pub const MAX_CAMERA_LATENCY_S: f64 = 0.15;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
