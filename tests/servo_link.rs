@@ -1,13 +1,13 @@
 //! The real board's loop with the servo thread on real pseudo-terminals: commands arrive, a line
 //! that goes away is levelled (where it still takes bytes) and reconnected, the loop keeps
 //! ticking meanwhile, dropping the link levels the board, and the board is held level while the
-//! ball is out of sight or the camera is gone, then play resumes.
+//! ball is out of sight, the camera is gone or its frames are too old to use, then play resumes.
 #![cfg(feature = "servo")]
 
 use std::io::Read;
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 use labyrinth::camera::{BoardView, Capture, Grab, GrabError, PixelFormat, RawFrame};
 use labyrinth::camera::{SyntheticCamera, SyntheticConfig};
@@ -268,6 +268,27 @@ impl Grab for Scripted {
     }
 }
 
+/// Ticks the loop in real time until the board's hold is `want` (at most 10 s).
+fn until(app: &mut bevy::app::App, want: Option<Hold>, what: &str) {
+    let start = Instant::now();
+    loop {
+        app.step_ticks(1);
+        let hold = app.world().resource::<HardwareStatus>().hold;
+        if hold == want {
+            let u = app.world().resource::<ControlSignal>().u;
+            if want.is_some() {
+                assert_eq!(u, [0.0, 0.0], "{what}: held level, and the loop knows it");
+            }
+            return;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "{what}: hold {hold:?}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 #[test]
 fn the_board_is_held_level_while_the_ball_is_hidden_or_the_camera_gone_then_play_resumes() {
     let level = find_level("brio-easy").unwrap();
@@ -297,26 +318,6 @@ fn the_board_is_held_level_while_the_ball_is_hidden_or_the_camera_gone_then_play
         ..HardwareConfig::default()
     };
     let (mut app, _boards) = board_app(&level, capture, config);
-    // Ticks the loop in real time until the board's hold is `want`.
-    let until = |app: &mut bevy::app::App, want: Option<Hold>, what: &str| {
-        let start = Instant::now();
-        loop {
-            app.step_ticks(1);
-            let hold = app.world().resource::<HardwareStatus>().hold;
-            if hold == want {
-                let u = app.world().resource::<ControlSignal>().u;
-                if want.is_some() {
-                    assert_eq!(u, [0.0, 0.0], "{what}: held level, and the loop knows it");
-                }
-                return;
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "{what}: hold {hold:?}"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    };
     // The vision learns the empty board first: no ball, the board waits level.
     until(&mut app, Some(Hold::BallLost), "no ball yet");
     SCENE.store(1, Ordering::SeqCst);
@@ -344,5 +345,71 @@ fn the_board_is_held_level_while_the_ball_is_hidden_or_the_camera_gone_then_play
     until(&mut app, None, "camera back, ball seen");
     let camera = app.world().resource::<HardwareStatus>().camera.clone();
     assert!(camera.failed_opens >= 1 && camera.opens >= 2, "{camera:?}");
+    drop(app.world_mut().remove_resource::<ServoOutput>());
+}
+
+/// How long before its arrival the delayed camera says its frame was exposed, in ms.
+static DELAY_MS: AtomicU64 = AtomicU64::new(0);
+/// Whether the delayed camera shows the ball.
+static DELAYED_BALL: AtomicU8 = AtomicU8::new(0);
+
+/// The test camera with timestamps: the ball as `DELAYED_BALL` says, exposed `DELAY_MS` ago.
+struct Delayed {
+    inner: Rendered,
+}
+
+impl Grab for Delayed {
+    fn grab(&mut self) -> Result<RawFrame, GrabError> {
+        self.inner.grab()
+    }
+
+    fn exposed_at(&self) -> Option<SystemTime> {
+        SystemTime::now().checked_sub(Duration::from_millis(DELAY_MS.load(Ordering::SeqCst)))
+    }
+}
+
+#[test]
+fn frames_too_old_for_the_estimator_hold_the_board_level_until_they_are_fresh_again() {
+    let level = find_level("brio-easy").unwrap();
+    let ball = [level.start[0] + 0.01, level.start[1], 0.006];
+    let camera_level = level.clone();
+    let capture = Capture::spawn(
+        Box::new(move || {
+            Ok(Box::new(Delayed {
+                inner: Rendered {
+                    camera: SyntheticCamera::new(&camera_level, SyntheticConfig::default()),
+                    ball,
+                    n: 0,
+                    start: Instant::now(),
+                    hidden: |_| DELAYED_BALL.load(Ordering::SeqCst) == 0,
+                },
+            }) as Box<dyn Grab>)
+        }),
+        Duration::from_millis(100),
+    );
+    let (mut app, _boards) = board_app(&level, capture, HardwareConfig::default());
+    until(&mut app, Some(Hold::BallLost), "no ball yet");
+    DELAYED_BALL.store(1, Ordering::SeqCst);
+    until(&mut app, None, "ball put on, frames fresh");
+    // A second's delay is twice what the filters keep at 50 Hz: every frame would be dropped.
+    DELAY_MS.store(1000, Ordering::SeqCst);
+    until(
+        &mut app,
+        Some(Hold::FramesTooOld { limit_ms: 500 }),
+        "frames a second old",
+    );
+    let status = app.world().resource::<HardwareStatus>().clone();
+    assert!(
+        status.camera.frames > 0 && status.frame_too_old,
+        "{status:?}"
+    );
+    assert!(
+        Hold::FramesTooOld { limit_ms: 500 }
+            .to_string()
+            .contains("too old for the estimator"),
+        "the reason is said"
+    );
+    DELAY_MS.store(100, Ordering::SeqCst);
+    until(&mut app, None, "frames fresh again");
     drop(app.world_mut().remove_resource::<ServoOutput>());
 }

@@ -116,7 +116,7 @@ impl EstimatorModel {
 /// whose frames arrived 230 ms after exposure had every measurement dropped as too late, and the
 /// PID, steering by a coasting estimate, finished none of 36 runs (`board-sim --camera-latency
 /// 0.2`); keeping more ticks costs a few snapshots.
-const MAX_LAG_TICKS: usize = 25;
+pub const MAX_LAG_TICKS: usize = 25;
 
 /// The two filters of the Estimate stage.
 #[derive(Resource)]

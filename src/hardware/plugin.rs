@@ -3,8 +3,9 @@
 //! Learn as on the simulated board.
 //!
 //! The board is held level (and the controller's command replaced by zero, so the estimator and
-//! the learners see what was really applied) while the camera sends no frames, while the ball is
-//! out of sight for longer than a moment, and while paused.
+//! the learners see what was really applied) while the camera sends no frames or only frames
+//! older than the estimator can use, while the ball is out of sight for longer than a moment,
+//! and while paused.
 
 use std::sync::Mutex;
 use std::time::Instant;
@@ -15,7 +16,7 @@ use super::config::HardwareConfig;
 use super::link::{LinkStatus, ServoLink, Wanted};
 use crate::camera::{Capture, CaptureStatus};
 use crate::control::ChooseControl;
-use crate::estimation::plugin::Estimator;
+use crate::estimation::plugin::{Estimator, MAX_LAG_TICKS};
 use crate::runs::{BallPresence, RunProtocol};
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, ControlSignal};
@@ -36,6 +37,9 @@ pub enum Hold {
     Paused,
     /// No new camera frame for longer than `frame_timeout_s`.
     NoFrames,
+    /// Frames arrive, but none the estimator can use for longer than `frame_timeout_s`: each was
+    /// exposed longer ago than the filters' history reaches back (`limit_ms`).
+    FramesTooOld { limit_ms: u32 },
     /// The ball out of sight for longer than `lost_ball_s`.
     BallLost,
     /// A maze's run waits for the ball to be put at the start.
@@ -44,12 +48,17 @@ pub enum Hold {
 
 impl std::fmt::Display for Hold {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Hold::Paused => "paused",
-            Hold::NoFrames => "no camera frames",
-            Hold::BallLost => "ball not seen",
-            Hold::AwaitingStart => "waiting for the ball at the start",
-        })
+        match self {
+            Hold::Paused => f.write_str("paused"),
+            Hold::NoFrames => f.write_str("no camera frames"),
+            Hold::FramesTooOld { limit_ms } => write!(
+                f,
+                "camera frames too old for the estimator (exposed more than {limit_ms} ms \
+                 before use; is the machine overloaded, or the camera's latency set wrong?)"
+            ),
+            Hold::BallLost => f.write_str("ball not seen"),
+            Hold::AwaitingStart => f.write_str("waiting for the ball at the start"),
+        }
     }
 }
 
@@ -63,8 +72,11 @@ pub struct HardwareStatus {
     pub camera: CaptureStatus,
     pub servos: Option<LinkStatus>,
     pub hold: Option<Hold>,
-    /// Seconds since the newest camera frame arrived (infinite before the first).
+    /// Seconds since the newest camera frame the estimator could use arrived (infinite before
+    /// the first).
     pub frame_age_s: f64,
+    /// Whether the newest frame to arrive was too old for the estimator (and not used).
+    pub frame_too_old: bool,
     /// How old the frames were when the loop took them.
     pub frame_ages: FrameAges,
 }
@@ -93,10 +105,16 @@ impl FrameAges {
     }
 }
 
+/// Seconds a frame that arrived too old still explains why no usable frame came since.
+const TOO_OLD_REMEMBERED_S: f64 = 1.0;
+
 #[derive(Resource)]
 struct Watch {
     config: HardwareConfig,
+    /// When the newest usable frame arrived.
     last_frame_at: Option<Instant>,
+    /// When the newest frame arrived, usable or not.
+    last_arrival_at: Option<Instant>,
     unseen_s: f64,
 }
 
@@ -129,6 +147,7 @@ impl Plugin for HardwarePlugin {
             .insert_resource(Watch {
                 config: self.config.clone(),
                 last_frame_at: None,
+                last_arrival_at: None,
                 // Not seen yet: no run starts before the ball is.
                 unseen_s: f64::INFINITY,
             })
@@ -161,16 +180,31 @@ fn sense(
     mut latency: ResMut<FrameLatency>,
     mut status: ResMut<HardwareStatus>,
 ) {
-    latest.0 = camera.0.take_new().map(|c| {
-        watch.last_frame_at = Some(c.at);
+    latest.0 = camera.0.take_new().and_then(|c| {
+        watch.last_arrival_at = Some(c.at);
         let before_arrival = c
             .age_on_arrival
             .map_or(watch.config.camera_latency_s, |d| d.as_secs_f64());
         let age_s = c.at.elapsed().as_secs_f64() + before_arrival;
         status.frame_ages.add(age_s, c.age_on_arrival.is_some());
-        latency.0 = (age_s / config.period_s()).round() as u64;
-        c.frame
+        let lag_ticks = (age_s / config.period_s()).round();
+        // The filters would drop it as too late, while the ball would count as seen.
+        status.frame_too_old = lag_ticks > MAX_LAG_TICKS as f64;
+        if status.frame_too_old {
+            return None;
+        }
+        watch.last_frame_at = Some(c.at);
+        latency.0 = lag_ticks as u64;
+        Some(c.frame)
     });
+    // A camera that stops sending is no longer one that sends too old frames; one that sends
+    // them slowly (a few a second) still is.
+    if watch
+        .last_arrival_at
+        .is_none_or(|t| t.elapsed().as_secs_f64() > TOO_OLD_REMEMBERED_S)
+    {
+        status.frame_too_old = false;
+    }
     status.frame_age_s = watch
         .last_frame_at
         .map_or(f64::INFINITY, |t| t.elapsed().as_secs_f64());
@@ -200,6 +234,7 @@ fn watch_ball(
 
 fn hold_level(
     watch: Res<Watch>,
+    config: Res<LoopConfig>,
     presence: Res<BallPresence>,
     paused: Res<Paused>,
     mut status: ResMut<HardwareStatus>,
@@ -208,6 +243,11 @@ fn hold_level(
 ) {
     let hold = if paused.0 {
         Some(Hold::Paused)
+    } else if status.frame_age_s > watch.config.frame_timeout_s && status.frame_too_old {
+        let limit_s = MAX_LAG_TICKS as f64 * config.period_s();
+        Some(Hold::FramesTooOld {
+            limit_ms: (limit_s * 1000.0).round() as u32,
+        })
     } else if status.frame_age_s > watch.config.frame_timeout_s {
         Some(Hold::NoFrames)
     } else if presence.lost {
@@ -219,7 +259,10 @@ fn hold_level(
     };
     status.hold = hold;
     // A pause or a camera gap voids the run; a lost ball ends it as a fall (the run protocol's).
-    protocol.held = matches!(hold, Some(Hold::Paused | Hold::NoFrames));
+    protocol.held = matches!(
+        hold,
+        Some(Hold::Paused | Hold::NoFrames | Hold::FramesTooOld { .. })
+    );
     if hold.is_some() {
         *signal = ControlSignal {
             u: [0.0, 0.0],
