@@ -183,6 +183,19 @@ struct Rendered {
     hidden: fn(f64) -> bool,
 }
 
+impl Rendered {
+    /// The camera of `level` showing `ball` while `hidden` does not say otherwise.
+    fn new(level: &labyrinth::level::Level, ball: [f64; 3], hidden: fn(f64) -> bool) -> Rendered {
+        Rendered {
+            camera: SyntheticCamera::new(level, SyntheticConfig::default()),
+            ball,
+            n: 0,
+            start: Instant::now(),
+            hidden,
+        }
+    }
+}
+
 impl Grab for Rendered {
     fn grab(&mut self) -> Result<RawFrame, GrabError> {
         std::thread::sleep(Duration::from_millis(20));
@@ -212,13 +225,7 @@ fn the_loop_keeps_ticking_while_the_servo_line_is_gone() {
     let camera_level = level.clone();
     let capture = Capture::spawn(
         Box::new(move || {
-            Ok(Box::new(Rendered {
-                camera: SyntheticCamera::new(&camera_level, SyntheticConfig::default()),
-                ball,
-                n: 0,
-                start: Instant::now(),
-                hidden: |_| false,
-            }) as Box<dyn Grab>)
+            Ok(Box::new(Rendered::new(&camera_level, ball, |_| false)) as Box<dyn Grab>)
         }),
         Duration::from_millis(100),
     );
@@ -300,13 +307,7 @@ fn the_board_is_held_level_while_the_ball_is_hidden_or_the_camera_gone_then_play
                 return Err("no such device".into());
             }
             Ok(Box::new(Scripted {
-                inner: Rendered {
-                    camera: SyntheticCamera::new(&camera_level, SyntheticConfig::default()),
-                    ball,
-                    n: 0,
-                    start: Instant::now(),
-                    hidden: |_| SCENE.load(Ordering::SeqCst) != 1,
-                },
+                inner: Rendered::new(&camera_level, ball, |_| SCENE.load(Ordering::SeqCst) != 1),
             }) as Box<dyn Grab>)
         }),
         Duration::from_millis(100),
@@ -376,13 +377,9 @@ fn frames_too_old_for_the_estimator_hold_the_board_level_until_they_are_fresh_ag
     let capture = Capture::spawn(
         Box::new(move || {
             Ok(Box::new(Delayed {
-                inner: Rendered {
-                    camera: SyntheticCamera::new(&camera_level, SyntheticConfig::default()),
-                    ball,
-                    n: 0,
-                    start: Instant::now(),
-                    hidden: |_| DELAYED_BALL.load(Ordering::SeqCst) == 0,
-                },
+                inner: Rendered::new(&camera_level, ball, |_| {
+                    DELAYED_BALL.load(Ordering::SeqCst) == 0
+                }),
             }) as Box<dyn Grab>)
         }),
         Duration::from_millis(100),
