@@ -38,7 +38,7 @@ const PUT_BACK_S: f64 = 1.0;
 const AT_START_M: f64 = 0.01;
 const LEVEL_WAIT_S: f64 = 2.0;
 /// The longest `--camera-latency`, seconds (frames queue for it in memory).
-const MAX_CAMERA_LATENCY_S: f64 = 2.0;
+const LONGEST_SIMULATED_LATENCY_S: f64 = 2.0;
 /// How long the serial line stays down, and the camera frozen, when the fault plan says so.
 const OUTAGE_S: f64 = 2.0;
 /// The Arduino sketch levels the board after this long without a command.
@@ -88,9 +88,11 @@ pub struct BoardSimArgs {
 
 pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
     if let Some(s) = args.camera_latency
-        && !(0.0..=MAX_CAMERA_LATENCY_S).contains(&s)
+        && !(0.0..=LONGEST_SIMULATED_LATENCY_S).contains(&s)
     {
-        anyhow::bail!("--camera-latency must lie within 0–{MAX_CAMERA_LATENCY_S} s, got {s}");
+        anyhow::bail!(
+            "--camera-latency must lie within 0–{LONGEST_SIMULATED_LATENCY_S} s, got {s}"
+        );
     }
     let level = find_level(&args.level)?;
     let (config, _) = load_config(args.config.clone())?;

@@ -9,10 +9,12 @@ use serde::{Deserialize, Serialize};
 use super::servos::Calibration;
 use crate::vision::VisionConfig;
 
-/// The largest latency a config may assume for frames without a timestamp. Set when the
-/// estimator kept 8 ticks (160 ms); it keeps 25 now (stamped frames are used up to 0.5 s old),
-/// and this bound was left as it was.
-pub const MAX_CAMERA_LATENCY_S: f64 = 0.15;
+/// The largest latency a config may assume for frames without a timestamp: inside the
+/// estimator's 0.5 s of history (25 ticks at 50 Hz), with 0.1 s to spare for the frame's wait
+/// in the slot and the loop's tick, so that such a frame can still be used (a larger value is
+/// a mistake: every frame would be too old, and the board held level). It was 0.15 s while the
+/// estimator kept 160 ms.
+pub const MAX_CAMERA_LATENCY_S: f64 = 0.4;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -154,6 +156,19 @@ mod tests {
                 .to_string()
                 .contains("calibration.outer")
         );
+    }
+
+    #[test]
+    fn a_slow_webcams_latency_is_taken_and_one_the_estimator_cannot_use_refused() {
+        let with = |latency| HardwareConfig {
+            camera_latency_s: latency,
+            ..HardwareConfig::default()
+        };
+        assert!(with(0.3).check().is_ok());
+        for bad in [0.6, -0.01, f64::NAN] {
+            let e = with(bad).check().unwrap_err();
+            assert!(e.contains("camera_latency_s"), "{e}");
+        }
     }
 
     #[test]
