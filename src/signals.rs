@@ -30,6 +30,9 @@ pub struct BallState {
     pub tilt_rate: [f64; 2],
     /// True when no measurement has arrived for a while and the state is only predicted.
     pub stale: bool,
+    /// Per axis, whether the command acts negated where the ball is, as the estimator has
+    /// found it there before (its sign map; false on a board never found reversed).
+    pub negated: [bool; 2],
 }
 
 /// What the planner wants (Plan writes it).

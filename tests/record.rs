@@ -343,16 +343,15 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
         common::labyrinth_ok(args);
         finished_of(out_dir)
     };
-    // The same learner untaught, on the same board: the PID it starts beside pushes the wrong
-    // way in the reversed half, and it finishes (almost) nothing.
+    // The same learner untaught, on the same board, for comparison: since 2026-12-21 the PID
+    // beside a learner pushes each axis the way the estimator found the command acting where the
+    // ball is, and the untaught learner finishes too (23 of 30; it had finished at most 3).
     let untaught = play(&out("untaught"), None);
-    assert!(untaught <= 3, "untaught: {untaught}/30 finished");
-    // Taught, it finishes a good share of its first 30 runs. Not all: how reliably a taught
-    // learner holds a board is the evaluation's question. Taught from another board's
-    // recording this way, tuning boards 101–110 (each from the next one's teacher) finished 299
-    // of 300 first runs; this board 30 of 30 (the test's own count, 2026-12-18, with the simulated
-    // sensor's in-loop error model; with its earlier error 273 of 300, worst 11 of 30, this board
-    // 29; before the learners' 6 σ bound along the velocity's change 230, worst 0, this board 24).
+    // Taught from the recording, it finishes a good share of its first 30 runs (22 of 30 on
+    // 2026-12-21; 30 of 30 when a taught learner had fine position fields). The recording
+    // holds the commands as sent, not as they acted: in the reversed half they are learned with
+    // the sign the loop takes out of its own ticks (see README, Recordings), a likely reason it
+    // no longer helps on this board.
     let taught = play(&out("taught"), Some(rec_s));
     eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
     assert!(taught >= 10, "taught: {taught}/30 finished");

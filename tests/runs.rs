@@ -132,7 +132,7 @@ fn lwpr4_takes_over_at_the_pids_level_on_a_shortened_protocol() {
 
 #[test]
 fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_cannot() {
-    use labyrinth::eval::{EvalOptions, Scenario, evaluate, fresh_learner};
+    use labyrinth::eval::{EvalOptions, Scenario, evaluate};
     let options = EvalOptions {
         runs: 46,
         ..EvalOptions::for_scenario(Scenario::S2b, 46, 1)
@@ -145,7 +145,7 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
             .count()
     };
     let pid = evaluate(Scenario::S2b, None, &options, None, &|_| {}).unwrap();
-    let learner = fresh_learner(labyrinth::control::Mapping::Lwpr4, true);
+    let learner = labyrinth::control::Learner::new(labyrinth::control::Mapping::Lwpr4);
     let lwpr4 = evaluate(Scenario::S2b, Some(learner), &options, None, &|_| {}).unwrap();
     // The teacher finishes (nearly all) its runs; then only the learner goes on finishing.
     let taught = pid.runs[..40]
@@ -311,7 +311,7 @@ fn pid_and_lwpr4(
     runs: usize,
     late: std::ops::Range<usize>,
 ) -> [(f64, usize, f64); 2] {
-    use labyrinth::eval::{EvalOptions, evaluate, fresh_learner};
+    use labyrinth::eval::{EvalOptions, evaluate};
     let options = EvalOptions::for_scenario(scenario, runs, 1);
     let score = |learner| {
         let e = evaluate(scenario, learner, &options, None, &|_| {}).unwrap();
@@ -325,9 +325,8 @@ fn pid_and_lwpr4(
         (mean, finished, share)
     };
     let pid = score(None);
-    let lwpr4 = score(Some(fresh_learner(
+    let lwpr4 = score(Some(labyrinth::control::Learner::new(
         labyrinth::control::Mapping::Lwpr4,
-        false,
     )));
     eprintln!("{scenario:?}: PID {pid:?}, LWPR-4 {lwpr4:?} (RMSOE mm, finished, learner's share)");
     [pid, lwpr4]

@@ -269,7 +269,6 @@ fn one_seed(
         .estimator(&args.board, &level, seed, args.sensing)?;
     println!("{line}");
     let options = args.options(scenario, controller, seed, &model)?;
-    let taught = options.teacher.is_some() || !args.pretrain.is_empty();
     let learner = recording::learner_from_flags(
         recording::LearnerFlags {
             mapping: controller.mapping(),
@@ -277,7 +276,6 @@ fn one_seed(
             save_model: args.save_model.is_some(),
             pretrain: &args.pretrain,
             pretrain_force: args.pretrain_force,
-            taught,
         },
         &level,
     )?;

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use labyrinth::LoopConfig;
 use labyrinth::control::learner::HORIZON_TICKS;
 use labyrinth::control::{Learner, Mapping};
-use labyrinth::eval::fresh_learner;
 use labyrinth::level::Level;
 use labyrinth::record::{
     Header, Recording, RecordingWriter, check_compatible, level_hash, pretrain, read_recording,
@@ -78,7 +77,7 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
-    /// The learner these flags ask for (set up as taught when pretrained).
+    /// The learner these flags ask for.
     pub fn learner(
         &self,
         mapping: Option<Mapping>,
@@ -91,14 +90,9 @@ impl LearnerArgs {
                 save_model: self.save_model.is_some(),
                 pretrain: &self.pretrain,
                 pretrain_force: self.pretrain_force,
-                taught: self.taught(),
             },
             level,
         )
-    }
-
-    pub fn taught(&self) -> bool {
-        !self.pretrain.is_empty()
     }
 }
 
@@ -110,8 +104,6 @@ pub struct LearnerFlags<'a> {
     pub save_model: bool,
     pub pretrain: &'a [PathBuf],
     pub pretrain_force: bool,
-    /// Set the learner up as taught first (a teacher plays, or it is pretrained).
-    pub taught: bool,
 }
 
 /// The learner a command starts with: none for the PID alone (flags that need a learner are
@@ -131,7 +123,7 @@ pub fn learner_from_flags(flags: LearnerFlags, level: &Level) -> anyhow::Result<
     };
     let mut learner = match flags.load_model {
         Some(path) => Learner::load(path, mapping)?,
-        None => fresh_learner(mapping, flags.taught),
+        None => Learner::new(mapping),
     };
     if !flags.pretrain.is_empty() {
         teach(&mut learner, flags.pretrain, level, flags.pretrain_force)?;

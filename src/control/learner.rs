@@ -102,7 +102,8 @@ pub enum Support {
     /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
     /// half) the stricter rule hands it the ball at the worst places, and so does handing it the
     /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
-    /// holding level, 53 with the PID there; 111–120: 153 and 129).
+    /// holding level, 53 with the PID there; 111–120: 153 and 129). The loop no longer sets a
+    /// learner up so (see [`LearnerConfig::default`]); a learner saved with it acts so.
     Activation,
 }
 
@@ -116,58 +117,20 @@ pub struct LearnerConfig {
 }
 
 impl Default for LearnerConfig {
-    /// For a learner that starts from nothing with the PID beside it. Wide in position: the
-    /// position dependence (2a's offset in half the board) is learned by the metrics narrowing
-    /// where it matters; narrow fields from the start left LWPR-4 with too little data per field
-    /// (measured in scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m).
+    /// The learner's one set-up, taught first or not. Wide in position: the position dependence
+    /// (2a's offset in half the board) is learned by the metrics narrowing where it matters;
+    /// narrow fields from the start left LWPR-4 with too little data per field (measured in
+    /// scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m), and fields of 1 × 0.03 m stalled the
+    /// ball on brio-hard (tuning seeds 101–103, runs 121–150 finished: 16, 3 and 21 of 30
+    /// against 29, 26 and 28). 2b's reversal, which wide fields cannot resolve, is taken out of
+    /// the mapping: the command is learned as it acts, with the sign the estimator found where
+    /// the ball is (`learning::plugin`). Until 2026-12-21 a learner taught first (2b's teacher,
+    /// recordings) had fields of 0.1 × 0.03 m acting on LWPR's confidence instead (2b, tuning
+    /// seeds 101–105: 145 of 150 late runs; one set-up now: 150).
     fn default() -> Self {
         LearnerConfig {
             position_scale: [1.0, 1.0],
             support: Support::Data,
-        }
-    }
-}
-
-impl LearnerConfig {
-    /// For a learner taught first (by a teacher or from recordings): fine position fields, so
-    /// that 2b's reversal at half depth is resolved (it flips the sign of the mapping, which wide
-    /// linear fields average away), and LWPR's own confidence to act. Measured in 2b after 40
-    /// teacher runs, with exploration 0.01 rad (RMSOE of runs 171–200, finished): 2.2 mm 28/30,
-    /// seeds 2 and 3 1.9 mm 30/30 and 2.7 mm 30/30; wide fields (1 m) 32.7 mm 0/30; y at 0.05 m
-    /// 9.3 mm 6/30; without exploration 23 mm 0/30. On the realistic board's tuning seeds
-    /// 101–105: 3.90 mm, 145/150 (wide fields with the data rule: 0/150).
-    ///
-    /// One set-up for both is still wanted (issue 17). Tried on those seeds, none held in both
-    /// scenario 1 (untaught) and 2b (taught): these fine fields untaught, acting on LWPR's
-    /// confidence, 0/150 in 1 (it acts on the first tick's fields and never recovers); with the
-    /// data rule 12/150 in 1 and 57/150 in 2b; with fields needing 1000 samples and no data
-    /// region 99/150 and 3/150; acting only after 12 000 training ticks, 90/150 in 1 (it drifts
-    /// once it plays alone) and 145/150 in 2b. Both sizes in one learner (each trained on every
-    /// tick; the data rule until an axis has 12 000 samples, LWPR's confidence after) helped
-    /// untaught (the narrower confidence bound's answer: 1.60 mm in 1 against the default's
-    /// 1.71, 1.42 in 3 against 1.55 for wide fields alone with the same switch), but in 2b only
-    /// the fine fields alone held: 14/150 choosing by confidence bound, 115 by the fields' fit
-    /// error, 119 fine wherever its data support it, 118 by each model's error on the recent
-    /// data of the position cell; needing the wide model 4× better there, 140/150, and then
-    /// 121/150 in 3 (the fine model acting alone where it looked better).
-    ///
-    /// The x scale does not matter to 2b: [1.0, 0.03] taught, 1.59 mm 150/150 (these fields
-    /// 1.56, 149/150). Those fields for both, with the data rule until an axis has 12 000
-    /// samples and LWPR's confidence after: 1.52 mm in 1 (the default 1.71), 1.57 in 2a (1.82),
-    /// 1.59 and 150/150 in 2b, but 94/150 in 3 (seed 101 0/30: good until run ~90, then off at
-    /// the path's first corner in every run; the default 1.56, 150/150). Switching when 99 % of
-    /// the recent training samples were supported instead: 3 on seed 101 the same (switched at
-    /// 8 000 and 37 000 samples); also handing uncovered queries to the PID: 4/30 there, and
-    /// 15/30 in 2b. With the data rule throughout: 1.55 in 1, 1.81 in 2a, 1.79 in 3, 2b 0/150.
-    /// At [1.0, 0.05] with the 12 000 switch: 3 120/150 (101 0/30), 2b 146/150.
-    ///
-    /// A fallback PID with the estimator's sign and [1.0, 0.03] for both served the four
-    /// scenarios but starved the mazes' learner (2026-12-20, not kept; brio-hard tuning seeds
-    /// 101–103 28, 3, 21 of 30, brio-medium 28, 30, 21; more in the README's One configuration).
-    pub fn taught() -> Self {
-        LearnerConfig {
-            position_scale: [0.1, 0.03],
-            support: Support::Activation,
         }
     }
 }

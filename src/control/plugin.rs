@@ -1,5 +1,7 @@
 //! The Control stage: who plays (a person, the PID, a learner where it is confident, or a
 //! scripted teacher for the first runs) turns the state and the target into the `ControlSignal`.
+//! Beside a learner, each axis is pushed the way the estimator has found the command acting
+//! where the ball is.
 
 use bevy::prelude::*;
 
@@ -213,6 +215,19 @@ fn control(
         Some((PlayMode::Learner(_), _)) | None => {}
     }
     let dither = controllers.exploration.offsets();
+    // Beside a learner both push each axis the way the estimator has found the command acting
+    // where the ball is (the learner learns the command as it acts: see `learning::plugin`).
+    // The PID and LQR columns alone are the paper's and know no sign. Without this, in 2b the
+    // PID spoilt the learner's data in the reversed half and wide fields averaged the two
+    // halves' opposite commands away (LWPR-4 with fields of 1 m, tuning seeds 101–105, late
+    // runs finished: 0 of 150; the sign for the PID only, taken from the estimator's pair at the
+    // moment, 104; for the learner too 89; from the map 150).
+    let beside_learner = learning.learner.is_some();
+    let sign = state
+        .negated
+        .map(|n| if n && beside_learner { -1.0 } else { 1.0 });
+    let base_u = [0, 1].map(|i| sign[i] * base_u[i]);
+    let learned = [0, 1].map(|i| learned[i].map(|v| sign[i] * v));
     let u = [0, 1].map(|i| {
         learned[i].map_or(base_u[i], |v| {
             let v = (v + dither[i]).clamp(-gains.limit, gains.limit);

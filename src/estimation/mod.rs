@@ -1,6 +1,6 @@
 //! Estimation: the paper's Kalman filter on a linear ball + servo model per axis, and the
 //! system identification that gives it its parameters. `model`, `kalman`, `sysid` and
-//! `optimize` are plain Rust; `excitation` collects identification data from the simulated
+//! `optimize` are plain Rust (and `sign_bank`, `sign_map`); `excitation` collects identification data from the simulated
 //! board; `plugin` is the Estimate stage.
 
 pub mod excitation;
@@ -9,6 +9,7 @@ pub mod model;
 pub mod optimize;
 pub mod plugin;
 pub mod sign_bank;
+pub mod sign_map;
 pub mod sysid;
 
 pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};

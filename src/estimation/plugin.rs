@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
 use super::sign_bank::SignTolerantFilter;
+use super::sign_map::SignMap;
 use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal};
@@ -125,6 +126,8 @@ pub struct Estimator {
     model: EstimatorModel,
     /// The level's walls, which the estimate may not pass through.
     walls: Option<WallMap>,
+    /// Where the command has been found acting negated (kept across runs, not boards).
+    sign_map: SignMap,
 }
 
 impl Estimator {
@@ -133,12 +136,14 @@ impl Estimator {
             axes: None,
             model,
             walls: None,
+            sign_map: SignMap::default(),
         }
     }
 
     /// The estimate keeps out of `level`'s walls and inside its rim.
     pub fn set_level(&mut self, level: &Level) {
         self.walls = Some(WallMap::for_level(level, BALL_RADIUS_M));
+        self.sign_map.clear();
     }
 
     /// Forgets the state (for a new run); the next measurement starts the filters again.
@@ -214,13 +219,21 @@ fn estimate(
     }
     if let Some(axes) = &estimator.axes {
         let (a, b) = (axes[0].state(), axes[1].state());
+        let position = [a[0], b[0]];
+        let stale = axes.iter().any(SignTolerantFilter::is_stale);
+        if !stale {
+            let negated = axes.each_ref().map(|f| f.sign() < 0.0);
+            estimator.sign_map.observe(position, negated);
+        }
+        let negated = estimator.sign_map.sign_at(position).map(|s| s < 0.0);
         *state = BallState {
-            position: [a[0], b[0]],
+            position,
             velocity: [a[1], b[1]],
             tilt: [axes[0].plate_angle(), axes[1].plate_angle()],
             tilt_offset: [a[4], b[4]],
             tilt_rate: [a[3], b[3]],
-            stale: axes.iter().any(SignTolerantFilter::is_stale),
+            stale,
+            negated,
         };
     }
 }

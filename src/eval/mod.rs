@@ -5,6 +5,4 @@ pub mod plots;
 pub mod race_plots;
 pub mod scenario;
 
-pub use scenario::{
-    EvalOptions, Evaluation, Scenario, Summary, evaluate, fresh_learner, parse_seeds, pooled,
-};
+pub use scenario::{EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled};

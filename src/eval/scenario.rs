@@ -5,7 +5,7 @@ use anyhow::{Context, bail};
 
 use crate::StepTicks;
 use crate::control::exploration::LEARNER_EXPLORATION;
-use crate::control::{Learner, LearnerConfig, Mapping, Teacher, TeacherKind};
+use crate::control::{Learner, Teacher, TeacherKind};
 use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
 use crate::level::{Level, find_level};
@@ -64,17 +64,6 @@ impl Scenario {
             runs: 40,
         })
     }
-}
-
-/// A new learner of `mapping`, set up for having been taught first (by a teacher or from
-/// recordings) or for starting from nothing beside the PID (see [`LearnerConfig::taught`]).
-pub fn fresh_learner(mapping: Mapping, taught: bool) -> Learner {
-    let config = if taught {
-        LearnerConfig::taught()
-    } else {
-        LearnerConfig::default()
-    };
-    Learner::with_config(mapping, config)
 }
 
 /// Everything about an evaluation but the scenario and the controller.

@@ -1,6 +1,8 @@
 //! The Learn stage: after every tick, whoever acted, the learners are trained on the state and
 //! command of `HORIZON_TICKS` ago and the velocity now (a command shows in the velocity only
-//! after the servo's lag and the sensing latency).
+//! after the servo's lag and the sensing latency). The command is learned as it acts: negated
+//! where the estimator has found it acting negated (`BallState::negated`), so that a board
+//! reversed in one region (2b) is one mapping to learn, not two that wide fields average away.
 
 use std::collections::VecDeque;
 
@@ -19,7 +21,8 @@ pub struct Learning {
     /// Learners that learn from every tick too, without acting (the game keeps one per mapping
     /// so that any can be handed the board).
     pub others: Vec<Learner>,
-    /// Velocity, position and command of the last ticks, to learn from once their result is seen.
+    /// Velocity, position and command of the last ticks, the command as it acted (the sign
+    /// the estimator found for it there applied), to learn from once their result is seen.
     previous: VecDeque<([f64; 2], [f64; 2], [f64; 2])>,
 }
 
@@ -62,8 +65,15 @@ impl Learning {
                 let _ = learner.learn(v, p, u, state.velocity);
             }
         }
+        let acting = [0, 1].map(|i| {
+            if state.negated[i] {
+                -signal.u[i]
+            } else {
+                signal.u[i]
+            }
+        });
         self.previous
-            .push_back((state.velocity, state.position, signal.u));
+            .push_back((state.velocity, state.position, acting));
         while self.previous.len() > HORIZON_TICKS {
             self.previous.pop_front();
         }

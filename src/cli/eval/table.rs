@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context, bail};
-use labyrinth::eval::{EvalOptions, Evaluation, Scenario, evaluate, fresh_learner, pooled};
+use labyrinth::control::Learner;
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, evaluate, pooled};
 use labyrinth::level::{Level, find_level};
 use labyrinth::vision::CameraErrorLog;
 
@@ -91,8 +92,7 @@ pub(super) fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     let results = in_parallel(jobs.len(), |k| {
         let (s, c, _) = jobs[k];
         let options = &options[k];
-        let taught = options.teacher.is_some();
-        let learner = c.mapping().map(|m| fresh_learner(m, taught));
+        let learner = c.mapping().map(Learner::new);
         evaluate(s, learner, options, None, &|n| {
             done[k].store(n, Ordering::Relaxed);
             let total: usize = done.iter().map(|d| d.load(Ordering::Relaxed)).sum();

@@ -2,13 +2,24 @@
 
 use super::*;
 
+/// Fine fields acting on LWPR's confidence (a learner saved with that set-up).
+fn fine_by_activation() -> LearnerConfig {
+    LearnerConfig {
+        position_scale: [0.1, 0.03],
+        support: Support::Activation,
+    }
+}
+
 /// Where no field covers the query, a learner acting on LWPR's confidence holds the axis
 /// level (Some(0)), one acting on the data rule leaves it to the PID (None).
 #[test]
 fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
     let query = ([0.02, -0.01], [0.1, 0.1], [0.03, 0.0]);
-    let taught = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
-    assert_eq!(taught.command(query.0, query.1, query.2), [Some(0.0); 2]);
+    let by_activation = Learner::with_config(Mapping::Lwpr4, fine_by_activation());
+    assert_eq!(
+        by_activation.command(query.0, query.1, query.2),
+        [Some(0.0); 2]
+    );
     let fresh = Learner::new(Mapping::Lwpr4);
     assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
 }
@@ -17,8 +28,8 @@ fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
 /// the weakly activated fields (the learned command, not level) as long as any reaches
 /// [`UNCOVERED_CUTOFF`].
 #[test]
-fn a_taught_learner_asks_weak_fields_beyond_the_confident_ones() {
-    let mut learner = Learner::with_config(Mapping::Lwpr4, LearnerConfig::taught());
+fn a_learner_on_lwprs_confidence_asks_weak_fields_beyond_the_confident_ones() {
+    let mut learner = Learner::with_config(Mapping::Lwpr4, fine_by_activation());
     for k in 0..4000 {
         let t = k as f64 * 0.01;
         let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
