@@ -35,6 +35,13 @@ pub struct BallState {
     pub negated: [bool; 2],
 }
 
+impl BallState {
+    /// Per axis, the sign the command acts with where the ball is: −1 where [`Self::negated`].
+    pub fn sign(&self) -> [f64; 2] {
+        self.negated.map(|n| if n { -1.0 } else { 1.0 })
+    }
+}
+
 /// What the planner wants (Plan writes it).
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct Target {

@@ -138,9 +138,8 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
         ..EvalOptions::for_scenario(Scenario::S2b, 60, 1)
     };
     assert_eq!(options.teacher.map(|t| t.runs), Some(40));
-    let finished_after_teacher = |runs: &[labyrinth::runs::RunRecord]| {
-        runs[40..]
-            .iter()
+    let finished = |runs: &[labyrinth::runs::RunRecord]| {
+        runs.iter()
             .filter(|r| r.score.outcome == Outcome::Finished)
             .count()
     };
@@ -153,23 +152,15 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
         .filter(|r| r.score.outcome == Outcome::Finished)
         .count();
     assert!(taught >= 35, "the teacher finished {taught} of 40");
-    assert!(
-        finished_after_teacher(&pid.runs[..]) == 0,
-        "{:?}",
-        pid.summary()
-    );
+    assert!(finished(&pid.runs[40..]) == 0, "{:?}", pid.summary());
     // With one learner set-up (wide fields; the reversal taken out by the estimator's sign
     // map) the learner finishes few of its first runs after the teacher and most from about
     // the sixth on (`eval --scenario 2b --controller lwpr4 --runs 70 --seed 1 --board ideal`,
     // 2026-12-21: 2 of runs 41-46, then 24 of 24). The taught fine fields finished 6 of the
     // first six. That it finishes where the PID finishes none is what is asserted here.
     let late = &lwpr4.runs[50..];
-    let finished_late = late
-        .iter()
-        .filter(|r| r.score.outcome == Outcome::Finished)
-        .count();
     assert!(
-        finished_late >= 5,
+        finished(late) >= 5,
         "{:?}",
         late.iter().map(|r| r.score).collect::<Vec<_>>()
     );

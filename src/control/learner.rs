@@ -121,8 +121,8 @@ impl Default for LearnerConfig {
     /// (2a's offset in half the board) is learned by the metrics narrowing where it matters;
     /// narrow fields from the start left LWPR-4 with too little data per field (measured in
     /// scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m), and fields of 1 × 0.03 m stalled the
-    /// ball on brio-hard (tuning seeds 101–103, runs 121–150 finished: 16, 3 and 21 of 30
-    /// against 29, 26 and 28). 2b's reversal, which wide fields cannot resolve, is taken out of
+    /// ball on brio-hard (tuning seeds 101–103, runs 121–150 finished: 28, 3 and 21 of 30
+    /// against 29, 26 and 28; 28 measured on 2026-12-20, the others again on 2026-12-21). 2b's reversal, which wide fields cannot resolve, is taken out of
     /// the mapping: the command is learned as it acts, with the sign the estimator found where
     /// the ball is (`learning::plugin`). Until 2026-12-21 a learner taught first (2b's teacher,
     /// recordings) had fields of 0.1 × 0.03 m acting on LWPR's confidence instead (2b, tuning

@@ -222,10 +222,11 @@ fn control(
     // halves' opposite commands away (LWPR-4 with fields of 1 m, tuning seeds 101–105, late
     // runs finished: 0 of 150; the sign for the PID only, taken from the estimator's pair at the
     // moment, 104; for the learner too 89; from the map 150).
-    let beside_learner = learning.learner.is_some();
-    let sign = state
-        .negated
-        .map(|n| if n && beside_learner { -1.0 } else { 1.0 });
+    let sign = if learning.learner.is_some() {
+        state.sign()
+    } else {
+        [1.0; 2]
+    };
     let base_u = [0, 1].map(|i| sign[i] * base_u[i]);
     let learned = [0, 1].map(|i| learned[i].map(|v| sign[i] * v));
     let u = [0, 1].map(|i| {

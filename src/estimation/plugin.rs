@@ -140,7 +140,7 @@ impl Estimator {
         }
     }
 
-    /// The estimate keeps out of `level`'s walls and inside its rim.
+    /// The estimate keeps out of `level`'s walls and inside its rim; the sign map starts afresh.
     pub fn set_level(&mut self, level: &Level) {
         self.walls = Some(WallMap::for_level(level, BALL_RADIUS_M));
         self.sign_map.clear();

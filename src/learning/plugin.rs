@@ -65,13 +65,8 @@ impl Learning {
                 let _ = learner.learn(v, p, u, state.velocity);
             }
         }
-        let acting = [0, 1].map(|i| {
-            if state.negated[i] {
-                -signal.u[i]
-            } else {
-                signal.u[i]
-            }
-        });
+        let sign = state.sign();
+        let acting = [0, 1].map(|i| sign[i] * signal.u[i]);
         self.previous
             .push_back((state.velocity, state.position, acting));
         while self.previous.len() > HORIZON_TICKS {
