@@ -4,8 +4,8 @@ mod common;
 
 use labyrinth::planning::Direction;
 use labyrinth::record::{
-    Event, Header, Record, RecordingWriter, check_compatible, parse_recording, read_recording,
-    transitions,
+    Event, Header, Record, RecordingWriter, VERSION, check_compatible, parse_recording,
+    read_recording, transitions,
 };
 use labyrinth::runs::Outcome;
 use labyrinth::signals::Actor;
@@ -39,6 +39,7 @@ fn record(tick: u64, run: u32, x: f64) -> Record {
         velocity: [x * 1e-3, -0.02],
         tilt: [0.01, -0.003],
         stale: tick.is_multiple_of(7),
+        negated: [tick.is_multiple_of(2), tick.is_multiple_of(5)],
         target: [x + 0.02, 0.1],
         nearest: [x, 0.1],
         desired_velocity: [0.06, 0.0],
@@ -76,7 +77,7 @@ proptest! {
         let mut r = record(tick, run, x);
         r.u[1] = tiny;
         let text = r.encode();
-        prop_assert_eq!(Record::decode(text.trim_end_matches('\n')), Some(r));
+        prop_assert_eq!(Record::decode(text.trim_end_matches('\n'), VERSION), Some(r));
     }
 }
 
@@ -175,12 +176,82 @@ fn a_file_that_is_not_a_recording_is_refused_by_name() {
     );
     let mut other = header()
         .encode()
-        .replace("labyrinth-recording 1", "labyrinth-recording 9");
+        .replace("labyrinth-recording 2", "labyrinth-recording 9");
     other.push_str(&record(1, 0, 0.0).encode());
     let err = parse_recording("new.csv", other.as_bytes())
         .unwrap_err()
         .to_string();
     assert!(err.contains("labyrinth-recording 9"), "{err}");
+}
+
+/// A row as format 1 wrote it (no `negated_*` columns), with its checksum.
+fn version_1_row(r: &Record) -> String {
+    let v2 = r.encode();
+    let (body, _) = v2.trim_end().rsplit_once(',').unwrap();
+    let mut fields: Vec<&str> = body.split(',').collect();
+    fields.drain(13..15);
+    let body = fields.join(",");
+    format!("{body},{:08x}\n", crc32fast::hash(body.as_bytes()))
+}
+
+#[test]
+fn a_format_1_recording_still_loads_and_says_its_commands_are_learned_as_sent() {
+    let rows: Vec<Record> = (0..10).map(|k| record(k, 0, k as f64 * 0.01)).collect();
+    let columns_v1 = "tick,time_s,run,direction,measured_x_m,measured_y_m,est_x_m,est_y_m,\
+                      est_vx_mps,est_vy_mps,tilt_outer_rad,tilt_inner_rad,stale,target_x_m,\
+                      target_y_m,nearest_x_m,nearest_y_m,desired_vx_mps,desired_vy_mps,\
+                      u_outer_rad,u_inner_rad,actor,events,crc32\n";
+    let mut text: String = header()
+        .encode()
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .map(|l| l.replace("labyrinth-recording 2", "labyrinth-recording 1") + "\n")
+        .collect();
+    text.push_str(columns_v1);
+    for r in &rows {
+        text.push_str(&version_1_row(r));
+    }
+    let rec = parse_recording("old.csv", text.as_bytes()).unwrap();
+    assert_eq!(rec.version, 1);
+    let expected: Vec<Record> = rows
+        .iter()
+        .map(|r| Record {
+            negated: [false; 2],
+            ..r.clone()
+        })
+        .collect();
+    assert_eq!(rec.records, expected);
+    assert_eq!(rec.warnings.len(), 1, "{:?}", rec.warnings);
+    assert!(
+        rec.warnings[0].contains("learned as sent"),
+        "{:?}",
+        rec.warnings
+    );
+    // A format-1 row is not a format-2 row: the checksum holds but the columns do not.
+    assert_eq!(
+        Record::decode(version_1_row(&rows[3]).trim_end(), VERSION),
+        None
+    );
+}
+
+#[test]
+fn pretraining_learns_each_command_as_it_acted_on_the_ball() {
+    let rows: Vec<Record> = (0..12)
+        .map(|k| {
+            let mut r = record(k, 0, 0.01 * (k + 1) as f64);
+            r.stale = false;
+            r.negated = [k % 3 == 0, k % 4 == 0];
+            r
+        })
+        .collect();
+    let t = transitions(&rows, 2);
+    assert_eq!(t.len(), 10);
+    for (k, t) in t.iter().enumerate() {
+        let sent = rows[k].u;
+        let sign = rows[k].negated.map(|n| if n { -1.0 } else { 1.0 });
+        assert_eq!(t.u, [sign[0] * sent[0], sign[1] * sent[1]], "tick {k}");
+    }
+    assert_eq!(t[0].u[0], -rows[0].u[0], "tick 0 negated on the outer axis");
 }
 
 #[test]
@@ -347,11 +418,9 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
     // beside a learner pushes each axis the way the estimator found the command acting where the
     // ball is, and the untaught learner finishes too (23 of 30; it had finished at most 3).
     let untaught = play(&out("untaught"), None);
-    // Taught from the recording, it finishes a good share of its first 30 runs (22 of 30 on
-    // 2026-12-21; 30 of 30 when a taught learner had fine position fields). The recording
-    // holds the commands as sent, not as they acted: in the reversed half they are learned with
-    // the sign the loop takes out of its own ticks (see README, Recordings), a likely reason it
-    // no longer helps on this board.
+    // Taught from the recording, it finishes a good share of its first 30 runs (23 of 30 on
+    // 2026-12-21, as many as untaught; 30 of 30 when a taught learner had fine position fields).
+    // Neither finishes the first 5: this board's estimator must find the reversal first.
     let taught = play(&out("taught"), Some(rec_s));
     eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
     assert!(taught >= 10, "taught: {taught}/30 finished");

@@ -13,10 +13,13 @@ use crate::signals::Actor;
 
 /// Format name and version in the header's `format:` line.
 pub const FORMAT: &str = "labyrinth-recording";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
+/// The oldest version this build reads: version 1 lacks the `negated_*` columns (its commands
+/// are learned as sent).
+pub const OLDEST_VERSION: u32 = 1;
 
 /// The columns, with their types (`?`: may be empty).
-pub const COLUMNS: [(&str, &str); 24] = [
+pub const COLUMNS: [(&str, &str); 26] = [
     ("tick", "u64"),
     ("time_s", "f64"),
     ("run", "u32"),
@@ -30,6 +33,8 @@ pub const COLUMNS: [(&str, &str); 24] = [
     ("tilt_outer_rad", "f64"),
     ("tilt_inner_rad", "f64"),
     ("stale", "bool"),
+    ("negated_outer", "bool"),
+    ("negated_inner", "bool"),
     ("target_x_m", "f64"),
     ("target_y_m", "f64"),
     ("nearest_x_m", "f64"),
@@ -86,6 +91,9 @@ pub struct Record {
     pub velocity: [f64; 2],
     pub tilt: [f64; 2],
     pub stale: bool,
+    /// Per axis, whether the estimator found the command acting negated where the ball was
+    /// (`BallState::negated`): the loop learns `u` negated there, and so does pretraining.
+    pub negated: [bool; 2],
     pub target: [f64; 2],
     pub nearest: [f64; 2],
     pub desired_velocity: [f64; 2],
@@ -275,7 +283,11 @@ impl Record {
             f(&mut row, pair[0]);
             f(&mut row, pair[1]);
         }
-        let _ = write!(row, "{},", self.stale);
+        let _ = write!(
+            row,
+            "{},{},{},",
+            self.stale, self.negated[0], self.negated[1]
+        );
         for pair in [self.target, self.nearest, self.desired_velocity, self.u] {
             f(&mut row, pair[0]);
             f(&mut row, pair[1]);
@@ -292,28 +304,34 @@ impl Record {
         row
     }
 
-    /// Reads one row (without its newline); `None` when its checksum or any field is wrong.
-    pub fn decode(line: &str) -> Option<Record> {
+    /// Reads one row (without its newline) of a recording of format `version`; `None` when its
+    /// checksum or any field is wrong.
+    pub fn decode(line: &str, version: u32) -> Option<Record> {
         let (body, crc) = line.rsplit_once(',')?;
         if crc.len() != 8 || u32::from_str_radix(crc, 16).ok()? != crc32fast::hash(body.as_bytes())
         {
             return None;
         }
         let fields: Vec<&str> = body.split(',').collect();
+        // Version 1 has every column but the two `negated_*` after `stale`.
+        let missing = if version == 1 { 2 } else { 0 };
         // Every column but the checksum.
-        if fields.len() != COLUMNS.len() - 1 {
+        if fields.len() != COLUMNS.len() - 1 - missing {
             return None;
         }
-        let num = |i: usize| fields[i].parse::<f64>().ok();
+        // The field of the current format's column `i`.
+        let at = |i: usize| if i > 12 { i - missing } else { i };
+        let num = |i: usize| fields[at(i)].parse::<f64>().ok();
         let pair = |i: usize| Some([num(i)?, num(i + 1)?]);
+        let flag = |i: usize| fields[at(i)].parse::<bool>().ok();
         let measured = match (fields[4], fields[5]) {
             ("", "") => None,
             _ => Some(pair(4)?),
         };
-        let events = if fields[22].is_empty() {
+        let events = if fields[at(24)].is_empty() {
             Vec::new()
         } else {
-            fields[22]
+            fields[at(24)]
                 .split(';')
                 .map(Event::parse)
                 .collect::<Option<Vec<_>>>()?
@@ -331,13 +349,29 @@ impl Record {
             position: pair(6)?,
             velocity: pair(8)?,
             tilt: pair(10)?,
-            stale: fields[12].parse().ok()?,
-            target: pair(13)?,
-            nearest: pair(15)?,
-            desired_velocity: pair(17)?,
-            u: pair(19)?,
-            actor: parse_actor(fields[21])?,
+            stale: flag(12)?,
+            negated: if missing == 0 {
+                [flag(13)?, flag(14)?]
+            } else {
+                [false; 2]
+            },
+            target: pair(15)?,
+            nearest: pair(17)?,
+            desired_velocity: pair(19)?,
+            u: pair(21)?,
+            actor: parse_actor(fields[at(23)])?,
             events,
+        })
+    }
+
+    /// Per axis, the command as it acted on the ball: `u` negated where the estimator found it so.
+    pub fn acting_u(&self) -> [f64; 2] {
+        [0, 1].map(|i| {
+            if self.negated[i] {
+                -self.u[i]
+            } else {
+                self.u[i]
+            }
         })
     }
 }

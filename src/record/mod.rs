@@ -10,7 +10,7 @@ pub mod read;
 pub mod summary;
 pub mod write;
 
-pub use format::{Event, Header, Record, level_hash};
+pub use format::{Event, Header, Record, VERSION, level_hash};
 pub use plugin::{RecordPlugin, Recorder, add_recorder_system};
 pub use pretrain::{Transition, check_compatible, pretrain, transitions};
 pub use read::{ReadError, Recording, parse_recording, read_recording};

@@ -128,6 +128,7 @@ fn record(
         velocity: state.velocity,
         tilt: state.tilt,
         stale: state.stale,
+        negated: state.negated,
         target: target.point,
         nearest: target.nearest,
         desired_velocity: target.velocity,

@@ -5,7 +5,8 @@ use super::format::{Header, Record};
 use super::read::Recording;
 use crate::control::Learner;
 
-/// One learning example: at `velocity` and `position`, command `u` led to `next_velocity`.
+/// One learning example: at `velocity` and `position`, command `u` (as it acted: negated where
+/// the estimator found it so, as the loop learns it) led to `next_velocity`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transition {
     pub velocity: [f64; 2],
@@ -61,7 +62,7 @@ pub fn transitions(records: &[Record], horizon: usize) -> Vec<Transition> {
             out.push(Transition {
                 velocity: now.velocity,
                 position: now.position,
-                u: now.u,
+                u: now.acting_u(),
                 next_velocity: later.velocity,
             });
         }

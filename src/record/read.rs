@@ -4,12 +4,14 @@
 
 use std::path::Path;
 
-use super::format::{FORMAT, Header, Record, VERSION};
+use super::format::{FORMAT, Header, OLDEST_VERSION, Record, VERSION};
 
 /// A loaded recording.
 #[derive(Debug, Clone)]
 pub struct Recording {
     pub header: Header,
+    /// The format version it was written in.
+    pub version: u32,
     pub records: Vec<Record>,
     /// What was skipped, with byte offsets.
     pub warnings: Vec<String>,
@@ -36,7 +38,7 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
     let mut records = Vec::new();
     let mut warnings = Vec::new();
     let mut offset = 0usize;
-    let mut seen_columns = false;
+    let mut version = None;
     let mut line_no = 0usize;
     while offset < bytes.len() {
         let end = bytes[offset..]
@@ -58,14 +60,23 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
             }
             continue;
         }
-        if !seen_columns {
+        let Some(version) = version else {
             if !text.starts_with("tick,") {
                 return Err(bad(format!("byte {start}: expected the column line")));
             }
-            seen_columns = true;
+            let v = format_version(&header).map_err(bad)?;
+            if v == 1 {
+                warnings.push(
+                    "format 1 does not hold the estimator's sign per tick: its commands are \
+                     learned as sent (on a board the estimator found reversed somewhere, that \
+                     region is taught with the other sign)"
+                        .to_string(),
+                );
+            }
+            version = Some(v);
             continue;
-        }
-        match Record::decode(text) {
+        };
+        match Record::decode(text, version) {
             // A number that is not finite would reach a learner through pretraining.
             Some(r) if !r.is_finite() => warnings.push(format!(
                 "line {line_no} (byte {start}): a row with a non-finite number was skipped"
@@ -78,17 +89,9 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
             None => warnings.push(format!("byte {start}: a corrupted row was skipped")),
         }
     }
-    let format = header
-        .get("format")
-        .ok_or_else(|| bad("no format line".into()))?;
-    if format != &format!("{FORMAT} {VERSION}") {
-        return Err(bad(format!(
-            "format {format:?}, this build reads {FORMAT} {VERSION}"
-        )));
-    }
-    if !seen_columns {
-        return Err(bad("no column line".into()));
-    }
+    // Without a column line, the header alone says what is wrong (no format) or nothing does.
+    format_version(&header).map_err(bad)?;
+    let version = version.ok_or_else(|| bad("no column line".into()))?;
     let get = |k: &str| {
         header
             .get(k)
@@ -111,9 +114,22 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
             controller: get("controller")?,
             date: get("date")?,
         },
+        version,
         records,
         warnings,
     })
+}
+
+/// The version in the header's format line, if this build reads it.
+fn format_version(header: &std::collections::HashMap<String, String>) -> Result<u32, String> {
+    let format = header.get("format").ok_or("no format line")?;
+    format
+        .strip_prefix(FORMAT)
+        .and_then(|v| v.trim().parse::<u32>().ok())
+        .filter(|v| (OLDEST_VERSION..=VERSION).contains(v))
+        .ok_or_else(|| {
+            format!("format {format:?}, this build reads {FORMAT} {OLDEST_VERSION} to {VERSION}")
+        })
 }
 
 /// Reads the recording at `path`.
