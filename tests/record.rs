@@ -418,9 +418,9 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
     // beside a learner pushes each axis the way the estimator found the command acting where the
     // ball is, and the untaught learner finishes too (23 of 30; it had finished at most 3).
     let untaught = play(&out("untaught"), None);
-    // Taught from the recording, it finishes a good share of its first 30 runs (23 of 30 on
-    // 2026-12-21, as many as untaught; 30 of 30 when a taught learner had fine position fields).
-    // Neither finishes the first 5: this board's estimator must find the reversal first.
+    // Taught from the recording, it finishes a good share of its first 30 runs (26 of 30 on
+    // 2026-12-21, untaught 23; 30 of 30 when a taught learner had fine position fields).
+    // Both lose most of their first runs: this board's estimator must find the reversal first.
     let taught = play(&out("taught"), Some(rec_s));
     eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");
     assert!(taught >= 10, "taught: {taught}/30 finished");

@@ -118,15 +118,18 @@ pub struct LearnerConfig {
 
 impl Default for LearnerConfig {
     /// The learner's one set-up, taught first or not. Wide in position: the position dependence
-    /// (2a's offset in half the board) is learned by the metrics narrowing where it matters;
-    /// narrow fields from the start left LWPR-4 with too little data per field (measured in
-    /// scenario 1: 5.8 mm RMSOE at 0.2 m, 1.1 mm at 1 m), and fields of 1 × 0.03 m stalled the
-    /// ball on brio-hard (tuning seeds 101–103, runs 121–150 finished: 28, 3 and 21 of 30
-    /// against 29, 26 and 28; 28 measured on 2026-12-20, the others again on 2026-12-21). 2b's reversal, which wide fields cannot resolve, is taken out of
-    /// the mapping: the command is learned as it acts, with the sign the estimator found where
-    /// the ball is (`learning::plugin`). Until 2026-12-21 a learner taught first (2b's teacher,
-    /// recordings) had fields of 0.1 × 0.03 m acting on LWPR's confidence instead (2b, tuning
-    /// seeds 101–105: 145 of 150 late runs; one set-up now: 150).
+    /// (2a's offset in half the board) is learned by the metrics narrowing where it matters.
+    /// Chosen beside the sign map (of 0.01 m cells then) on the tuning seeds 101–105 (LWPR-4, runs 171–200 pooled, in 1,
+    /// 2a, 2b and 3; 2026-12-21): 1 m 1.73, 1.76, 3.87 (150 of 150 finished), 1.56 mm; 0.5 m
+    /// 1.68, 1.91, 3.22 (149), 1.55; 2 m 1.75, 1.98, 3.23 (145), 1.56. Narrower fields from the
+    /// start left LWPR-4 with too little data per field (scenario 1, ideal board, seed 1,
+    /// earlier: 5.8 mm at 0.2 m, 1.1 mm at 1 m), and fields of 1 × 0.03 m stalled the ball on
+    /// brio-hard (tuning seeds 101–103, runs 121–150 finished: 28, 3 and 21 of 30 against 29, 26
+    /// and 28). 2b's reversal, which wide fields cannot resolve, is taken out of the mapping: the
+    /// command is learned as it acts, with the sign the estimator found where the ball is
+    /// (`learning::plugin`). Until 2026-12-21 a learner taught first (2b's teacher, recordings)
+    /// had fields of 0.1 × 0.03 m acting on LWPR's confidence instead (2b, tuning seeds 101–105:
+    /// 145 of 150 late runs; one set-up now: 150).
     fn default() -> Self {
         LearnerConfig {
             position_scale: [1.0, 1.0],

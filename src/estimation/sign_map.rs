@@ -3,30 +3,74 @@
 //! ticks there. The pair alone answers only for the moment, some ticks after the ball crossed
 //! into a reversed region (it needs the innovations to tell); the map answers the moment the
 //! ball arrives where the sign was found before, so a controller can push the right way at once
-//! and a learner can learn the command as it acts (see `learning::plugin`).
+//! and a learner can learn the command as it acts (see `learning::plugin`). A cell that holds
+//! both signs (a reversal's edge runs through it) answers from its finer cells.
 
 use std::collections::HashMap;
 
-/// Side of a cell, metres. LWPR-4 beside the map in 2b, tuning seeds 101–105, late runs
-/// finished of 150 (with [`MIN_TICKS`] at 25): 0.005 m 146, 0.01 m 140, 0.02 m 150; at 10
+/// Side of the map's cells, metres. LWPR-4 beside the map in 2b, tuning seeds 101–105, late
+/// runs finished of 150 (with [`MIN_TICKS`] at 25): 0.005 m 146, 0.01 m 140, 0.02 m 150; at 10
 /// ticks, 0.01 m 150 (3.4 mm), 0.02 m 149 (3.1 mm).
 pub const CELL_M: f64 = 0.01;
-/// Ticks a cell must have seen before its majority counts (an unseen cell: the command acts as
-/// given). Same runs as [`CELL_M`], at 0.01 m: 3 ticks 148, 10 150, 25 140, 100 138.
+/// Side of the finer cells that place an edge inside a cell holding both signs (2b's edge at
+/// y = 115.5 mm lies inside the cell [110, 120) mm, and with cells alone the forward runs
+/// overshot the bend there, at 10–15 mm RMSOE, on tuning seed 103). LWPR-4 in 2b, tuning seeds
+/// 101–105, late runs finished of 150 and their RMSOE: cells alone 150 at 3.87 (3.3) mm; fine
+/// cells of 0.00125 m 150 at 2.57 (1.5) mm. Asked everywhere (the finest cell seen 10 times
+/// answering), fine cells of 0.00125 m gave 150 at 2.44 (1.3), of 0.0025 m 149 at 2.53 (1.3),
+/// of 0.005 m 150 at 3.07 (2.0), but brio-hard (runs 121–150 of 101–105, of 150) lost to them:
+/// 128 and 128 against 139 with cells alone, 123 not counting ticks at a wall; asked only in
+/// cells holding both signs ([`MIXED_SHARE`]) 133.
+pub const FINE_CELL_M: f64 = 0.00125;
+/// A cell holds both signs on an axis when between this share and its complement of its ticks
+/// found the command negated; elsewhere its finer cells are not asked (on a maze, with no
+/// reversal, they answered falsely where the ball had rested at walls; see [`FINE_CELL_M`];
+/// 0.2 was not varied).
+pub const MIXED_SHARE: f64 = 0.2;
+/// Ticks a cell (fine or not) must have seen before its majority counts (an unseen cell: the
+/// command acts as given). Same runs as [`CELL_M`], at 0.01 m: 3 ticks 148, 10 150, 25 140,
+/// 100 138.
 pub const MIN_TICKS: u32 = 10;
 
-/// Per cell and axis, ticks found negated; per cell, ticks seen.
+/// Ticks of one cell: per axis those found negated, and all.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Tally {
+    negated: [u32; 2],
+    ticks: u32,
+}
+
+impl Tally {
+    fn add(&mut self, negated: [bool; 2]) {
+        self.ticks = self.ticks.saturating_add(1);
+        for (count, negated) in self.negated.iter_mut().zip(negated) {
+            *count = count.saturating_add(u32::from(negated));
+        }
+    }
+
+    /// Per axis, the share of its ticks found negated (when it has seen enough).
+    fn shares(&self) -> Option<[f64; 2]> {
+        (self.ticks >= MIN_TICKS)
+            .then(|| self.negated.map(|c| f64::from(c) / f64::from(self.ticks)))
+    }
+}
+
+fn majority(shares: [f64; 2]) -> [f64; 2] {
+    shares.map(|s| if s > 0.5 { -1.0 } else { 1.0 })
+}
+
+/// Per cell and per fine cell, the ticks seen and those found negated.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SignMap {
-    cells: HashMap<(i64, i64), ([u32; 2], u32)>,
+    cells: HashMap<(i64, i64), Tally>,
+    fine: HashMap<(i64, i64), Tally>,
 }
 
 impl SignMap {
-    fn cell(position: [f64; 2]) -> Option<(i64, i64)> {
+    fn cell(position: [f64; 2], side: f64) -> Option<(i64, i64)> {
         position.iter().all(|p| p.is_finite()).then(|| {
             (
-                (position[0] / CELL_M).floor() as i64,
-                (position[1] / CELL_M).floor() as i64,
+                (position[0] / side).floor() as i64,
+                (position[1] / side).floor() as i64,
             )
         })
     }
@@ -34,34 +78,41 @@ impl SignMap {
     /// One tick of the estimator with the ball at `position`: per axis, whether the command
     /// appeared to act negated.
     pub fn observe(&mut self, position: [f64; 2], negated: [bool; 2]) {
-        let Some(cell) = Self::cell(position) else {
+        let (Some(cell), Some(fine)) = (
+            Self::cell(position, CELL_M),
+            Self::cell(position, FINE_CELL_M),
+        ) else {
             return;
         };
-        let (counts, ticks) = self.cells.entry(cell).or_insert(([0; 2], 0));
-        *ticks = ticks.saturating_add(1);
-        for (count, negated) in counts.iter_mut().zip(negated) {
-            *count = count.saturating_add(u32::from(negated));
-        }
+        self.cells.entry(cell).or_default().add(negated);
+        self.fine.entry(fine).or_default().add(negated);
     }
 
     /// The sign each axis's command acts with at `position`: −1 where most of the cell's ticks
-    /// found it negated, else +1 (and +1 in a cell seen fewer than [`MIN_TICKS`] times).
+    /// found it negated, else +1 (and +1 in a cell seen fewer than [`MIN_TICKS`] times); in a
+    /// cell holding both signs, its fine cell's majority once that has seen [`MIN_TICKS`].
     pub fn sign_at(&self, position: [f64; 2]) -> [f64; 2] {
-        match Self::cell(position).and_then(|c| self.cells.get(&c)) {
-            Some(&(counts, ticks)) if ticks >= MIN_TICKS => counts.map(|c| {
-                if 2 * u64::from(c) > u64::from(ticks) {
-                    -1.0
-                } else {
-                    1.0
-                }
-            }),
-            _ => [1.0, 1.0],
+        let shares = |map: &HashMap<(i64, i64), Tally>, side| {
+            Self::cell(position, side)
+                .and_then(|c| map.get(&c))
+                .and_then(Tally::shares)
+        };
+        let Some(coarse) = shares(&self.cells, CELL_M) else {
+            return [1.0, 1.0];
+        };
+        let mixed = coarse
+            .iter()
+            .any(|s| (MIXED_SHARE..=1.0 - MIXED_SHARE).contains(s));
+        match shares(&self.fine, FINE_CELL_M) {
+            Some(fine) if mixed => majority(fine),
+            _ => majority(coarse),
         }
     }
 
     /// Forgets everything (another board).
     pub fn clear(&mut self) {
         self.cells.clear();
+        self.fine.clear();
     }
 }
 
@@ -103,5 +154,48 @@ mod tests {
         assert_eq!(map.sign_at([0.1, 0.1]), [1.0, 1.0]);
         map.observe([0.1, 0.1], [true, true]);
         assert_eq!(map.sign_at([0.1, 0.1]), [-1.0, -1.0]);
+    }
+
+    #[test]
+    fn an_edge_inside_a_cell_is_placed_by_its_fine_cells_where_they_have_seen_enough() {
+        let (coarse, fine) = (CELL_M, FINE_CELL_M);
+        // A reversal below y = 0.1155, inside the coarse cell [0.11, 0.12): seen often along
+        // x = 0.0801 across the edge, and at one other place of the coarse cell rarely.
+        let mut map = SignMap::default();
+        for k in 0..400 {
+            let y = 0.110 + (0.0099 * f64::from(k)) / 400.0;
+            map.observe([0.0801, y], [y < 0.1155, false]);
+        }
+        assert_eq!(map.sign_at([0.0801, 0.1149]), [-1.0, 1.0]);
+        assert_eq!(map.sign_at([0.0801, 0.1163]), [1.0, 1.0]);
+        // Where the fine cell has seen too little (9 ticks, none negated), the coarse cell's
+        // majority answers (negated: 56 % of it lies below the edge).
+        let rarely = [0.0801 + 5.0 * fine, 0.1101];
+        assert_eq!((rarely[0] / coarse).floor(), (0.0801 / coarse).floor());
+        for _ in 0..MIN_TICKS - 1 {
+            map.observe(rarely, [false, false]);
+        }
+        assert_eq!(map.sign_at(rarely), [-1.0, 1.0]);
+        map.observe(rarely, [false, false]);
+        assert_eq!(
+            map.sign_at(rarely),
+            [1.0, 1.0],
+            "its own ticks count from 10 on"
+        );
+    }
+
+    #[test]
+    fn a_cell_with_one_sign_is_not_overruled_by_a_fine_cell_that_misread() {
+        // Ball resting at a wall: one fine cell saw 20 ticks misread as negated, the rest of
+        // its cell 400 ticks as given; the cell holds one sign (5 % negated) and answers.
+        let mut map = SignMap::default();
+        for k in 0..400 {
+            map.observe([0.0501 + 0.0098 * f64::from(k) / 400.0, 0.0505], [false; 2]);
+        }
+        let wall = [0.0512, 0.0595];
+        for _ in 0..20 {
+            map.observe(wall, [true, false]);
+        }
+        assert_eq!(map.sign_at(wall), [1.0, 1.0]);
     }
 }
