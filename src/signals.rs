@@ -42,6 +42,12 @@ impl BallState {
     }
 }
 
+/// The command `u` as it acts on the ball: negated on the axes where `negated` (the estimator's
+/// finding, [`BallState::negated`]); the Learn stage and pretraining learn it so.
+pub fn as_acting(u: [f64; 2], negated: [bool; 2]) -> [f64; 2] {
+    [0, 1].map(|i| if negated[i] { -u[i] } else { u[i] })
+}
+
 /// What the planner wants (Plan writes it).
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct Target {

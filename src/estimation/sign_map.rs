@@ -10,7 +10,8 @@ use std::collections::HashMap;
 
 /// Side of the map's cells, metres. LWPR-4 beside the map in 2b, tuning seeds 101–105, late
 /// runs finished of 150 (with [`MIN_TICKS`] at 25): 0.005 m 146, 0.01 m 140, 0.02 m 150; at 10
-/// ticks, 0.01 m 150 (3.4 mm), 0.02 m 149 (3.1 mm).
+/// ticks, 0.01 m 150 (3.4 mm), 0.02 m 149 (3.1 mm). (0.01 m at 10 ticks re-measured on
+/// 2026-12-21 before the fine cells: 150 at 3.87 mm.)
 pub const CELL_M: f64 = 0.01;
 /// Side of the finer cells that place an edge inside a cell holding both signs (2b's edge at
 /// y = 115.5 mm lies inside the cell [110, 120) mm, and with cells alone the forward runs

@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use crate::control::Learner;
 use crate::control::learner::HORIZON_TICKS;
 use crate::schedule::LoopSystems;
-use crate::signals::{BallState, ControlSignal};
+use crate::signals::{BallState, ControlSignal, as_acting};
 
 /// The learners of the session.
 #[derive(Resource)]
@@ -65,8 +65,7 @@ impl Learning {
                 let _ = learner.learn(v, p, u, state.velocity);
             }
         }
-        let sign = state.sign();
-        let acting = [0, 1].map(|i| sign[i] * signal.u[i]);
+        let acting = as_acting(signal.u, state.negated);
         self.previous
             .push_back((state.velocity, state.position, acting));
         while self.previous.len() > HORIZON_TICKS {

@@ -366,12 +366,6 @@ impl Record {
 
     /// Per axis, the command as it acted on the ball: `u` negated where the estimator found it so.
     pub fn acting_u(&self) -> [f64; 2] {
-        [0, 1].map(|i| {
-            if self.negated[i] {
-                -self.u[i]
-            } else {
-                self.u[i]
-            }
-        })
+        crate::signals::as_acting(self.u, self.negated)
     }
 }

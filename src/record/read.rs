@@ -89,9 +89,11 @@ pub fn parse_recording(path: &str, bytes: &[u8]) -> Result<Recording, ReadError>
             None => warnings.push(format!("byte {start}: a corrupted row was skipped")),
         }
     }
-    // Without a column line, the header alone says what is wrong (no format) or nothing does.
-    format_version(&header).map_err(bad)?;
-    let version = version.ok_or_else(|| bad("no column line".into()))?;
+    let Some(version) = version else {
+        // Without a column line, a missing or foreign format is the likelier fault to name.
+        format_version(&header).map_err(bad)?;
+        return Err(bad("no column line".into()));
+    };
     let get = |k: &str| {
         header
             .get(k)
