@@ -43,10 +43,68 @@ pub const COLUMNS: [(&str, &str); 26] = [
     ("desired_vy_mps", "f64"),
     ("u_outer_rad", "f64"),
     ("u_inner_rad", "f64"),
-    ("actor", "nobody|human|pid|lwpr2|lwpr4|teacher"),
+    ("actor", "nobody|human|pid|lwpr2|lwpr4|teacher|lqr"),
     ("events", "text"),
     ("crc32", "hex"),
 ];
+
+/// The index of column `name` in [`COLUMNS`], at compile time (a misspelt name fails the build).
+const fn column(name: &str) -> usize {
+    let mut i = 0;
+    while i < COLUMNS.len() {
+        if same(COLUMNS[i].0, name) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("no such column")
+}
+
+const fn same(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+const TICK: usize = column("tick");
+const TIME: usize = column("time_s");
+const RUN: usize = column("run");
+const DIRECTION: usize = column("direction");
+const MEASURED: usize = column("measured_x_m");
+const POSITION: usize = column("est_x_m");
+const VELOCITY: usize = column("est_vx_mps");
+const TILT: usize = column("tilt_outer_rad");
+const STALE: usize = column("stale");
+const NEGATED: usize = column("negated_outer");
+const TARGET: usize = column("target_x_m");
+const NEAREST: usize = column("nearest_x_m");
+const DESIRED_VELOCITY: usize = column("desired_vx_mps");
+const U: usize = column("u_outer_rad");
+const ACTOR: usize = column("actor");
+const EVENTS: usize = column("events");
+// Each pair is read from two neighbouring columns.
+const _: () = {
+    assert!(column("measured_y_m") == MEASURED + 1);
+    assert!(column("est_y_m") == POSITION + 1);
+    assert!(column("est_vy_mps") == VELOCITY + 1);
+    assert!(column("tilt_inner_rad") == TILT + 1);
+    assert!(column("negated_inner") == NEGATED + 1);
+    assert!(column("target_y_m") == TARGET + 1);
+    assert!(column("nearest_y_m") == NEAREST + 1);
+    assert!(column("desired_vy_mps") == DESIRED_VELOCITY + 1);
+    assert!(column("u_inner_rad") == U + 1);
+    // Version 1 lacks exactly the two columns after `stale`.
+    assert!(NEGATED == STALE + 1);
+};
 
 /// The session a recording belongs to.
 #[derive(Debug, Clone, PartialEq)]
@@ -319,47 +377,48 @@ impl Record {
         if fields.len() != COLUMNS.len() - 1 - missing {
             return None;
         }
-        // The field of the current format's column `i`.
-        let at = |i: usize| if i > 12 { i - missing } else { i };
+        // The field of the current format's column `i` (version 1's lie before or after the
+        // two it lacks).
+        let at = |i: usize| if i > STALE { i - missing } else { i };
         let num = |i: usize| fields[at(i)].parse::<f64>().ok();
         let pair = |i: usize| Some([num(i)?, num(i + 1)?]);
         let flag = |i: usize| fields[at(i)].parse::<bool>().ok();
-        let measured = match (fields[4], fields[5]) {
+        let measured = match (fields[MEASURED], fields[MEASURED + 1]) {
             ("", "") => None,
-            _ => Some(pair(4)?),
+            _ => Some(pair(MEASURED)?),
         };
-        let events = if fields[at(24)].is_empty() {
+        let events = if fields[at(EVENTS)].is_empty() {
             Vec::new()
         } else {
-            fields[at(24)]
+            fields[at(EVENTS)]
                 .split(';')
                 .map(Event::parse)
                 .collect::<Option<Vec<_>>>()?
         };
         Some(Record {
-            tick: fields[0].parse().ok()?,
-            time_s: num(1)?,
-            run: fields[2].parse().ok()?,
-            direction: match fields[3] {
+            tick: fields[TICK].parse().ok()?,
+            time_s: num(TIME)?,
+            run: fields[RUN].parse().ok()?,
+            direction: match fields[DIRECTION] {
                 "forward" => Direction::Forward,
                 "reverse" => Direction::Reverse,
                 _ => return None,
             },
             measured,
-            position: pair(6)?,
-            velocity: pair(8)?,
-            tilt: pair(10)?,
-            stale: flag(12)?,
+            position: pair(POSITION)?,
+            velocity: pair(VELOCITY)?,
+            tilt: pair(TILT)?,
+            stale: flag(STALE)?,
             negated: if missing == 0 {
-                [flag(13)?, flag(14)?]
+                [flag(NEGATED)?, flag(NEGATED + 1)?]
             } else {
                 [false; 2]
             },
-            target: pair(15)?,
-            nearest: pair(17)?,
-            desired_velocity: pair(19)?,
-            u: pair(21)?,
-            actor: parse_actor(fields[at(23)])?,
+            target: pair(TARGET)?,
+            nearest: pair(NEAREST)?,
+            desired_velocity: pair(DESIRED_VELOCITY)?,
+            u: pair(U)?,
+            actor: parse_actor(fields[at(ACTOR)])?,
             events,
         })
     }
@@ -367,5 +426,28 @@ impl Record {
     /// Per axis, the command as it acted on the ball: `u` negated where the estimator found it so.
     pub fn acting_u(&self) -> [f64; 2] {
         crate::signals::as_acting(self.u, self.negated)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_actor_column_type_names_every_actor_a_row_can_hold() {
+        let listed: Vec<&str> = COLUMNS[ACTOR].1.split('|').collect();
+        for actor in [
+            Actor::Nobody,
+            Actor::Human,
+            Actor::Pid,
+            Actor::Lwpr2,
+            Actor::Lwpr4,
+            Actor::Teacher,
+            Actor::Lqr,
+        ] {
+            let name = actor_name(actor);
+            assert!(listed.contains(&name), "{name} missing from {listed:?}");
+            assert_eq!(parse_actor(name), Some(actor));
+        }
     }
 }
