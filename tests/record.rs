@@ -416,10 +416,12 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
     };
     // The same learner untaught, on the same board, for comparison: since 2026-12-21 the PID
     // beside a learner pushes each axis the way the estimator found the command acting where the
-    // ball is, and the untaught learner finishes too (23 of 30; it had finished at most 3).
+    // ball is, and the untaught learner finishes too (19 of 30 with the map's verdict lag, 23
+    // before it; it had finished at most 3).
     let untaught = play(&out("untaught"), None);
-    // Taught from the recording, it finishes a good share of its first 30 runs (26 of 30 on
-    // 2026-12-21, untaught 23; 30 of 30 when a taught learner had fine position fields).
+    // Taught from the recording, it finishes a good share of its first 30 runs (20 of 30 on
+    // 2026-12-21 with the map's verdict lag, 26 before it; 30 of 30 when a taught learner had
+    // fine position fields).
     // Both lose most of their first runs: this board's estimator must find the reversal first.
     let taught = play(&out("taught"), Some(rec_s));
     eprintln!("2b from a recording: untaught {untaught}/30, taught {taught}/30 finished");

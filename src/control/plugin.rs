@@ -221,7 +221,11 @@ fn control(
     // PID spoilt the learner's data in the reversed half and wide fields averaged the two
     // halves' opposite commands away (LWPR-4 with fields of 1 m, tuning seeds 101–105, late
     // runs finished: 0 of 150; the sign for the PID only, taken from the estimator's pair at the
-    // moment, 104; for the learner too 89; from the map 150).
+    // moment, 104; for the learner too 89; from the map 150). Learning commands as sent
+    // instead, LWPR-4 must find the reversal from the position (same seeds, 2026-12-21, map
+    // without its verdict lag): with the map's sign for the PID only, fields of 1 m 111 of 150
+    // at 6.9 mm, 1 × 0.03 m 146 at 3.3, 0.1 × 0.03 m 149 at 2.5, LWPR-2 98 at 7.5; with no
+    // sign in Control at all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction), LWPR-2 0.
     let sign = if learning.learner.is_some() {
         state.sign()
     } else {

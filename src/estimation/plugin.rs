@@ -149,6 +149,7 @@ impl Estimator {
     /// Forgets the state (for a new run); the next measurement starts the filters again.
     pub fn reset(&mut self) {
         self.axes = None;
+        self.sign_map.lose_track();
     }
 }
 
@@ -221,7 +222,9 @@ fn estimate(
         let (a, b) = (axes[0].state(), axes[1].state());
         let position = [a[0], b[0]];
         let stale = axes.iter().any(SignTolerantFilter::is_stale);
-        if !stale {
+        if stale {
+            estimator.sign_map.lose_track();
+        } else {
             let negated = axes.each_ref().map(|f| f.sign() < 0.0);
             estimator.sign_map.observe(position, negated);
         }

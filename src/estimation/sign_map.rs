@@ -4,9 +4,10 @@
 //! into a reversed region (it needs the innovations to tell); the map answers the moment the
 //! ball arrives where the sign was found before, so a controller can push the right way at once
 //! and a learner can learn the command as it acts (see `learning::plugin`). A cell that holds
-//! both signs (a reversal's edge runs through it) answers from its finer cells.
+//! both signs (a reversal's edge runs through it) answers from its finer cells. The pair's
+//! verdict lags the ball, so each tick's verdict is tallied where the ball was some ticks before.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 
 /// Side of the map's cells, metres. LWPR-4 beside the map in 2b, tuning seeds 101–105, late
 /// runs finished of 150 (with [`MIN_TICKS`] at 25): 0.005 m 146, 0.01 m 140, 0.02 m 150; at 10
@@ -32,6 +33,17 @@ pub const MIXED_SHARE: f64 = 0.2;
 /// command acts as given). Same runs as [`CELL_M`], at 0.01 m: 3 ticks 148, 10 150, 25 140,
 /// 100 138.
 pub const MIN_TICKS: u32 = 10;
+
+/// Ticks by which the pair's verdict lags the ball: the command shows in the measured motion
+/// only after the servo's lag and the sensing latency, and the pair switches only when the
+/// innovations (about 10 ticks of memory) say so; a verdict tallied where the ball is marked the
+/// cells past a reversal's edge with the sign before it, in the direction of travel (forward
+/// runs overshot 2b's left bend just above the edge). LWPR-4, tuning seeds 101–105, runs
+/// 171–200 pooled: in 2b at 0 ticks 2.57 (1.5) mm 150 of 150 finished, 3 2.05 (0.6) 149, 6 1.88
+/// (0.3) 149, 10 1.76 (0.3) 150, 15 1.91 (0.5) 148, 20 2.43 (1.5) 145; at 0 and 10 ticks in 1
+/// 1.74 and 1.69, in 2a 1.78 and 1.82, in 3 1.56 and 1.56 mm; brio-hard (runs 121–150 finished,
+/// of 150) 133 and 134.
+pub const VERDICT_LAG_TICKS: usize = 10;
 
 /// Ticks of one cell: per axis those found negated, and all.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -64,6 +76,8 @@ fn majority(shares: [f64; 2]) -> [f64; 2] {
 pub struct SignMap {
     cells: HashMap<(i64, i64), Tally>,
     fine: HashMap<(i64, i64), Tally>,
+    /// Where the ball was over the last [`VERDICT_LAG_TICKS`] ticks, the oldest first.
+    trail: VecDeque<[f64; 2]>,
 }
 
 impl SignMap {
@@ -77,8 +91,25 @@ impl SignMap {
     }
 
     /// One tick of the estimator with the ball at `position`: per axis, whether the command
-    /// appeared to act negated.
+    /// appeared to act negated. The verdict is tallied where the ball was
+    /// [`VERDICT_LAG_TICKS`] ticks before (none until the trail is that long).
     pub fn observe(&mut self, position: [f64; 2], negated: [bool; 2]) {
+        self.trail.push_back(position);
+        if self.trail.len() > VERDICT_LAG_TICKS
+            && let Some(then) = self.trail.pop_front()
+        {
+            self.tally(then, negated);
+        }
+    }
+
+    /// The ball's track is broken (a new run, or the estimate went stale): the verdicts to come
+    /// are not tallied where the ball was before the break.
+    pub fn lose_track(&mut self) {
+        self.trail.clear();
+    }
+
+    /// Counts one verdict at `position`.
+    fn tally(&mut self, position: [f64; 2], negated: [bool; 2]) {
         let (Some(cell), Some(fine)) = (
             Self::cell(position, CELL_M),
             Self::cell(position, FINE_CELL_M),
@@ -114,12 +145,56 @@ impl SignMap {
     pub fn clear(&mut self) {
         self.cells.clear();
         self.fine.clear();
+        self.trail.clear();
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_verdict_is_counted_where_the_ball_was_when_the_command_acted() {
+        // The ball climbs at 1 mm a tick across an edge at y = 0.1155 (negated below); the
+        // pair's verdict follows the ball's sign VERDICT_LAG_TICKS ticks late.
+        let mut map = SignMap::default();
+        let lag = VERDICT_LAG_TICKS as f64;
+        for _ in 0..MIN_TICKS {
+            for k in 0..60 {
+                let y = 0.090 + 0.001 * f64::from(k);
+                map.observe([0.0801, y], [y - 0.001 * lag < 0.1155, false]);
+            }
+            map.lose_track();
+        }
+        assert_eq!(map.sign_at([0.0801, 0.1149]), [-1.0, 1.0]);
+        for y in [0.1161, 0.1171, 0.1181, 0.1201] {
+            assert_eq!(
+                map.sign_at([0.0801, y]),
+                [1.0, 1.0],
+                "above the edge at {y}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_broken_track_tallies_nothing_at_the_place_before_the_break() {
+        let mut map = SignMap::default();
+        for _ in 0..VERDICT_LAG_TICKS {
+            map.observe([0.05, 0.05], [false; 2]);
+        }
+        map.lose_track();
+        // A new run elsewhere, found negated from its start.
+        for _ in 0..VERDICT_LAG_TICKS + MIN_TICKS as usize {
+            map.observe([0.2, 0.2], [true; 2]);
+        }
+        assert_eq!(map.sign_at([0.2, 0.2]), [-1.0, -1.0]);
+        assert_eq!(
+            map.sign_at([0.05, 0.05]),
+            [1.0, 1.0],
+            "its verdicts were never counted at the old place"
+        );
+        assert!(!map.cells.contains_key(&(5, 5)));
+    }
 
     #[test]
     fn an_unseen_board_acts_as_given() {
@@ -134,8 +209,8 @@ mod tests {
         for i in 0..200 {
             let x = 0.005 + 0.0001 * f64::from(i % 40);
             // Bottom half reversed on the outer axis, with the estimator's occasional misreading.
-            map.observe([x, 0.05], [i % 7 != 0, false]);
-            map.observe([x, 0.15], [i % 9 == 0, false]);
+            map.tally([x, 0.05], [i % 7 != 0, false]);
+            map.tally([x, 0.15], [i % 9 == 0, false]);
         }
         assert_eq!(map.sign_at([0.006, 0.051]), [-1.0, 1.0]);
         assert_eq!(map.sign_at([0.006, 0.151]), [1.0, 1.0]);
@@ -149,11 +224,11 @@ mod tests {
     fn a_cell_answers_only_after_enough_ticks_and_a_non_finite_position_is_ignored() {
         let mut map = SignMap::default();
         for _ in 0..MIN_TICKS - 1 {
-            map.observe([0.1, 0.1], [true, true]);
+            map.tally([0.1, 0.1], [true, true]);
         }
-        map.observe([f64::NAN, 0.1], [true, true]);
+        map.tally([f64::NAN, 0.1], [true, true]);
         assert_eq!(map.sign_at([0.1, 0.1]), [1.0, 1.0]);
-        map.observe([0.1, 0.1], [true, true]);
+        map.tally([0.1, 0.1], [true, true]);
         assert_eq!(map.sign_at([0.1, 0.1]), [-1.0, -1.0]);
     }
 
@@ -165,7 +240,7 @@ mod tests {
         let mut map = SignMap::default();
         for k in 0..400 {
             let y = 0.110 + (0.0099 * f64::from(k)) / 400.0;
-            map.observe([0.0801, y], [y < 0.1155, false]);
+            map.tally([0.0801, y], [y < 0.1155, false]);
         }
         assert_eq!(map.sign_at([0.0801, 0.1149]), [-1.0, 1.0]);
         assert_eq!(map.sign_at([0.0801, 0.1163]), [1.0, 1.0]);
@@ -174,10 +249,10 @@ mod tests {
         let rarely = [0.0801 + 5.0 * fine, 0.1101];
         assert_eq!((rarely[0] / coarse).floor(), (0.0801 / coarse).floor());
         for _ in 0..MIN_TICKS - 1 {
-            map.observe(rarely, [false, false]);
+            map.tally(rarely, [false, false]);
         }
         assert_eq!(map.sign_at(rarely), [-1.0, 1.0]);
-        map.observe(rarely, [false, false]);
+        map.tally(rarely, [false, false]);
         assert_eq!(
             map.sign_at(rarely),
             [1.0, 1.0],
@@ -191,11 +266,11 @@ mod tests {
         // its cell 400 ticks as given; the cell holds one sign (5 % negated) and answers.
         let mut map = SignMap::default();
         for k in 0..400 {
-            map.observe([0.0501 + 0.0098 * f64::from(k) / 400.0, 0.0505], [false; 2]);
+            map.tally([0.0501 + 0.0098 * f64::from(k) / 400.0, 0.0505], [false; 2]);
         }
         let wall = [0.0512, 0.0595];
         for _ in 0..20 {
-            map.observe(wall, [true, false]);
+            map.tally(wall, [true, false]);
         }
         assert_eq!(map.sign_at(wall), [1.0, 1.0]);
     }
