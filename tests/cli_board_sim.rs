@@ -103,9 +103,32 @@ impl BoardSim {
     }
 }
 
+impl BoardSim {
+    /// Ctrl-C, as a person ends a session; the exit status once it has ended (None if it is
+    /// still running after 30 s).
+    fn interrupt(&mut self) -> Option<std::process::ExitStatus> {
+        let pid = self.child.id().to_string();
+        let _ = Command::new("bash")
+            .args(["-c", &format!("kill -INT {pid}")])
+            .status();
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while std::time::Instant::now() < until {
+            if let Ok(Some(status)) = self.child.try_wait() {
+                return Some(status);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        None
+    }
+}
+
 impl Drop for BoardSim {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        // Interrupted first, so that it removes its port's folder; killed if that fails.
+        let running = matches!(self.child.try_wait(), Ok(None));
+        if running && self.interrupt().is_none() {
+            let _ = self.child.kill();
+        }
         let _ = self.child.wait();
     }
 }
@@ -279,4 +302,21 @@ fn a_slow_camera_is_played_through() {
     assert!(mean_age_ms > 200.0, "{stderr}");
     let finished = runs.iter().filter(|r| r.0).count();
     assert!(finished >= 2, "{runs:?}\n{stderr}");
+}
+
+/// Ctrl-C ends a session without `--seconds` cleanly: the exit is a success and the folder of
+/// its serial port is gone (before, every interrupted session left one in the temporary folder).
+#[test]
+fn ctrl_c_ends_board_sim_and_removes_its_serial_port() {
+    let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let mut board = BoardSim::start(LEVEL, "maestro", &[]);
+    let port = PathBuf::from(&board.servo);
+    let folder = port
+        .parent()
+        .expect("the port lies in a folder")
+        .to_path_buf();
+    assert!(port.exists(), "{}", port.display());
+    let status = board.interrupt().expect("board-sim ends on Ctrl-C");
+    assert!(status.success(), "{status}");
+    assert!(!folder.exists(), "{} is left behind", folder.display());
 }

@@ -104,6 +104,16 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
             .with_context(|| format!("serving the camera on port {}", args.camera_http))?,
     );
+    // Ctrl-C is how a session without `--seconds` ends: the loop stops and the port's folder
+    // goes. Set before the port is announced, so a client's first Ctrl-C finds it. (The 3D
+    // renderer's app has a handler of its own that ends it.)
+    let over = Arc::new(AtomicBool::new(false));
+    if args.renderer == Renderer::Synthetic {
+        let over = over.clone();
+        if let Err(e) = ctrlc::set_handler(move || over.store(true, Ordering::SeqCst)) {
+            eprintln!("board-sim: Ctrl-C will not clean up ({e})");
+        }
+    }
     let dir = std::env::temp_dir().join(format!("labyrinth-board-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let link = dir.join("servo");
@@ -136,7 +146,7 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
             Some(path) => Some(TruthLog::create(path)?),
             None => None,
         },
-        over: Arc::new(AtomicBool::new(false)),
+        over,
     };
     let result = match args.renderer {
         Renderer::Synthetic => {
