@@ -67,6 +67,12 @@ impl Tally {
     }
 }
 
+/// Negated where more than half the ticks found it so. Demanding more was tried against 2a's
+/// false reversed cells (recorded on seed 1, the map answered negated 10–60 ticks after the ball
+/// left the offset region upward, in forward runs): LWPR-4 on tuning seeds 101–105,
+/// runs 171–200, at a share of 0.5 / 0.6 / 0.7 / 0.8, 2a 1.82 / 1.78 / 1.85 / 1.86 mm and 2b
+/// 1.76 / 1.73 / 1.96 / 1.86 mm; with vision sensing, 2a at 0.5 1.81 and at 0.6 1.89 mm. No
+/// gain, so the plain majority.
 fn majority(shares: [f64; 2]) -> [f64; 2] {
     shares.map(|s| if s > 0.5 { -1.0 } else { 1.0 })
 }
