@@ -101,9 +101,7 @@ impl BoardSim {
             camera,
         }
     }
-}
 
-impl BoardSim {
     /// Ctrl-C, as a person ends a session; the exit status once it has ended (None if it is
     /// still running after 30 s).
     fn interrupt(&mut self) -> Option<std::process::ExitStatus> {

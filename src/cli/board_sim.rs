@@ -106,7 +106,8 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
     );
     // Ctrl-C is how a session without `--seconds` ends: the loop stops and the port's folder
     // goes. Set before the port is announced, so a client's first Ctrl-C finds it. (The 3D
-    // renderer's app has a handler of its own that ends it.)
+    // renderer's app installs Bevy's handler instead; with it a first Ctrl-C was seen not to
+    // end the session.)
     let over = Arc::new(AtomicBool::new(false));
     if args.renderer == Renderer::Synthetic {
         let over = over.clone();
