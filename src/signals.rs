@@ -35,19 +35,6 @@ pub struct BallState {
     pub negated: [bool; 2],
 }
 
-impl BallState {
-    /// Per axis, the sign the command acts with where the ball is: −1 where [`Self::negated`].
-    pub fn sign(&self) -> [f64; 2] {
-        self.negated.map(|n| if n { -1.0 } else { 1.0 })
-    }
-}
-
-/// The command `u` as it acts on the ball: negated on the axes where `negated` (the estimator's
-/// finding, [`BallState::negated`]); the Learn stage and pretraining learn it so.
-pub fn as_acting(u: [f64; 2], negated: [bool; 2]) -> [f64; 2] {
-    [0, 1].map(|i| if negated[i] { -u[i] } else { u[i] })
-}
-
 /// What the planner wants (Plan writes it).
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct Target {

@@ -115,7 +115,7 @@ fn trained_learner() -> Learner {
         let p = [0.276 * rng.u01(), 0.231 * rng.u01()];
         let u = [0.05 * (rng.u01() - 0.5), 0.05 * (rng.u01() - 0.5)];
         let next = [v[0] + 0.14 * u[0], v[1] + 0.14 * u[1]];
-        learner.learn(v, p, u, next).unwrap();
+        learner.learn(v, p, u, [false; 2], next).unwrap();
     }
     assert!(learner.receptive_fields() > 2);
     learner
@@ -143,7 +143,7 @@ fn mutated_learner_models_load_or_are_refused_never_with_a_non_finite_number() {
                 "a loaded model holds a non-finite number; the mutant:\n{text}"
             );
             for v in [0.0, 0.05] {
-                let c = learner.command([v, 0.0], [0.1, 0.1], [0.02, 0.0]);
+                let c = learner.command([v, 0.0], [0.1, 0.1], [0.02, 0.0], [false; 2]);
                 assert!(c.iter().flatten().all(|u| u.is_finite()));
             }
         },

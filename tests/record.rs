@@ -235,7 +235,7 @@ fn a_format_1_recording_still_loads_and_says_its_commands_are_learned_as_sent() 
 }
 
 #[test]
-fn pretraining_learns_each_command_as_it_acted_on_the_ball() {
+fn transitions_keep_each_command_as_sent_with_the_estimators_finding() {
     let rows: Vec<Record> = (0..12)
         .map(|k| {
             let mut r = record(k, 0, 0.01 * (k + 1) as f64);
@@ -247,11 +247,9 @@ fn pretraining_learns_each_command_as_it_acted_on_the_ball() {
     let t = transitions(&rows, 2);
     assert_eq!(t.len(), 10);
     for (k, t) in t.iter().enumerate() {
-        let sent = rows[k].u;
-        let sign = rows[k].negated.map(|n| if n { -1.0 } else { 1.0 });
-        assert_eq!(t.u, [sign[0] * sent[0], sign[1] * sent[1]], "tick {k}");
+        // The learner applies its mapping's sign (LWPR-4 negates where found so, LWPR-2 not).
+        assert_eq!((t.u, t.negated), (rows[k].u, rows[k].negated), "tick {k}");
     }
-    assert_eq!(t[0].u[0], -rows[0].u[0], "tick 0 negated on the outer axis");
 }
 
 #[test]
@@ -415,7 +413,7 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
         finished_of(out_dir)
     };
     // The same learner untaught, on the same board, for comparison: since 2026-12-21 the PID
-    // beside a learner pushes each axis the way the estimator found the command acting where the
+    // beside LWPR-4 pushes each axis the way the estimator found the command acting where the
     // ball is, and the untaught learner finishes too (19 of 30 with the map's verdict lag, 23
     // before it; it had finished at most 3).
     let untaught = play(&out("untaught"), None);

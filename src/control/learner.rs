@@ -28,6 +28,19 @@ impl Mapping {
             Mapping::Lwpr4 => 4,
         }
     }
+
+    /// Per axis, the sign this mapping's commands are learned and given with where the
+    /// estimator found the command acting `negated` (`BallState::negated`). The estimator's sign
+    /// map is a function of the ball's position, so only the mapping that is told the position
+    /// follows it: LWPR-4 learns each command as it acted, one mapping over a board reversed in
+    /// one region (2b); LWPR-2 maps velocities alone, as the paper's (v, v⁺) → u, and learns
+    /// commands as sent, so that in 2b its two halves' opposite commands meet in one model.
+    pub fn sign(self, negated: [bool; 2]) -> [f64; 2] {
+        match self {
+            Mapping::Lwpr2 => [1.0; 2],
+            Mapping::Lwpr4 => negated.map(|n| if n { -1.0 } else { 1.0 }),
+        }
+    }
 }
 
 /// Scales that bring inputs and output to about unit size for LWPR's metric (the velocity's
@@ -219,14 +232,17 @@ impl Learner {
         }
     }
 
-    /// The command per axis that should turn `velocity` into `wanted` by the next tick, where
-    /// the model is confident.
+    /// The command per axis to send that should turn `velocity` into `wanted` by the next
+    /// tick, where the model is confident; `negated` is the estimator's finding where the ball
+    /// is (see [`Mapping::sign`]).
     pub fn command(
         &self,
         velocity: [f64; 2],
         position: [f64; 2],
         wanted: [f64; 2],
+        negated: [bool; 2],
     ) -> [Option<f64>; 2] {
+        let sign = self.mapping.sign(negated);
         [0, 1].map(|axis| {
             let x = self.input(axis, velocity, position, wanted);
             if self.config.support == Support::Data && !self.supported(axis, &x) {
@@ -245,7 +261,7 @@ impl Learner {
                     .unwrap_or(0.0),
                 (None, Support::Data) => return None,
             };
-            u.is_finite().then_some(u)
+            u.is_finite().then_some(sign[axis] * u)
         })
     }
 
@@ -271,17 +287,20 @@ impl Learner {
         })
     }
 
-    /// Learns from one tick: at `velocity` and `position`, command `u` led to `next_velocity`.
+    /// Learns from one tick: at `velocity` and `position`, command `u` as sent led to
+    /// `next_velocity`; `negated` is the estimator's finding there (see [`Mapping::sign`]).
     pub fn learn(
         &mut self,
         velocity: [f64; 2],
         position: [f64; 2],
         u: [f64; 2],
+        negated: [bool; 2],
         next_velocity: [f64; 2],
     ) -> Result<(), LwprError> {
+        let sign = self.mapping.sign(negated);
         for (axis, command) in u.iter().enumerate() {
             let x = self.input(axis, velocity, position, next_velocity);
-            self.models[axis].update(&x, &[*command])?;
+            self.models[axis].update(&x, &[sign[axis] * command])?;
         }
         Ok(())
     }

@@ -1,7 +1,7 @@
 //! The Control stage: who plays (a person, the PID, a learner where it is confident, or a
 //! scripted teacher for the first runs) turns the state and the target into the `ControlSignal`.
-//! Beside a learner, each axis is pushed the way the estimator has found the command acting
-//! where the ball is.
+//! Beside LWPR-4, which is told the ball's position, each axis is pushed the way the estimator
+//! has found the command acting where the ball is.
 
 use bevy::prelude::*;
 
@@ -152,7 +152,7 @@ fn control(
     let learned = match learning.learner.as_ref() {
         Some(l) if weight > 0.0 => {
             let wanted = wanted_velocity(target.velocity, target.nearest, state.position);
-            l.command(state.velocity, state.position, wanted)
+            l.command(state.velocity, state.position, wanted, state.negated)
         }
         _ => [None, None],
     };
@@ -215,24 +215,23 @@ fn control(
         Some((PlayMode::Learner(_), _)) | None => {}
     }
     let dither = controllers.exploration.offsets();
-    // Beside a learner both push each axis the way the estimator has found the command acting
-    // where the ball is (the learner learns the command as it acts: see `learning::plugin`).
-    // The PID and LQR columns alone are the paper's and know no sign. Without this, in 2b the
-    // PID spoilt the learner's data in the reversed half and wide fields averaged the two
+    // Beside LWPR-4 the PID pushes each axis the way the estimator has found the command acting
+    // where the ball is, as LWPR-4's own command does (`Mapping::sign`; the learner learns the
+    // command as it acts: see `learning::plugin`). Beside LWPR-2, which is not told the
+    // position, and alone, the PID and LQR are the paper's and know no sign. Without this, in
+    // 2b the PID spoilt LWPR-4's data in the reversed half and wide fields averaged the two
     // halves' opposite commands away (LWPR-4 with fields of 1 m, tuning seeds 101–105, late
     // runs finished: 0 of 150; the sign for the PID only, taken from the estimator's pair at the
     // moment, 104; for the learner too 89; from the map 150). Learning commands as sent
     // instead, LWPR-4 must find the reversal from the position (same seeds, 2026-12-21, map
     // without its verdict lag): with the map's sign for the PID only, fields of 1 m 111 of 150
-    // at 6.9 mm, 1 × 0.03 m 146 at 3.3, 0.1 × 0.03 m 149 at 2.5, LWPR-2 98 at 7.5; with no
-    // sign in Control at all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction), LWPR-2 0.
-    let sign = if learning.learner.is_some() {
-        state.sign()
-    } else {
-        [1.0; 2]
-    };
+    // at 6.9 mm, 1 × 0.03 m 146 at 3.3, 0.1 × 0.03 m 149 at 2.5; with no sign in Control at
+    // all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction).
+    let sign = learning
+        .learner
+        .as_ref()
+        .map_or([1.0; 2], |l| l.mapping.sign(state.negated));
     let base_u = [0, 1].map(|i| sign[i] * base_u[i]);
-    let learned = [0, 1].map(|i| learned[i].map(|v| sign[i] * v));
     let u = [0, 1].map(|i| {
         learned[i].map_or(base_u[i], |v| {
             let v = (v + dither[i]).clamp(-gains.limit, gains.limit);
@@ -278,5 +277,49 @@ mod tests {
         let a = learner_weight_at(0.005);
         let b = learner_weight_at(0.007);
         assert!(0.0 < a && a < b && b < 1.0);
+    }
+
+    /// Where the estimator found the outer command acting negated, the PID standing in for
+    /// LWPR-4 (no data yet) pushes that axis the other way; beside LWPR-2, which is not told
+    /// the position, and alone, it pushes as the paper's PID.
+    #[test]
+    fn only_beside_lwpr4_the_pid_follows_the_estimators_sign() {
+        use bevy::ecs::system::RunSystemOnce;
+        let outer_u = |learner: Option<Mapping>, negated: [bool; 2]| {
+            let mut world = World::new();
+            world.insert_resource(Controllers {
+                pid: [Pid::default(); 2],
+                gains: PidGains::default(),
+                lqr: None,
+                teacher: None,
+                depth: 0.231,
+                holes: Vec::new(),
+                exploration: Exploration::new(0.0, HORIZON_TICKS as u32, 1),
+                axis_ticks: 0,
+                learner_ticks: 0,
+            });
+            world.insert_resource(Learning::new(learner.map(crate::control::Learner::new)));
+            world.insert_resource(RunLog::default());
+            world.insert_resource(BallState {
+                position: [0.1, 0.05],
+                negated,
+                ..default()
+            });
+            world.insert_resource(Target {
+                nearest: [0.11, 0.05],
+                velocity: [0.05, 0.0],
+                ..default()
+            });
+            world.insert_resource(LoopConfig::default());
+            world.insert_resource(ControlSignal::default());
+            world.run_system_once(control).unwrap();
+            world.resource::<ControlSignal>().u[0]
+        };
+        let plain = outer_u(None, [false; 2]);
+        assert!(plain > 0.0, "{plain}");
+        assert_eq!(outer_u(None, [true, false]), plain);
+        assert_eq!(outer_u(Some(Mapping::Lwpr2), [true, false]), plain);
+        assert_eq!(outer_u(Some(Mapping::Lwpr4), [false; 2]), plain);
+        assert_eq!(outer_u(Some(Mapping::Lwpr4), [true, false]), -plain);
     }
 }

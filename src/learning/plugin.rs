@@ -1,8 +1,9 @@
 //! The Learn stage: after every tick, whoever acted, the learners are trained on the state and
 //! command of `HORIZON_TICKS` ago and the velocity now (a command shows in the velocity only
-//! after the servo's lag and the sensing latency). The command is learned as it acts: negated
-//! where the estimator has found it acting negated (`BallState::negated`), so that a board
-//! reversed in one region (2b) is one mapping to learn, not two that wide fields average away.
+//! after the servo's lag and the sensing latency). Each learner is given the command as sent
+//! with the estimator's finding of where it acts negated (`BallState::negated`), and learns it
+//! with its mapping's sign (`Mapping::sign`: LWPR-4 as it acts, so that a board reversed in one
+//! region, 2b, is one mapping to learn, not two that wide fields average away).
 
 use std::collections::VecDeque;
 
@@ -11,7 +12,15 @@ use bevy::prelude::*;
 use crate::control::Learner;
 use crate::control::learner::HORIZON_TICKS;
 use crate::schedule::LoopSystems;
-use crate::signals::{BallState, ControlSignal, as_acting};
+use crate::signals::{BallState, ControlSignal};
+
+#[derive(Debug, Clone, Copy)]
+struct Tick {
+    velocity: [f64; 2],
+    position: [f64; 2],
+    u: [f64; 2],
+    negated: [bool; 2],
+}
 
 /// The learners of the session.
 #[derive(Resource)]
@@ -21,9 +30,9 @@ pub struct Learning {
     /// Learners that learn from every tick too, without acting (the game keeps one per mapping
     /// so that any can be handed the board).
     pub others: Vec<Learner>,
-    /// Velocity, position and command of the last ticks, the command as it acted (the sign
-    /// the estimator found for it there applied), to learn from once their result is seen.
-    previous: VecDeque<([f64; 2], [f64; 2], [f64; 2])>,
+    /// Velocity, position, command as sent and the estimator's negated axes of the last ticks,
+    /// to learn from once their result is seen.
+    previous: VecDeque<Tick>,
 }
 
 impl Learning {
@@ -58,16 +67,25 @@ impl Learning {
             return;
         }
         if self.previous.len() >= HORIZON_TICKS
-            && let Some(&(v, p, u)) = self.previous.front()
+            && let Some(&then) = self.previous.front()
         {
             for learner in self.learner.iter_mut().chain(&mut self.others) {
                 // LWPR checks its inputs: a non-finite estimate is refused, never learned.
-                let _ = learner.learn(v, p, u, state.velocity);
+                let _ = learner.learn(
+                    then.velocity,
+                    then.position,
+                    then.u,
+                    then.negated,
+                    state.velocity,
+                );
             }
         }
-        let acting = as_acting(signal.u, state.negated);
-        self.previous
-            .push_back((state.velocity, state.position, acting));
+        self.previous.push_back(Tick {
+            velocity: state.velocity,
+            position: state.position,
+            u: signal.u,
+            negated: state.negated,
+        });
         while self.previous.len() > HORIZON_TICKS {
             self.previous.pop_front();
         }

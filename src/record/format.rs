@@ -150,7 +150,7 @@ pub struct Record {
     pub tilt: [f64; 2],
     pub stale: bool,
     /// Per axis, whether the estimator found the command acting negated where the ball was
-    /// (`BallState::negated`): the loop learns `u` negated there, and so does pretraining.
+    /// (`BallState::negated`): LWPR-4 learns `u` negated there, in the loop and in pretraining.
     pub negated: [bool; 2],
     pub target: [f64; 2],
     pub nearest: [f64; 2],
@@ -421,11 +421,6 @@ impl Record {
             actor: parse_actor(fields[at(ACTOR)])?,
             events,
         })
-    }
-
-    /// Per axis, the command as it acted on the ball: `u` negated where the estimator found it so.
-    pub fn acting_u(&self) -> [f64; 2] {
-        crate::signals::as_acting(self.u, self.negated)
     }
 }
 

@@ -5,13 +5,15 @@ use super::format::{Header, Record};
 use super::read::Recording;
 use crate::control::Learner;
 
-/// One learning example: at `velocity` and `position`, command `u` (as it acted: negated where
-/// the estimator found it so, as the loop learns it) led to `next_velocity`.
+/// One learning example: at `velocity` and `position`, command `u` as sent led to
+/// `next_velocity`; `negated` is where the estimator found the command acting negated then (the
+/// learner applies its mapping's sign, as the loop does: `Mapping::sign`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transition {
     pub velocity: [f64; 2],
     pub position: [f64; 2],
     pub u: [f64; 2],
+    pub negated: [bool; 2],
     pub next_velocity: [f64; 2],
 }
 
@@ -62,7 +64,8 @@ pub fn transitions(records: &[Record], horizon: usize) -> Vec<Transition> {
             out.push(Transition {
                 velocity: now.velocity,
                 position: now.position,
-                u: now.acting_u(),
+                u: now.u,
+                negated: now.negated,
                 next_velocity: later.velocity,
             });
         }
@@ -76,7 +79,7 @@ pub fn pretrain(learner: &mut Learner, recordings: &[Recording], horizon: usize)
     for rec in recordings {
         for t in transitions(&rec.records, horizon) {
             if learner
-                .learn(t.velocity, t.position, t.u, t.next_velocity)
+                .learn(t.velocity, t.position, t.u, t.negated, t.next_velocity)
                 .is_ok()
             {
                 n += 1;

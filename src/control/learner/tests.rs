@@ -17,11 +17,14 @@ fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
     let query = ([0.02, -0.01], [0.1, 0.1], [0.03, 0.0]);
     let by_activation = Learner::with_config(Mapping::Lwpr4, fine_by_activation());
     assert_eq!(
-        by_activation.command(query.0, query.1, query.2),
+        by_activation.command(query.0, query.1, query.2, [false; 2]),
         [Some(0.0); 2]
     );
     let fresh = Learner::new(Mapping::Lwpr4);
-    assert_eq!(fresh.command(query.0, query.1, query.2), [None; 2]);
+    assert_eq!(
+        fresh.command(query.0, query.1, query.2, [false; 2]),
+        [None; 2]
+    );
 }
 
 /// Beyond the confident fields' reach, a learner acting on LWPR's confidence answers with
@@ -37,7 +40,7 @@ fn a_learner_on_lwprs_confidence_asks_weak_fields_beyond_the_confident_ones() {
         let next = [v[0] + dv[0], v[1] + dv[1]];
         let p = [0.1 + 0.002 * (0.3 * t).sin(), 0.1 + 0.002 * (0.2 * t).cos()];
         learner
-            .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], next)
+            .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], [false; 2], next)
             .unwrap();
     }
     let (v, wanted) = ([0.01, 0.0], [0.03, 0.01]);
@@ -52,7 +55,7 @@ fn a_learner_on_lwprs_confidence_asks_weak_fields_beyond_the_confident_ones() {
     let weak = learner.models()[0]
         .predict_covered(&x, UNCOVERED_CUTOFF)
         .unwrap()[0];
-    let command = learner.command(v, p, wanted)[0];
+    let command = learner.command(v, p, wanted, [false; 2])[0];
     assert_eq!(command, weak);
     assert!(command.is_some_and(|u| u != 0.0), "{command:?}");
 }
@@ -77,7 +80,7 @@ fn a_saved_learner_loads_back_and_commands_the_same() {
         let p = [0.1 + 0.05 * (0.3 * t).sin(), 0.1];
         let next = [v[0] * 1.1 + 0.001, v[1] * 0.9];
         learner
-            .learn(v, p, [next[0] - v[0], next[1] - v[1]], next)
+            .learn(v, p, [next[0] - v[0], next[1] - v[1]], [false; 2], next)
             .unwrap();
     }
     let dir = tempfile::tempdir().unwrap();
@@ -86,12 +89,42 @@ fn a_saved_learner_loads_back_and_commands_the_same() {
     let back = Learner::load(&path, Mapping::Lwpr4).unwrap();
     let query = ([0.02, 0.01], [0.12, 0.1], [0.03, 0.0]);
     assert_eq!(
-        learner.command(query.0, query.1, query.2),
-        back.command(query.0, query.1, query.2)
+        learner.command(query.0, query.1, query.2, [false; 2]),
+        back.command(query.0, query.1, query.2, [false; 2])
     );
     assert_eq!(learner.receptive_fields(), back.receptive_fields());
     let err = Learner::load(&path, Mapping::Lwpr2)
         .unwrap_err()
         .to_string();
     assert!(err.contains("Lwpr4"), "{err}");
+}
+
+/// LWPR-4 learns and gives each command with the sign the estimator found where the ball is;
+/// LWPR-2, told no position, learns and gives commands as sent whatever the estimator found.
+#[test]
+fn only_lwpr4_follows_the_estimators_sign() {
+    for mapping in [Mapping::Lwpr2, Mapping::Lwpr4] {
+        let mut learner = Learner::new(mapping);
+        for k in 0..3000 {
+            let t = k as f64 * 0.01;
+            let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
+            let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
+            let next = [v[0] + dv[0], v[1] + dv[1]];
+            let p = [0.1 + 0.01 * (0.3 * t).sin(), 0.1 + 0.01 * (0.2 * t).cos()];
+            // Sent as 0.5 dv on a board found reversed on the outer axis.
+            learner
+                .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], [true, false], next)
+                .unwrap();
+        }
+        let (v, p, wanted) = ([0.01, 0.0], [0.1, 0.1], [0.03, 0.01]);
+        let there = learner.command(v, p, wanted, [true, false]);
+        let elsewhere = learner.command(v, p, wanted, [false; 2]);
+        let (there, elsewhere) = (there[0].unwrap(), elsewhere[0].unwrap());
+        // Where found reversed, both give what was sent there: about 0.5 × 0.02.
+        assert!((there - 0.01).abs() < 0.003, "{mapping:?}: {there}");
+        match mapping {
+            Mapping::Lwpr2 => assert_eq!(elsewhere, there),
+            Mapping::Lwpr4 => assert_eq!(elsewhere, -there),
+        }
+    }
 }
