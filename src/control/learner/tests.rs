@@ -10,6 +10,24 @@ fn fine_by_activation() -> LearnerConfig {
     }
 }
 
+/// Teaches `learner` `ticks` examples of a command sent as half the velocity's change, over
+/// smooth velocities and a ball within `spread` metres of (0.1, 0.1), the estimator having found
+/// the axes `negated`.
+fn teach_half_the_change(learner: &mut Learner, ticks: usize, spread: f64, negated: [bool; 2]) {
+    for k in 0..ticks {
+        let t = k as f64 * 0.01;
+        let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
+        let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
+        let next = [v[0] + dv[0], v[1] + dv[1]];
+        let p = [
+            0.1 + spread * (0.3 * t).sin(),
+            0.1 + spread * (0.2 * t).cos(),
+        ];
+        let u = [0.5 * dv[0], 0.5 * dv[1]];
+        learner.learn(v, p, u, negated, next).unwrap();
+    }
+}
+
 /// Where no field covers the query, a learner acting on LWPR's confidence holds the axis
 /// level (Some(0)), one acting on the data rule leaves it to the PID (None).
 #[test]
@@ -33,16 +51,7 @@ fn uncovered_queries_are_held_level_or_left_to_the_pid_by_the_support_rule() {
 #[test]
 fn a_learner_on_lwprs_confidence_asks_weak_fields_beyond_the_confident_ones() {
     let mut learner = Learner::with_config(Mapping::Lwpr4, fine_by_activation());
-    for k in 0..4000 {
-        let t = k as f64 * 0.01;
-        let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
-        let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
-        let next = [v[0] + dv[0], v[1] + dv[1]];
-        let p = [0.1 + 0.002 * (0.3 * t).sin(), 0.1 + 0.002 * (0.2 * t).cos()];
-        learner
-            .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], [false; 2], next)
-            .unwrap();
-    }
+    teach_half_the_change(&mut learner, 4000, 0.002, [false; 2]);
     let (v, wanted) = ([0.01, 0.0], [0.03, 0.01]);
     let weakly_covered = (1..200).map(|k| [0.1, 0.1 + 0.001 * k as f64]).find(|&p| {
         let x = learner.input(0, v, p, wanted);
@@ -105,17 +114,8 @@ fn a_saved_learner_loads_back_and_commands_the_same() {
 fn only_lwpr4_follows_the_estimators_sign() {
     for mapping in [Mapping::Lwpr2, Mapping::Lwpr4] {
         let mut learner = Learner::new(mapping);
-        for k in 0..3000 {
-            let t = k as f64 * 0.01;
-            let v = [0.05 * t.sin(), 0.04 * (1.3 * t).cos()];
-            let dv = [0.03 * (0.7 * t).sin(), 0.02 * (0.9 * t).cos()];
-            let next = [v[0] + dv[0], v[1] + dv[1]];
-            let p = [0.1 + 0.01 * (0.3 * t).sin(), 0.1 + 0.01 * (0.2 * t).cos()];
-            // Sent as 0.5 dv on a board found reversed on the outer axis.
-            learner
-                .learn(v, p, [0.5 * dv[0], 0.5 * dv[1]], [true, false], next)
-                .unwrap();
-        }
+        // Sent as half the change on a board found reversed on the outer axis.
+        teach_half_the_change(&mut learner, 3000, 0.01, [true, false]);
         let (v, p, wanted) = ([0.01, 0.0], [0.1, 0.1], [0.03, 0.01]);
         let there = learner.command(v, p, wanted, [true, false]);
         let elsewhere = learner.command(v, p, wanted, [false; 2]);
