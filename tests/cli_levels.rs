@@ -87,3 +87,72 @@ fn levels_dir_is_where_every_command_finds_levels_by_name() {
     assert!(!without.status.success(), "my-board exists only in {dir:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A level a user writes with a perturbation passes `levels check` and is played by `train`
+/// with it: the flat sine board with the outer servo reversed in the bottom half (scenario
+/// 2b's rule) ends the sign-blind PID's runs, which finish on the same file without it.
+#[test]
+fn a_level_file_with_a_perturbation_runs_through_train() {
+    let dir = tempfile::tempdir().unwrap();
+    let source =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/levels/flat-sine.ron"))
+            .unwrap();
+    let write = |name: &str, perturbations: &str| {
+        let text = source
+            .replacen("name: \"flat-sine\"", &format!("name: \"{name}\""), 1)
+            .replacen(
+                "    surface: (0.276, 0.231),\n",
+                &format!("    surface: (0.276, 0.231),\n    perturbations: [{perturbations}],\n"),
+                1,
+            );
+        assert!(text.contains("perturbations:") && text.contains(name));
+        let path = dir.path().join(format!("{name}.ron"));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    write("plain", "");
+    let reversed = write(
+        "reversed",
+        "(axis: Outer, region: (min: (0.0, 0.0), max: (0.276, 0.1155)), effect: Reversal)",
+    );
+    let check = labyrinth()
+        .args(["levels", "check"])
+        .arg(&reversed)
+        .output()
+        .unwrap();
+    assert_eq!(
+        check.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&check.stdout)
+    );
+    let finished = |name: &str| {
+        let out = labyrinth()
+            .arg("--levels-dir")
+            .arg(dir.path())
+            .args([
+                "train",
+                "--level",
+                name,
+                "--controller",
+                "pid",
+                "--runs",
+                "2",
+            ])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let rows: Vec<&str> = text.lines().skip(1).collect();
+        assert_eq!(rows.len(), 2, "{text}");
+        rows.iter()
+            .filter(|r| r.split(',').nth(3) == Some("true"))
+            .count()
+    };
+    assert_eq!(finished("plain"), 2);
+    assert_eq!(finished("reversed"), 0);
+}
