@@ -318,14 +318,16 @@ fn the_pipeline_finds_the_ball_in_frames_of_the_3d_scene() {
     );
 }
 
+/// Frames with the board in view before the ball is looked for (2.7 frames a second here).
+#[cfg(feature = "servo")]
+const FRAMES_IN_VIEW: usize = 8;
+
 /// `board-sim --renderer bevy` serves the game's 3D scene as its camera: frames stamped with
 /// their exposure, in which the vision finds the four markers and the ball where `--truth` says
 /// it was then (the realistic board's tilt offset rolls it away from the start meanwhile:
-/// CI once found it 0.2 m from there, correctly).
+/// CI once found it 0.2 m from there, correctly); one Ctrl-C then ends it and removes its
+/// port's folder.
 #[cfg(feature = "servo")]
-/// Frames with the board in view before the ball is looked for (2.7 frames a second here).
-const FRAMES_IN_VIEW: usize = 8;
-
 #[test]
 fn board_sim_streams_the_3d_scene_as_its_camera() {
     use std::io::{BufRead, BufReader};
@@ -375,10 +377,38 @@ fn board_sim_streams_the_3d_scene_as_its_camera() {
             seen = (in_view >= FRAMES_IN_VIEW).then(|| (detection, camera.exposed_at()));
         }
     }
+    // One Ctrl-C, as a person ends a session, to board-sim itself (xvfb-run's child).
+    let board_sim = Command::new("pgrep")
+        .args(["-P", &sim.id().to_string(), "-x", "labyrinth"])
+        .output()
+        .ok()
+        .and_then(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .trim()
+                .parse::<u32>()
+                .ok()
+        });
+    let ended = board_sim.map(|pid| {
+        let _ = Command::new("kill")
+            .args(["-INT", &pid.to_string()])
+            .status();
+        let proc = std::path::PathBuf::from(format!("/proc/{pid}"));
+        let until = Instant::now() + Duration::from_secs(30);
+        while proc.exists() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let folder = std::env::temp_dir().join(format!("labyrinth-board-sim-{pid}"));
+        (!proc.exists(), folder.exists())
+    });
     let _ = Command::new("kill")
         .args(["-KILL", "--", &format!("-{}", sim.id())])
         .status();
     let _ = sim.wait();
+    assert_eq!(
+        ended,
+        Some((true, false)),
+        "(ended by one Ctrl-C within 30 s, its port's folder left)"
+    );
     let (detection, exposed_at) = seen.expect("frames from the 3D renderer");
     assert_eq!(detection.markers, [MarkerState::Seen; 4], "{detection:?}");
     let ball = detection.position.expect("the ball seen");

@@ -104,12 +104,13 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         MjpegServer::bind(&format!("127.0.0.1:{}", args.camera_http))
             .with_context(|| format!("serving the camera on port {}", args.camera_http))?,
     );
-    // Ctrl-C is how a session without `--seconds` ends: the loop stops and the port's folder
-    // goes. Set before the port is announced, so a client's first Ctrl-C finds it. (The 3D
-    // renderer's app installs Bevy's handler instead; with it a first Ctrl-C was seen not to
-    // end the session.)
+    // Ctrl-C is how a session without `--seconds` ends: the loop stops (and with it the 3D
+    // renderer, which watches the same flag) and the port's folder goes. Set before the port
+    // is announced, so a client's first Ctrl-C finds it, and before the 3D renderer's app,
+    // whose own handler then stands aside (with Bevy's, a first Ctrl-C was seen not to end
+    // the session).
     let over = Arc::new(AtomicBool::new(false));
-    if args.renderer == Renderer::Synthetic {
+    {
         let over = over.clone();
         if let Err(e) = ctrlc::set_handler(move || over.store(true, Ordering::SeqCst)) {
             eprintln!("board-sim: Ctrl-C will not clean up ({e})");

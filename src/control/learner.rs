@@ -328,8 +328,9 @@ struct LearnerFile {
 
 const LEARNER_FORMAT: &str = "labyrinth-learner";
 /// 2: the input holds the velocity's change, not the next velocity (a version 1 learner would
-/// answer the wrong question).
-const LEARNER_VERSION: u32 = 2;
+/// answer the wrong question). 3: LWPR-2 learns commands as sent, no longer signed by the
+/// estimator's sign map; LWPR-4 still is, so its version 2 files are the same and still load.
+const LEARNER_VERSION: u32 = 3;
 
 impl Learner {
     /// Writes both axes' models (RON, floats exact).
@@ -353,13 +354,17 @@ impl Learner {
     /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
     pub fn load(path: &Path, mapping: Mapping) -> anyhow::Result<Learner> {
         let file: LearnerFile = crate::ron_file::read_ron(path)?;
-        if file.format != LEARNER_FORMAT || file.version != LEARNER_VERSION {
+        let same_meaning = file.version == LEARNER_VERSION
+            || (file.version == 2 && file.mapping == Mapping::Lwpr4);
+        if file.format != LEARNER_FORMAT || !same_meaning {
             anyhow::bail!(
-                "{}: not a learner of version {LEARNER_VERSION} (format {:?}, version {}; learners \
-                 saved before the velocity-change input must be trained again)",
+                "{}: not a learner of version {LEARNER_VERSION} (format {:?}, version {}, {:?}; \
+                 learners saved before the velocity-change input, and LWPR-2 learners saved \
+                 while they followed the estimator's sign map, must be trained again)",
                 path.display(),
                 file.format,
-                file.version
+                file.version,
+                file.mapping
             );
         }
         if file.mapping != mapping {

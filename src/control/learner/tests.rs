@@ -108,6 +108,31 @@ fn a_saved_learner_loads_back_and_commands_the_same() {
     assert!(err.contains("Lwpr4"), "{err}");
 }
 
+/// A version 2 LWPR-2 file learned commands signed by the sign map, so it is refused; a
+/// version 2 LWPR-4 file means what a version 3 one does and loads.
+#[test]
+fn version_2_files_load_for_lwpr4_only() {
+    let dir = tempfile::tempdir().unwrap();
+    for mapping in [Mapping::Lwpr2, Mapping::Lwpr4] {
+        let mut learner = Learner::new(mapping);
+        teach_half_the_change(&mut learner, 500, 0.02, [false; 2]);
+        let path = dir.path().join(format!("{mapping:?}.ron"));
+        learner.save(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let old = text.replacen("version: 3", "version: 2", 1);
+        assert_ne!(old, text, "the file names its version");
+        std::fs::write(&path, old).unwrap();
+        let loaded = Learner::load(&path, mapping);
+        match mapping {
+            Mapping::Lwpr2 => {
+                let err = loaded.err().expect("an old LWPR-2 is refused").to_string();
+                assert!(err.contains("sign map"), "{err}");
+            }
+            Mapping::Lwpr4 => assert!(loaded.is_ok(), "{:?}", loaded.err()),
+        }
+    }
+}
+
 /// LWPR-4 learns and gives each command with the sign the estimator found where the ball is;
 /// LWPR-2, told no position, learns and gives commands as sent whatever the estimator found.
 #[test]
