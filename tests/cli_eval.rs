@@ -150,6 +150,44 @@ fn the_reversal_aware_teacher_finishes_2b() {
     assert!(finished(&text) >= 3, "{text}");
 }
 
+/// Runs 21–26 of 2b after 20 of the teacher's, finished of 6, by the LQR with `flags`.
+fn lqr_after_the_teacher_in_2b(flags: &[&str]) -> usize {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = vec!["eval", "--scenario", "2b", "--controller", "lqr"];
+    args.extend_from_slice(flags);
+    args.extend(["--runs", "26", "--teacher-runs", "20", "--out"]);
+    args.push(dir.path().to_str().unwrap());
+    common::labyrinth_ok(args);
+    let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
+    csv.lines()
+        .skip(21)
+        .filter(|l| l.split(',').nth(3) == Some("true"))
+        .count()
+}
+
+/// Sign-blind, the LQR cannot finish 2b once the teacher stops; following the estimator's
+/// sign map, which the teacher's runs have filled, it does (measured: 0 and 6 of 6).
+#[test]
+fn the_lqr_following_the_sign_map_finishes_2b() {
+    assert_eq!(lqr_after_the_teacher_in_2b(&[]), 0);
+    assert!(lqr_after_the_teacher_in_2b(&["--follow-sign-map"]) >= 5);
+    let dir = tempfile::tempdir().unwrap();
+    let err = common::labyrinth_fails([
+        "eval",
+        "--scenario",
+        "2b",
+        "--controller",
+        "lwpr2",
+        "--follow-sign-map",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("--follow-sign-map is for --controller pid or lqr"),
+        "{err}"
+    );
+}
+
 #[test]
 fn the_reversal_breaks_the_pid() {
     // Scenario 2b without its teacher: the PID pushes the wrong way in the bottom half and

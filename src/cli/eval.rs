@@ -19,7 +19,7 @@ mod table;
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
-use super::train::Controller;
+use super::train::{Controller, SignMapArg};
 use labyrinth::estimation::EstimatorModel;
 use labyrinth::level::find_level;
 
@@ -29,6 +29,8 @@ pub struct EvalArgs {
     scenario: Option<Scenario>,
     #[arg(long, value_enum, required_unless_present = "table")]
     controller: Option<Controller>,
+    #[command(flatten)]
+    sign_map: SignMapArg,
     /// Run every scenario with every controller (in parallel) and print the paper's table.
     #[arg(long)]
     table: bool,
@@ -123,6 +125,7 @@ impl EvalArgs {
         options.board = self.board.board;
         options.model = Some(model.clone());
         options.lqr = controller.lqr();
+        options.follow_sign_map = self.sign_map.for_controller(controller)?;
         // Recordings take the place of the scenario's teacher.
         if !self.pretrain.is_empty() {
             options.teacher = None;
@@ -219,6 +222,8 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.scenario.expect("clap requires it"),
         args.controller.expect("clap requires it"),
     );
+    // Refused before a board is identified.
+    args.sign_map.for_controller(controller)?;
     let seeds = args.seed_list()?;
     if let [seed] = seeds[..] {
         one_seed(&args, scenario, controller, seed, &args.out)?;
@@ -309,7 +314,12 @@ fn one_seed(
     // A PID that does not finish has no level to draw.
     let pid_level = pid.filter(|p| !p.dnf()).map(|p| p.mean_mm);
     write_runs(&out.join("runs.csv"), &result)?;
-    let title = format!("scenario {}, {controller}", scenario.name());
+    let follows = if options.follow_sign_map {
+        " following the sign map"
+    } else {
+        ""
+    };
+    let title = format!("scenario {}, {controller}{follows}", scenario.name());
     figures(out, &title, &result, pid_level)?;
     if let (Some(path), Some(learner)) = (&args.save_model, &result.learner) {
         learner.save(path)?;

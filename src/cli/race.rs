@@ -14,7 +14,7 @@ use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app}
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
-use super::train::{Controller, session_setup};
+use super::train::{Controller, SignMapArg, session_setup};
 
 #[derive(Args, Debug)]
 pub struct RaceArgs {
@@ -22,6 +22,8 @@ pub struct RaceArgs {
     level: String,
     #[arg(long, value_enum, default_value_t = Controller::Lwpr4)]
     controller: Controller,
+    #[command(flatten)]
+    sign_map: SignMapArg,
     #[arg(long, default_value_t = 100)]
     runs: usize,
     /// Seed of the board (its drawn imperfections) and of the sensor's noise.
@@ -62,6 +64,7 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
     let base = session_setup(
         &level,
         args.controller,
+        args.sign_map,
         args.seed,
         &args.board,
         &args.model,

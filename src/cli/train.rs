@@ -51,12 +51,37 @@ impl Controller {
     }
 }
 
+/// Whether the traditional controller follows the estimator's sign map.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct SignMapArg {
+    /// The PID or LQR pushes each axis the way the estimator's sign map found the command
+    /// acting where the ball is, as beside LWPR-4 (default: the paper's, sign-blind). Not with
+    /// a learner: LWPR-4 follows the map already, LWPR-2 is the paper's and does not.
+    #[arg(long)]
+    pub follow_sign_map: bool,
+}
+
+impl SignMapArg {
+    /// The flag for `controller`, refused with a learner.
+    pub fn for_controller(self, controller: Controller) -> anyhow::Result<bool> {
+        if self.follow_sign_map && controller.mapping().is_some() {
+            anyhow::bail!(
+                "--follow-sign-map is for --controller pid or lqr: {controller} decides its own \
+                 sign (LWPR-4 follows the map, LWPR-2 does not)"
+            );
+        }
+        Ok(self.follow_sign_map)
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct TrainArgs {
     #[arg(long, default_value = "flat-sine")]
     level: String,
     #[arg(long, value_enum, default_value_t = Controller::Pid)]
     controller: Controller,
+    #[command(flatten)]
+    sign_map: SignMapArg,
     #[arg(long, default_value_t = 10)]
     runs: usize,
     /// Seed of the board (its drawn imperfections) and of the sensor's noise.
@@ -87,11 +112,13 @@ pub struct TrainArgs {
 pub fn session_setup(
     level: &Level,
     controller: Controller,
+    sign_map: SignMapArg,
     seed: u64,
     board: &BoardArgs,
     model: &ModelArgs,
     learner: &recording::LearnerArgs,
 ) -> anyhow::Result<RunSetup> {
+    let follow_sign_map = sign_map.for_controller(controller)?;
     let learner = learner.learner(controller.mapping(), level)?;
     let (model, line) = model.estimator(board, level, seed, SensingMode::Sim)?;
     eprintln!("{line}");
@@ -101,6 +128,7 @@ pub fn session_setup(
         model,
         learner,
         lqr: controller.lqr(),
+        follow_sign_map,
         ..RunSetup::default()
     })
 }
@@ -110,6 +138,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
     let base = session_setup(
         &level,
         args.controller,
+        args.sign_map,
         args.seed,
         &args.board,
         &args.model,

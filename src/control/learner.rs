@@ -38,9 +38,14 @@ impl Mapping {
     pub fn sign(self, negated: [bool; 2]) -> [f64; 2] {
         match self {
             Mapping::Lwpr2 => [1.0; 2],
-            Mapping::Lwpr4 => negated.map(|n| if n { -1.0 } else { 1.0 }),
+            Mapping::Lwpr4 => sign_map_sign(negated),
         }
     }
+}
+
+/// Per axis, −1 where the estimator found the command acting `negated`, else 1.
+pub fn sign_map_sign(negated: [bool; 2]) -> [f64; 2] {
+    negated.map(|n| if n { -1.0 } else { 1.0 })
 }
 
 /// Scales that bring inputs and output to about unit size for LWPR's metric (the velocity's

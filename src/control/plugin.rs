@@ -1,11 +1,11 @@
 //! The Control stage: who plays (a person, the PID, a learner where it is confident, or a
 //! scripted teacher for the first runs) turns the state and the target into the `ControlSignal`.
 //! Beside LWPR-4, which is told the ball's position, each axis is pushed the way the estimator
-//! has found the command acting where the ball is.
+//! has found the command acting where the ball is (and by the PID or LQR alone when asked).
 
 use bevy::prelude::*;
 
-use super::learner::{HORIZON_TICKS, wanted_velocity};
+use super::learner::{HORIZON_TICKS, sign_map_sign, wanted_velocity};
 use super::{Exploration, LqrAxis, Mapping, Pid, PidGains, Teacher};
 use crate::learning::Learning;
 use crate::level::{ActiveLevel, Level};
@@ -42,6 +42,8 @@ pub struct Controllers {
     pub gains: PidGains,
     /// The model-based baseline in the PID's place, when chosen.
     lqr: Option<[LqrAxis; 2]>,
+    /// Whether the PID or LQR, playing without a learner, follows the estimator's sign map.
+    follow_sign_map: bool,
     pub teacher: Option<Teacher>,
     /// Depth (y) of the playing surface, for the teacher.
     depth: f64,
@@ -94,6 +96,9 @@ pub struct ControlPlugin {
     pub gains: PidGains,
     /// An LQR per axis that plays instead of the PID (designed on the estimator's model).
     pub lqr: Option<[LqrAxis; 2]>,
+    /// The PID or LQR without a learner pushes each axis the way the estimator's sign map found
+    /// the command acting where the ball is, as beside LWPR-4 (false: the paper's, sign-blind).
+    pub follow_sign_map: bool,
     /// A scripted teacher that plays the first runs instead of the PID and the learner.
     pub teacher: Option<Teacher>,
     /// Amplitude of the exploration added to the learner's commands, radians (0: none).
@@ -111,6 +116,7 @@ impl Plugin for ControlPlugin {
             pid: [Pid::default(); 2],
             gains: self.gains,
             lqr: self.lqr,
+            follow_sign_map: self.follow_sign_map,
             teacher: self.teacher,
             depth: 0.0,
             holes: Vec::new(),
@@ -226,11 +232,14 @@ fn control(
     // instead, LWPR-4 must find the reversal from the position (same seeds, 2026-12-21, map
     // without its verdict lag): with the map's sign for the PID only, fields of 1 m 111 of 150
     // at 6.9 mm, 1 × 0.03 m 146 at 3.3, 0.1 × 0.03 m 149 at 2.5; with no sign in Control at
-    // all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction).
-    let sign = learning
-        .learner
-        .as_ref()
-        .map_or([1.0; 2], |l| l.mapping.sign(state.negated));
+    // all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction). Alone, the PID or LQR follows
+    // the map only when asked to (`--follow-sign-map`): a traditional controller given what
+    // the estimator knows, to judge the learner against.
+    let sign = match learning.learner.as_ref() {
+        Some(l) => l.mapping.sign(state.negated),
+        None if controllers.follow_sign_map => sign_map_sign(state.negated),
+        None => [1.0; 2],
+    };
     let base_u = [0, 1].map(|i| sign[i] * base_u[i]);
     let u = [0, 1].map(|i| {
         learned[i].map_or(base_u[i], |v| {
@@ -281,16 +290,18 @@ mod tests {
 
     /// Where the estimator found the outer command acting negated, the PID standing in for
     /// LWPR-4 (no data yet) pushes that axis the other way; beside LWPR-2, which is not told
-    /// the position, and alone, it pushes as the paper's PID.
+    /// the position, and alone, it pushes as the paper's PID, unless alone and asked to follow
+    /// the map.
     #[test]
-    fn only_beside_lwpr4_the_pid_follows_the_estimators_sign() {
+    fn only_beside_lwpr4_or_when_asked_the_pid_follows_the_estimators_sign() {
         use bevy::ecs::system::RunSystemOnce;
-        let outer_u = |learner: Option<Mapping>, negated: [bool; 2]| {
+        let outer_u_with = |learner: Option<Mapping>, negated: [bool; 2], follow: bool| {
             let mut world = World::new();
             world.insert_resource(Controllers {
                 pid: [Pid::default(); 2],
                 gains: PidGains::default(),
                 lqr: None,
+                follow_sign_map: follow,
                 teacher: None,
                 depth: 0.231,
                 holes: Vec::new(),
@@ -315,11 +326,18 @@ mod tests {
             world.run_system_once(control).unwrap();
             world.resource::<ControlSignal>().u[0]
         };
+        let outer_u = |learner, negated| outer_u_with(learner, negated, false);
         let plain = outer_u(None, [false; 2]);
         assert!(plain > 0.0, "{plain}");
         assert_eq!(outer_u(None, [true, false]), plain);
         assert_eq!(outer_u(Some(Mapping::Lwpr2), [true, false]), plain);
         assert_eq!(outer_u(Some(Mapping::Lwpr4), [false; 2]), plain);
         assert_eq!(outer_u(Some(Mapping::Lwpr4), [true, false]), -plain);
+        assert_eq!(outer_u_with(None, [false; 2], true), plain);
+        assert_eq!(outer_u_with(None, [true, false], true), -plain);
+        assert_eq!(
+            outer_u_with(Some(Mapping::Lwpr2), [true, false], true),
+            plain
+        );
     }
 }

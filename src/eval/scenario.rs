@@ -83,6 +83,8 @@ pub struct EvalOptions {
     pub model: Option<EstimatorModel>,
     /// The LQR baseline in the PID's place, designed on that model.
     pub lqr: Option<crate::control::LqrWeights>,
+    /// The PID or LQR alone follows the estimator's sign map.
+    pub follow_sign_map: bool,
 }
 
 impl EvalOptions {
@@ -97,6 +99,7 @@ impl EvalOptions {
             board: BoardKind::Ideal,
             model: None,
             lqr: None,
+            follow_sign_map: false,
         }
     }
 }
@@ -112,6 +115,7 @@ impl Default for EvalOptions {
             board: BoardKind::Ideal,
             model: None,
             lqr: None,
+            follow_sign_map: false,
         }
     }
 }
@@ -239,6 +243,7 @@ pub fn evaluate(
         teacher: options.teacher,
         exploration: options.exploration,
         lqr: options.lqr,
+        follow_sign_map: options.follow_sign_map,
         ..RunSetup::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;

@@ -69,6 +69,8 @@ pub fn add_hardware_plugins(app: &mut App, level: &Level, setup: HardwareSetup) 
             planner: setup.planner,
             gains: setup.gains,
             lqr: setup.lqr,
+            // The paper's sign-blind traditional controller (the flag is the simulator's).
+            follow_sign_map: false,
             rules: setup.rules,
             learner: setup.learner,
             teacher: None,

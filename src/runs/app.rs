@@ -46,6 +46,8 @@ pub struct RunSetup {
     pub exploration: f64,
     /// The LQR baseline in the PID's place, designed on `model` with these weights.
     pub lqr: Option<LqrWeights>,
+    /// The PID or LQR alone follows the estimator's sign map (`ControlPlugin::follow_sign_map`).
+    pub follow_sign_map: bool,
 }
 
 impl Default for RunSetup {
@@ -62,6 +64,7 @@ impl Default for RunSetup {
             teacher: None,
             exploration: LEARNER_EXPLORATION,
             lqr: None,
+            follow_sign_map: false,
         }
     }
 }
@@ -99,6 +102,7 @@ pub fn add_run_plugins(app: &mut App, level: &Level, setup: RunSetup) -> Result<
             planner: setup.planner,
             gains: setup.gains,
             lqr,
+            follow_sign_map: setup.follow_sign_map,
             rules: setup.rules,
             learner: setup.learner,
             teacher: setup.teacher,
@@ -125,6 +129,8 @@ pub struct PlayPlugins {
     pub gains: PidGains,
     /// An LQR per axis in the PID's place.
     pub lqr: Option<[LqrAxis; 2]>,
+    /// The PID or LQR alone follows the estimator's sign map.
+    pub follow_sign_map: bool,
     pub rules: RunRules,
     /// A learning controller that acts where it is confident (the PID elsewhere), fresh or
     /// pretrained; `None`: the PID alone.
@@ -143,6 +149,7 @@ impl Plugin for PlayPlugins {
         .add_plugins(ControlPlugin {
             gains: self.gains,
             lqr: self.lqr,
+            follow_sign_map: self.follow_sign_map,
             teacher: self.teacher,
             exploration: self.exploration,
         })

@@ -19,6 +19,7 @@ pub(super) fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         ("--load-model", args.load_model.is_some()),
         ("--pretrain", !args.pretrain.is_empty()),
         ("--record", args.record.is_some()),
+        ("--follow-sign-map", args.sign_map.follow_sign_map),
     ] {
         if given {
             bail!("{flag} is for one scenario and controller, not --table");

@@ -122,13 +122,10 @@ fn version_2_files_load_for_lwpr4_only() {
         let old = text.replacen("version: 3", "version: 2", 1);
         assert_ne!(old, text, "the file names its version");
         std::fs::write(&path, old).unwrap();
-        let loaded = Learner::load(&path, mapping);
-        match mapping {
-            Mapping::Lwpr2 => {
-                let err = loaded.err().expect("an old LWPR-2 is refused").to_string();
-                assert!(err.contains("sign map"), "{err}");
-            }
-            Mapping::Lwpr4 => assert!(loaded.is_ok(), "{:?}", loaded.err()),
+        match (mapping, Learner::load(&path, mapping)) {
+            (Mapping::Lwpr2, Err(e)) => assert!(e.to_string().contains("sign map"), "{e}"),
+            (Mapping::Lwpr2, Ok(_)) => panic!("an old LWPR-2 file loaded"),
+            (Mapping::Lwpr4, loaded) => assert!(loaded.is_ok(), "{:?}", loaded.err()),
         }
     }
 }
