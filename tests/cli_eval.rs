@@ -159,9 +159,9 @@ fn lqr_after_the_teacher_in_2b(flags: &[&str]) -> usize {
     args.push(dir.path().to_str().unwrap());
     common::labyrinth_ok(args);
     let csv = std::fs::read_to_string(dir.path().join("runs.csv")).unwrap();
-    csv.lines()
-        .skip(21)
-        .filter(|l| l.split(',').nth(3) == Some("true"))
+    common::finished_runs(&csv)[20..]
+        .iter()
+        .filter(|f| **f)
         .count()
 }
 

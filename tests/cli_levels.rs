@@ -1,6 +1,9 @@
 //! `labyrinth levels` and `labyrinth levels check` as a user runs them.
 
+use std::ffi::OsStr;
 use std::process::Command;
+
+mod common;
 
 fn labyrinth() -> Command {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_labyrinth"));
@@ -115,43 +118,26 @@ fn a_level_file_with_a_perturbation_runs_through_train() {
         "reversed",
         "(axis: Outer, region: (min: (0.0, 0.0), max: (0.276, 0.1155)), effect: Reversal)",
     );
-    let check = labyrinth()
-        .args(["levels", "check"])
-        .arg(&reversed)
-        .output()
-        .unwrap();
-    assert_eq!(
-        check.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&check.stdout)
-    );
+    common::labyrinth_ok([
+        OsStr::new("levels"),
+        OsStr::new("check"),
+        reversed.as_os_str(),
+    ]);
     let finished = |name: &str| {
-        let out = labyrinth()
-            .arg("--levels-dir")
-            .arg(dir.path())
-            .args([
-                "train",
-                "--level",
-                name,
-                "--controller",
-                "pid",
-                "--runs",
-                "2",
-            ])
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let rows: Vec<&str> = text.lines().skip(1).collect();
-        assert_eq!(rows.len(), 2, "{text}");
-        rows.iter()
-            .filter(|r| r.split(',').nth(3) == Some("true"))
-            .count()
+        let levels_dir = [OsStr::new("--levels-dir"), dir.path().as_os_str()];
+        let train = [
+            "train",
+            "--level",
+            name,
+            "--controller",
+            "pid",
+            "--runs",
+            "2",
+        ];
+        let text = common::labyrinth_ok(levels_dir.into_iter().chain(train.map(OsStr::new)));
+        let runs = common::finished_runs(&text);
+        assert_eq!(runs.len(), 2, "{text}");
+        runs.into_iter().filter(|f| *f).count()
     };
     assert_eq!(finished("plain"), 2);
     assert_eq!(finished("reversed"), 0);

@@ -4,9 +4,9 @@ mod common;
 
 /// Finished runs among `train`'s lines.
 fn finished(text: &str) -> usize {
-    text.lines()
-        .skip(1)
-        .filter(|l| l.split(',').nth(3) == Some("true"))
+    common::finished_runs(text)
+        .into_iter()
+        .filter(|f| *f)
         .count()
 }
 

@@ -31,6 +31,17 @@ where
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// Whether each run finished, in order, from a runs table with a header line (`train`'s
+/// output or `eval`'s `runs.csv`: the fourth column).
+#[allow(dead_code)] // not every test binary that shares this module reads runs
+pub fn finished_runs(table: &str) -> Vec<bool> {
+    table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3) == Some("true"))
+        .collect()
+}
+
 /// Runs `labyrinth ARGS…`, requires it to succeed, and returns stdout.
 pub fn labyrinth_ok<I, S>(args: I) -> String
 where
