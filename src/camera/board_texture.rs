@@ -13,9 +13,8 @@ pub const MARKER_RADIUS: f64 = 0.005;
 /// whose top stands this much above the surface (as the game's scene draws it).
 pub const MARKER_HEIGHT: f64 = 0.012;
 
-/// Texture resolution, metres per texel: a little finer than a camera pixel on the board
-/// (0.6 mm); finer costs render time in cache misses (0.25 mm: 4.0 ms a frame against 3.0,
-/// measured before the fixed-point stepping).
+/// Texture resolution, metres per texel: a little finer than a camera pixel on the board (0.6 mm);
+/// finer costs render time in cache misses (docs/tuning.md#texel).
 const TEXEL: f64 = 0.0005;
 const PLATE: [u8; 3] = [222, 192, 142];
 const WALL: [u8; 3] = [92, 62, 38];

@@ -46,10 +46,8 @@ pub struct ModelArgs {
 
 impl ModelArgs {
     /// The estimator's model and the line that says where it came from. Identified through the
-    /// sensing the session will run with: with vision, the measurement noise is the pipeline's
-    /// own, whatever the simulated sensor assumes (when the sensor's 0.5 mm was three times the
-    /// pipeline's error, an estimator tuned for it smoothed the camera's positions too much and
-    /// lagged).
+    /// sensing the session will run with: with vision, the measurement noise is the pipeline's own,
+    /// whatever the simulated sensor assumes.
     pub fn estimator(
         &self,
         board: &BoardArgs,

@@ -95,6 +95,10 @@ pub fn run(args: BoardSimArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let level = find_level(&args.level)?;
+    #[cfg(feature = "render")]
+    if matches!(args.renderer, Renderer::Bevy) {
+        super::require_display("--renderer bevy", Some("--renderer synthetic"))?;
+    }
     let (config, _) = load_config(args.config.clone())?;
     let calibration = config.calibration;
     let mut sim = BoardSim::new(&level, args.board.sim(args.seed, &level))

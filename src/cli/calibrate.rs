@@ -75,6 +75,8 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
         let capture = camera_args.open(retry)?;
         return check(&level, &config, capture, args.plate.as_deref());
     }
+    #[cfg(feature = "render")]
+    super::require_display("the calibration window", Some("--check"))?;
     labyrinth::hardware::safety::install_panic_hook();
     let servos = servo_args.open(config.calibration, retry)?;
     let capture = camera_args.open(retry)?;

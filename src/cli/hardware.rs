@@ -98,6 +98,10 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
     {
         anyhow::bail!("--seconds must be positive");
     }
+    #[cfg(feature = "render")]
+    if !args.headless {
+        super::require_display("the hardware window", Some("--headless"))?;
+    }
     let (config, _) = load_config(args.config.clone())?;
     let learner = args.learner.learner(args.controller.mapping(), &level)?;
     let model = match &args.model {

@@ -31,7 +31,10 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "labyrinth",
     version,
-    about = "Plays the BRIO labyrinth by vision, estimation and learning control"
+    about = "Plays the BRIO labyrinth by vision, estimation and learning control",
+    after_help = "With no command, `labyrinth` opens the game window. Headless (no display \
+                  needed): train, eval, race, sim bench, sysid, vision, lwpr, levels. Read \
+                  README.md and docs/cli.md in the source tree for more."
 )]
 pub struct Cli {
     /// Folder with the level files (default: $LABYRINTH_LEVELS, ./levels, or the built-in one).
@@ -44,40 +47,80 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Open the game window: play, or watch the learners (the default command).
+    #[command(after_help = see_docs("play"))]
     Play(play::PlayArgs),
     /// List the levels, or check level files.
+    #[command(after_help = see_docs("levels"))]
     Levels(levels::LevelsArgs),
     /// Locally weighted projection regression on your own data.
+    #[command(after_help = see_docs("lwpr"))]
     Lwpr(lwpr::LwprArgs),
-    /// The simulated board.
+    /// The simulated board, headless (`sim bench`: its speed).
+    #[command(after_help = see_docs("sim"))]
     Sim(sim::SimArgs),
     /// Identify the estimator's ball + servo model (from the simulated board or a recording).
+    #[command(after_help = see_docs("sysid"))]
     Sysid(sysid::SysidArgs),
     /// Synthetic camera frames and the vision pipeline.
+    #[command(after_help = see_docs("vision"))]
     Vision(vision::VisionArgs),
     /// Runs along the level's path on the simulated board with a controller, a line per run.
+    #[command(after_help = see_docs("train"))]
     Train(train::TrainArgs),
     /// The paper's evaluation on the simulated board (scenario × controller, RMSOE).
+    #[command(after_help = see_docs("eval"))]
     Eval(eval::EvalArgs),
     /// Start to goal against the clock: the top speed rises after finished runs, falls after
     /// falls, the learner training all along.
+    #[command(after_help = see_docs("race"))]
     Race(race::RaceArgs),
-    /// What a recording holds (`--summary`): runs, times, falls, RMSOE.
+    /// Replay recordings in the window (the others as ghosts), or print their runs (`--summary`).
+    #[command(after_help = see_docs("replay"))]
     Replay(replay::ReplayArgs),
     /// List the webcams and the modes they offer.
+    #[command(after_help = see_docs("cameras"))]
     Cameras,
     /// The whole loop on a real board: webcam, vision, control, learning, servos.
     #[cfg(feature = "servo")]
+    #[command(after_help = see_docs("hardware"))]
     Hardware(hardware::HardwareArgs),
     /// Calibrate the real board's servos and check its markers (window, or --check); or the
     /// camera from checkerboard pictures (`calibrate camera`).
     #[cfg(feature = "servo")]
     #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    #[command(after_help = see_docs("calibrate"))]
     Calibrate(calibrate::CalibrateArgs),
     /// The simulated board behind the real interfaces: servos on a pseudo-terminal, a camera
     /// over HTTP, in real time (a dry rehearsal for `hardware`).
     #[cfg(feature = "servo")]
+    #[command(after_help = see_docs("board-sim"))]
     BoardSim(board_sim::BoardSimArgs),
+}
+
+/// The line under each command's help that points to its page.
+fn see_docs(anchor: &str) -> String {
+    format!("Every flag, with examples: docs/cli.md#{anchor} (in the source tree).")
+}
+
+/// Stops a command that opens a window where no display answers, with one line that says so and
+/// names what runs without one (winit would panic in Bevy's depths instead). `instead`: the
+/// command's own way without a window, if it has one.
+#[cfg(feature = "render")]
+pub fn require_display(what: &str, instead: Option<&str>) -> anyhow::Result<()> {
+    labyrinth::game::display::check_display().map_err(|e| {
+        let instead = instead.map_or_else(
+            || {
+                "the headless commands need none (`labyrinth train`, `eval`, `race`, \
+                 `sim bench`, …: see `labyrinth --help`)"
+                    .to_string()
+            },
+            |flag| format!("`{flag}` needs none"),
+        );
+        anyhow::anyhow!(
+            "{what} needs a display, and there is none here ({e}); {instead}, or run it under \
+             `xvfb-run -a`"
+        )
+    })
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {

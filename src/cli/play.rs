@@ -118,6 +118,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
     if args.speed.is_nan() || args.speed <= 0.0 {
         anyhow::bail!("--speed must be positive");
     }
+    super::require_display("the game window", None)?;
     let record = match &args.record {
         Some(path) => {
             let controller = format!("{:?}", args.controller).to_lowercase();

@@ -83,6 +83,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
 
 #[cfg(feature = "render")]
 fn window(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    super::require_display("the replay window", Some("--summary"))?;
     let mut recordings = Vec::new();
     for path in &args.files {
         let rec = read_recording(path)?;

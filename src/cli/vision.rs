@@ -167,6 +167,7 @@ fn render_bevy(
     use labyrinth::camera::{CameraPose, Intrinsics};
     use labyrinth::game::webcam_render::{WebcamRenderOptions, run};
     let level = find_level(level_name)?;
+    super::require_display("--renderer bevy", Some("--renderer synthetic"))?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let sim = BoardSim::new(&level, board.sim(seed, &level))?;
     let fps = 50.0;

@@ -6,14 +6,9 @@
 
 use crate::rng::SplitMix64;
 
-/// The learners' exploration, radians, whoever taught them and wherever they play: none since
-/// the learners pull back to the path themselves (`learner::PATH_PULL`). It had been 0.01, first
-/// for a taught learner in 2b (seed 1 of an earlier protocol: without it 23 mm and 0/30
-/// finished, with it 2.2 mm and 28/30), and it had helped an untaught LWPR-4 on the realistic
-/// board (tuning seeds 101–105: scenario 1 2.67 → 2.33 mm). With the pull it only costs: LWPR-4
-/// in scenario 1 (101–105, pull 2, runs 171–200) 1.84 mm without, 1.96 at 0.005, 1.96 at 0.01,
-/// 2.54 at 0.02 (the PID 1.91); in 2b (101–105) 149 of 150 late runs finished without it, 147
-/// at 0.005, 147 at 0.01. `eval --explore` still sets it.
+/// The learners' exploration, radians, whoever taught them and wherever they play: none, since the
+/// learners pull back to the path themselves (`learner::PATH_PULL`); `eval --explore` still sets it
+/// (docs/tuning.md#learner_exploration).
 pub const LEARNER_EXPLORATION: f64 = 0.0;
 
 /// Piecewise-constant random offsets per axis, uniform in ±`amplitude`.

@@ -48,53 +48,32 @@ pub fn sign_map_sign(negated: [bool; 2]) -> [f64; 2] {
     negated.map(|n| if n { -1.0 } else { 1.0 })
 }
 
-/// Scales that bring inputs and output to about unit size for LWPR's metric (the velocity's
-/// change over the horizon has the velocity's scale: at 0.05 LWPR-4 in 2b finished 254 of 300
-/// late runs on the tuning seeds 101–110, at 0.2 176, at 0.1 290).
+/// Scales that bring inputs and output to about unit size for LWPR's metric; the velocity's change
+/// over the horizon has the velocity's scale (docs/tuning.md#velocity_scale).
 const VELOCITY_SCALE: f64 = 0.1;
 const CONTROL_SCALE: f64 = 0.05;
-/// A field's linear model is not extrapolated beyond this many standard deviations of its own
-/// data (`Params::extrapolation_sd`). A field whose metric stays wider than its data (fitted on
-/// a narrow band of the path) answered queries 9 σ away in position with −1 rad, and a run of
-/// 2b ended against the wall (tuning seed 117, run 82). LWPR-4 in 2b, tuning seeds 101–120,
-/// late runs finished of 600: unbounded 439, 2 σ 375, 2.5 σ 499, 3 σ 522, 3.5 σ 484.
+/// A field's linear model is not extrapolated beyond this many standard deviations of its own data
+/// (`Params::extrapolation_sd`): a field whose metric stays wider than its data answers far queries
+/// wildly (docs/tuning.md#extrapolation_sd).
 const EXTRAPOLATION_SD: f64 = 3.0;
-/// The same bound along the input the learner is asked to reach, the velocity's change: there
-/// the field's slope is the inverse gain a controller needs (a larger change, a larger command,
-/// up to the servo's limit), and at 3 σ a ball far from its usual speed (running at twice the
-/// planner's toward a turn, or stuck at rest on a dusty patch) got a few mrad where it needed
-/// tens, and ran to the wall (2b, tuning seed 104, run 96). LWPR-4 in 2b, tuning seeds
-/// 101–120, late runs finished of 600: 3 σ 549, 4.5 σ 564, 6 σ 575, 9 σ 546, unbounded 516;
-/// scenarios 1, 2a and 3 on 101–103 within 0.07 mm (with [`UNCOVERED_CUTOFF`]).
+/// The same bound along the velocity's change, the input a learner is asked to reach: there the
+/// field's slope is the inverse gain a controller needs, so it may reach further
+/// (docs/tuning.md#command_extrapolation_sd).
 const COMMAND_EXTRAPOLATION_SD: f64 = 6.0;
 /// Activation a trustworthy field must reach for the model to act.
 const CONFIDENT: f64 = 0.2;
 /// Where no field reaches [`CONFIDENT`], a learner acting on LWPR's confidence asks the fields
 /// activated above this instead (the nearest ones dominate) and holds its axis level only where
-/// none is: a ball that cut the maze's turn near 2b's reversal had the inner axis held level
-/// for 0.6 s while it had to climb, and missed the turn in every forward run after (tuning seed
-/// 101). LWPR-4 in 2b (with [`COMMAND_EXTRAPOLATION_SD`]), tuning seeds 101–120, late runs
-/// finished of 600: held level 575, 0.01 581, 0.001 562.
+/// none is (docs/tuning.md#uncovered_cutoff).
 const UNCOVERED_CUTOFF: f64 = 0.01;
-/// Ticks between a command and the velocity it is learned to produce ("the next state"): a
-/// command shows in the ball's velocity only after the servo's lag and the sensing latency, so
-/// the velocity one tick later says little about it. First measured on flat-sine (RMSOE of runs
-/// 31–60, LWPR-2): 2.0 mm at 1 tick, 1.5 at 5, 1.07 at 8, 1.26 at 10. Re-chosen with the
-/// [`PATH_PULL`] on the realistic board's tuning seeds (runs 171–200, no exploration): LWPR-4 in
-/// scenario 3 (101–103) 1.59 mm at 6 ticks, 1.61 at 7, 1.74 at 8, 2.35 at 10 (the PID 1.66); in 2b
-/// (101–120) 531, 549 and 557 of 600 late runs finished at 6, 7 and 8. 7: the learners at or
-/// below the PID in 1, 2a and 3 on 101–103 (at 8 LWPR-4 is above it in 3), for 8 fewer in 2b.
+/// Ticks between a command and the velocity it is learned to produce ("the next state"): a command
+/// shows in the ball's velocity only after the servo's lag and the sensing latency
+/// (docs/tuning.md#horizon_ticks).
 pub const HORIZON_TICKS: usize = 7;
-/// The learner's own pull back to the path, (m/s) per metre off it: the velocity it is asked for
-/// is the planner's plus this times the way back to the path's nearest point. The planner's
-/// velocity points at the look-ahead point, which steers back only by its direction (3 s⁻¹ at
-/// 20 mm and 0.06 m/s, less where the profile slows), where the PID adds its own position gain
-/// on top. LWPR-4, realistic board, tuning seeds, runs 171–200: in scenario 1 (101–105, with the
-/// exploration then on) 2.08 mm without, 1.99 at 1, 1.96 at 2, 2.03 at 3, 2.13 at 4 (the PID
-/// 1.91); without exploration (101–103, 8 ticks) LWPR-4 / LWPR-2 at 2: 1.79 / 1.89 in 1, 1.96 /
-/// 2.16 in 2a, 1.77 / 1.82 in 3; at 3: 1.74 / 1.84, 1.83 / 1.95, 1.74 / 1.78; at 4: 1.77 / 1.86,
-/// 1.84 / 1.97, 1.81 / 1.81. In 2b (101–120, 7 ticks) 497, 549 and 529 of 600 late runs
-/// finished at 2, 3 and 4.
+/// The learner's own pull back to the path, (m/s) per metre off it: the velocity it is asked for is
+/// the planner's plus this times the way back to the path's nearest point. The planner's velocity
+/// steers back only by its look-ahead's direction, where the PID adds its own position gain
+/// (docs/tuning.md#path_pull).
 pub const PATH_PULL: f64 = 3.0;
 
 /// The velocity a learner is asked for: the planner's `desired` one plus the [`PATH_PULL`] from
@@ -114,14 +93,12 @@ pub enum Support {
     /// this: acting on a field fitted on other data (a ball at rest, say) can lock it out of
     /// ever seeing the data it lacks.
     Data,
-    /// Any trustworthy field activated above the cutoff (LWPR's own confidence); where none is,
-    /// the weakly activated fields answer ([`UNCOVERED_CUTOFF`]), and where none of those is
-    /// either, the learner holds its axis level instead of handing it to the PID. For a learner
-    /// taught first, whose fields already cover the path: where the PID is wrong (2b's bottom
-    /// half) the stricter rule hands it the ball at the worst places, and so does handing it the
-    /// uncovered queries (2b on the tuning seeds 101–110, late runs finished: 250 of 300
-    /// holding level, 53 with the PID there; 111–120: 153 and 129). The loop no longer sets a
-    /// learner up so (see [`LearnerConfig::default`]); a learner saved with it acts so.
+    /// Any trustworthy field activated above the cutoff (LWPR's own confidence); where none is, the
+    /// weakly activated fields answer ([`UNCOVERED_CUTOFF`]), and where none of those is either,
+    /// the learner holds its axis level instead of handing it to the PID (for a learner taught
+    /// first, whose fields cover the path, the PID is wrong where the board is reversed). The loop
+    /// no longer sets a learner up so (see [`LearnerConfig::default`]); a learner saved with it
+    /// acts so (docs/tuning.md#supportactivation).
     Activation,
 }
 
@@ -136,18 +113,11 @@ pub struct LearnerConfig {
 
 impl Default for LearnerConfig {
     /// The learner's one set-up, taught first or not. Wide in position: the position dependence
-    /// (2a's offset in half the board) is learned by the metrics narrowing where it matters.
-    /// Chosen beside the sign map (of 0.01 m cells then) on the tuning seeds 101–105 (LWPR-4, runs 171–200 pooled, in 1,
-    /// 2a, 2b and 3; 2026-12-21): 1 m 1.73, 1.76, 3.87 (150 of 150 finished), 1.56 mm; 0.5 m
-    /// 1.68, 1.91, 3.22 (149), 1.55; 2 m 1.75, 1.98, 3.23 (145), 1.56. Narrower fields from the
-    /// start left LWPR-4 with too little data per field (scenario 1, ideal board, seed 1,
-    /// earlier: 5.8 mm at 0.2 m, 1.1 mm at 1 m), and fields of 1 × 0.03 m stalled the ball on
-    /// brio-hard (tuning seeds 101–103, runs 121–150 finished: 28, 3 and 21 of 30 against 29, 26
-    /// and 28). 2b's reversal, which wide fields cannot resolve, is taken out of the mapping: the
-    /// command is learned as it acts, with the sign the estimator found where the ball is
-    /// (`learning::plugin`). Until 2026-12-21 a learner taught first (2b's teacher, recordings)
-    /// had fields of 0.1 × 0.03 m acting on LWPR's confidence instead (2b, tuning seeds 101–105:
-    /// 145 of 150 late runs; one set-up now: 150).
+    /// (2a's offset in half the board) is learned by the metrics narrowing where it matters;
+    /// narrower fields from the start starve the mazes' learner of data. A reversal, which wide
+    /// fields cannot resolve, is taken out of the mapping: the command is learned as it acts, with
+    /// the sign the estimator found where the ball is (`learning::plugin`;
+    /// docs/tuning.md#learnerconfigdefault).
     fn default() -> Self {
         LearnerConfig {
             position_scale: [1.0, 1.0],
@@ -188,19 +158,12 @@ impl Learner {
             p.extrapolation_sd = Some(EXTRAPOLATION_SD);
             p.extrapolation_sd_in = vec![EXTRAPOLATION_SD; n_in];
             p.extrapolation_sd_in[n_in - 1] = COMMAND_EXTRAPOLATION_SD;
-            // Fields weighed by their fit as well as their activation: a field grown wide over
-            // both halves of 2b's board (data spread 54 mm in y, cross-validated error 32 mrad)
-            // answered a query in the reversed half with −37 mrad at activation 0.98 where the
-            // local field (7 mrad, activation 0.8) said +9, and the ball ran away in every run
-            // after (tuning seed 114, exploration 0.02). LWPR-4 in 2b, tuning seeds 101–120, late
-            // runs finished: 542 of 600 against 522, boards with 27 or more of 30 18 against 16;
-            // also leaving out fields worse than 25 mrad: 531 (15 mrad: 513).
+            // Fields weighed by their fit as well as their activation: a wide field grown over two
+            // regimes must not outvote a local one that fits (docs/tuning.md#weight_by_fit).
             p.weight_by_fit = true;
             p.set_init_d_spherical(4.0).expect("positive");
-            // The distance metric's learning rate: fields that shrink faster to where their
-            // data agree. Tuning seeds 101–120, LWPR-4 in 2b, late runs finished of 600:
-            // 50 → 542, 100 → 568, 150 → 547, 200 → 519; brio-hard (runs 121–150, of 600)
-            // 548 → 553; scenarios 1, 2a, 3 on 101–103 within 0.14 mm (1 better by 0.14).
+            // The distance metric's learning rate: fields shrink faster to where their data agree
+            // (docs/tuning.md#init_alpha).
             p.set_init_alpha(100.0).expect("positive");
             p.w_gen = 0.2;
             m
@@ -212,13 +175,10 @@ impl Learner {
         }
     }
 
-    /// Axis `axis`'s input: the velocity and the change to the next velocity, with the position
-    /// for LWPR-4. The change rather than the next velocity itself: along the path the two
-    /// velocities are nearly equal, and a local linear fit of (v, v⁺) weighed the command
-    /// against their common part; the change is what the command makes. LWPR-4 in 2b, tuning
-    /// seeds 101–120, late runs finished: 439 of 600 against 390 with (v, v⁺) (the outer axis's
-    /// learned gain had been a third of the teacher's on some boards), scenarios 1, 2a and 3
-    /// within 0.1 mm (101–103).
+    /// Axis `axis`'s input: the velocity and the change to the next velocity, with the position for
+    /// LWPR-4. The change rather than the next velocity itself: along the path the two velocities
+    /// are nearly equal, and a local linear fit of (v, v⁺) weighed the command against their common
+    /// part; the change is what the command makes (docs/tuning.md#the-velocity-change-input).
     fn input(
         &self,
         axis: usize,

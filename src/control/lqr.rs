@@ -32,11 +32,8 @@ pub struct LqrWeights {
 }
 
 impl Default for LqrWeights {
-    /// Chosen on the realistic board, scenario 1, tuning seeds 101–105, mean RMSOE of runs
-    /// 11–40 (`eval --controller lqr --runs 40`; the PID's gains give 2.20 mm there): these
-    /// 1.70 mm. Tried (position mm, velocity mm/s, command rad → mm): (4, 30, 0.05) 1.84,
-    /// (3, 30) 1.93, (6, 30) 1.74, (4, 20) 1.92, (4, 50) 1.79, (6, 50) 1.70, (10, 50) 1.75,
-    /// (8, 50, 0.03) 2.04, (8, 50, 0.08) 1.72. The tilt's weight (0.05 rad) was not varied.
+    /// Bryson's rule: the largest error wanted of each state and of the command, chosen on the
+    /// realistic board's scenario 1 (docs/tuning.md#lqrweightsdefault).
     fn default() -> Self {
         LqrWeights {
             position_m: 0.008,

@@ -24,13 +24,10 @@ pub struct PidGains {
 }
 
 impl Default for PidGains {
-    /// Hand-tuned on flat-sine: closed-loop position bandwidth about 6 rad/s (ÿ ≈ 7·u), damped
-    /// well enough for the servo's 50 ms lag and a tick of sensing latency. Checked once on the
-    /// realistic board and frozen (scenario 1, tuning seeds 101–110, the estimator identified
-    /// per seed, mean RMSOE of runs 3–10): these gains 2.56 mm; over kp 3–6, kd 1.0–2.2,
-    /// ki 0–1.6 the best was 2.47 mm (kp 4, ki 0, kd 1.5), within the seeds' spread, and kd is
-    /// the sensitive one (1.2: 3.0 mm, 1.8: 3.9 mm). The integral stays for the boards' tilt
-    /// offsets.
+    /// Hand-tuned on flat-sine: closed-loop position bandwidth about 6 rad/s (ÿ ≈ 7·u), damped well
+    /// enough for the servo's 50 ms lag and a tick of sensing latency; checked on the realistic
+    /// board and frozen. The integral stays for the boards' tilt offsets
+    /// (docs/tuning.md#pidgainsdefault).
     fn default() -> Self {
         PidGains {
             kp: 4.0,
@@ -42,12 +39,8 @@ impl Default for PidGains {
     }
 }
 
-/// Gain on the lag integral, chosen on brio-hard where the stalls were (the PID alone, tuning
-/// seeds 101–120, 10 runs each, finished of 200, before / after the route was cleared of
-/// holes): 0 30 (93 timed out); 0.06 – / 167; 0.12 110 / 173; 0.25 100 / 156; 0.5 99 / –;
-/// 1.0 75 / –. Above it the ball, once free, overshoots what it lagged. Tried and left out:
-/// building the lag only while the ball moves below 0.3 (or 0.6) of the desired speed and
-/// letting it fade otherwise (130 and 150 after).
+/// Gain on the lag integral, chosen on brio-hard where the stalls were; above it the ball, once
+/// free, overshoots what it lagged (docs/tuning.md#ki_lag).
 const KI_LAG: f64 = 0.12;
 
 /// One axis.

@@ -18,21 +18,13 @@ use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct ChooseControl;
 
-/// Around this gap (metres) between the ball's centre and a hole's edge the command passes
-/// from the learner to the traditional controller (see [`HOLE_BLEND_M`]). Chosen, as a sharp
-/// boundary, on tuning seeds (LWPR-4 from scratch, 150 runs, runs 121–150 finished): first
-/// 10 mm (101–103: brio-medium 66 of 90 with it, 36 without; brio-easy 89 against 73); with the
-/// PID's lag integral and the route cleared of holes, on brio-hard (101–106, of 180) 3 mm 100,
-/// 6 mm 165, 10 mm 157, 15 mm 127, and on 107–112 6 mm 167, 10 mm 155.
+/// Around this gap (metres) between the ball's centre and a hole's edge the command passes from the
+/// learner to the traditional controller (see [`HOLE_BLEND_M`];
+/// docs/tuning.md#hole_fallback_m-and-hole_blend_m).
 const HOLE_FALLBACK_M: f64 = 0.006;
-/// Half the width of the band around [`HOLE_FALLBACK_M`] over which the command passes from
-/// the traditional controller to the learner in proportion to the gap. With a sharp boundary,
-/// where the route runs at about that gap the two took turns every time the ball crossed the
-/// route, each answering the other's swing (brio-hard, tuning seed 105: five falls at the hole
-/// at (0.219, 0.058), commands swinging ±90 mrad). LWPR-4 from scratch on brio-hard, tuning
-/// seeds 101–110, runs 121–150 finished: 266 of 300 sharp, 278 blended over ±3 mm (a first
-/// choice, not swept; on 111–120 280 and 284); brio-easy and brio-medium (101–106) 179 and 180
-/// of 180 (sharp: 179, 176).
+/// Half the width of the band around [`HOLE_FALLBACK_M`] over which the command passes from the
+/// traditional controller to the learner in proportion to the gap: at a sharp boundary the two took
+/// turns, each answering the other's swing (docs/tuning.md#hole_fallback_m-and-hole_blend_m).
 const HOLE_BLEND_M: f64 = 0.003;
 
 /// The controllers and what they did this run.
@@ -147,9 +139,8 @@ fn control(
     let mut gains = controllers.gains;
     let taught = controllers.teacher.filter(|t| t.plays(log.runs.len()));
     if taught.is_some() {
-        // The teacher plays as the paper's PID did, without the lag term: with it, its runs
-        // taught the learner less in 2b (LWPR-4, tuning seeds 101–110, late runs finished:
-        // 139 of 300 against 250; after the teacher the results are the same either way).
+        // The teacher plays as the paper's PID did, without the lag term: with it, its runs taught
+        // the learner less in 2b (docs/tuning.md#the-teacher-without-the-lag-term).
         gains.ki_lag = 0.0;
     }
     // Near a hole's edge the traditional controller plays, the learner's share growing with the
@@ -223,18 +214,10 @@ fn control(
     let dither = controllers.exploration.offsets();
     // Beside LWPR-4 the PID pushes each axis the way the estimator has found the command acting
     // where the ball is, as LWPR-4's own command does (`Mapping::sign`; the learner learns the
-    // command as it acts: see `learning::plugin`). Beside LWPR-2, which is not told the
-    // position, and alone, the PID and LQR are the paper's and know no sign. Without this, in
-    // 2b the PID spoilt LWPR-4's data in the reversed half and wide fields averaged the two
-    // halves' opposite commands away (LWPR-4 with fields of 1 m, tuning seeds 101–105, late
-    // runs finished: 0 of 150; the sign for the PID only, taken from the estimator's pair at the
-    // moment, 104; for the learner too 89; from the map 150). Learning commands as sent
-    // instead, LWPR-4 must find the reversal from the position (same seeds, 2026-12-21, map
-    // without its verdict lag): with the map's sign for the PID only, fields of 1 m 111 of 150
-    // at 6.9 mm, 1 × 0.03 m 146 at 3.3, 0.1 × 0.03 m 149 at 2.5; with no sign in Control at
-    // all, LWPR-4 0 (1 m) or 71 (0.1 × 0.03 m, one direction). Alone, the PID or LQR follows
-    // the map only when asked to (`--follow-sign-map`): a traditional controller given what
-    // the estimator knows, to judge the learner against.
+    // command as it acts: see `learning::plugin`). Beside LWPR-2, which is not told the position,
+    // and alone, the PID and LQR are the paper's and know no sign, unless asked to follow the map
+    // (`--follow-sign-map`): a traditional controller given what the estimator knows
+    // (docs/tuning.md#which-mapping-follows-the-sign-map).
     let sign = match learning.learner.as_ref() {
         Some(l) => l.mapping.sign(state.negated),
         None if controllers.follow_sign_map => sign_map_sign(state.negated),

@@ -27,10 +27,9 @@ impl BoardSensor for SimSensor {
     }
 }
 
-/// The level as the excitation run plays it: the plate, without the maze's walls and holes.
-/// The servos and the ball are the same, but a ball stopped by walls breaks the fit (on
-/// brio-easy, seed 103, a came out at 432 1/s against 52 on the open plate, with σ 1.9 mm
-/// against 0.6).
+/// The level as the excitation run plays it: the plate, without the maze's walls and holes. The
+/// servos and the ball are the same, but a ball stopped by walls breaks the fit
+/// (docs/tuning.md#plate_of).
 pub fn plate_of(level: &Level) -> Level {
     Level {
         walls: Vec::new(),

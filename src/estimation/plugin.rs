@@ -113,10 +113,8 @@ impl EstimatorModel {
 }
 
 /// The oldest measurement, in ticks, the filters can still put where it belongs: 0.5 s at the
-/// loop's 50 Hz. Webcams are slow, and more so on a busy machine: with 8 ticks (160 ms) a board
-/// whose frames arrived 230 ms after exposure had every measurement dropped as too late, and the
-/// PID, steering by a coasting estimate, finished none of 36 runs (`board-sim --camera-latency
-/// 0.2`); keeping more ticks costs a few snapshots.
+/// loop's 50 Hz. Webcams are slow, and more so on a busy machine; keeping more ticks costs a few
+/// snapshots (docs/tuning.md#max_lag_ticks).
 pub const MAX_LAG_TICKS: usize = 25;
 
 /// The two filters of the Estimate stage.
@@ -242,10 +240,9 @@ fn estimate(
 }
 
 /// Moves the estimate out of any wall it was predicted into and stops its motion into the wall;
-/// while it touches one, the sign evidence stands still. The linear model knows no walls:
-/// without this the filter predicts the ball through a wall while the camera sees it held, and
-/// the controller answers a motion that is not there (on brio-easy the PID finished 14 of 50
-/// runs on tuning seeds 101–105 without it, 45 with it).
+/// while it touches one, the sign evidence stands still. The linear model knows no walls: without
+/// this the filter predicts the ball through a wall while the camera sees it held, and the
+/// controller answers a motion that is not there (docs/tuning.md#keep_out_of_walls).
 fn keep_out_of_walls(axes: &mut [SignTolerantFilter; 2], walls: &WallMap) {
     let (a, b) = (axes[0].state(), axes[1].state());
     let (p, v) = ([a[0], b[0]], [a[1], b[1]]);

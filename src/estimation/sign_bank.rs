@@ -17,11 +17,9 @@ const RESTART_GAP: f64 = 12.0;
 const SWITCH_GAP: f64 = 3.0;
 /// Normalised innovations count at most this much (an outlier must not decide the sign).
 const NIS_CAP: f64 = 16.0;
-/// Ticks after the ball last touched a wall during which innovations are no evidence of the
-/// sign: a wall stops the ball as no linear model does, and on a maze a bounce made the negated
-/// filter lead (brio-easy, tuning seed 103: the PID then drove the ball at 0.2 m/s into a hole).
-/// Holding only on contact, not within 3 mm of a wall, kept more of scenario 2b (LWPR-4 on
-/// seeds 101–108, with an earlier speed profile: 149 of 240 late runs finished, against 129).
+/// Ticks after the ball last touched a wall during which innovations are no evidence of the sign: a
+/// wall stops the ball as no linear model does, and a bounce can make the negated filter lead
+/// (docs/tuning.md#wall_hold_ticks).
 const WALL_HOLD_TICKS: u32 = 10;
 
 /// Two filters of one axis: the command's sign as given (index 0) and negated (index 1).

@@ -9,40 +9,25 @@
 
 use std::collections::{HashMap, VecDeque};
 
-/// Side of the map's cells, metres. LWPR-4 beside the map in 2b, tuning seeds 101–105, late
-/// runs finished of 150 (with [`MIN_TICKS`] at 25): 0.005 m 146, 0.01 m 140, 0.02 m 150; at 10
-/// ticks, 0.01 m 150 (3.4 mm), 0.02 m 149 (3.1 mm). (0.01 m at 10 ticks re-measured on
-/// 2026-12-21 before the fine cells: 150 at 3.87 mm.)
+/// Side of the map's cells, metres (docs/tuning.md#cell_m-and-min_ticks).
 pub const CELL_M: f64 = 0.01;
-/// Side of the finer cells that place an edge inside a cell holding both signs (2b's edge at
-/// y = 115.5 mm lies inside the cell [110, 120) mm, and with cells alone the forward runs
-/// overshot the bend there, at 10–15 mm RMSOE, on tuning seed 103). LWPR-4 in 2b, tuning seeds
-/// 101–105, late runs finished of 150 and their RMSOE: cells alone 150 at 3.87 (3.3) mm; fine
-/// cells of 0.00125 m 150 at 2.57 (1.5) mm. Asked everywhere (the finest cell seen 10 times
-/// answering), fine cells of 0.00125 m gave 150 at 2.44 (1.3), of 0.0025 m 149 at 2.53 (1.3),
-/// of 0.005 m 150 at 3.07 (2.0), but brio-hard (runs 121–150 of 101–105, of 150) lost to them:
-/// 128 and 128 against 139 with cells alone, 123 not counting ticks at a wall; asked only in
-/// cells holding both signs ([`MIXED_SHARE`]) 133.
+/// Side of the finer cells that place an edge inside a cell holding both signs: a reversal's edge
+/// can run through a cell, and with cells alone the forward runs overshot the bend there
+/// (docs/tuning.md#fine_cell_m-and-mixed_share).
 pub const FINE_CELL_M: f64 = 0.00125;
-/// A cell holds both signs on an axis when between this share and its complement of its ticks
-/// found the command negated; elsewhere its finer cells are not asked (on a maze, with no
-/// reversal, they answered falsely where the ball had rested at walls; see [`FINE_CELL_M`];
-/// 0.2 was not varied).
+/// A cell holds both signs on an axis when between this share and its complement of its ticks found
+/// the command negated; elsewhere its finer cells are not asked (on a maze, with no reversal, they
+/// answered falsely where the ball had rested at walls;
+/// docs/tuning.md#fine_cell_m-and-mixed_share).
 pub const MIXED_SHARE: f64 = 0.2;
 /// Ticks a cell (fine or not) must have seen before its majority counts (an unseen cell: the
-/// command acts as given). Same runs as [`CELL_M`], at 0.01 m: 3 ticks 148, 10 150, 25 140,
-/// 100 138.
+/// command acts as given; docs/tuning.md#cell_m-and-min_ticks).
 pub const MIN_TICKS: u32 = 10;
 
-/// Ticks by which the pair's verdict lags the ball: the command shows in the measured motion
-/// only after the servo's lag and the sensing latency, and the pair switches only when the
-/// innovations (about 10 ticks of memory) say so; a verdict tallied where the ball is marked the
-/// cells past a reversal's edge with the sign before it, in the direction of travel (forward
-/// runs overshot 2b's left bend just above the edge). LWPR-4, tuning seeds 101–105, runs
-/// 171–200 pooled: in 2b at 0 ticks 2.57 (1.5) mm 150 of 150 finished, 3 2.05 (0.6) 149, 6 1.88
-/// (0.3) 149, 10 1.76 (0.3) 150, 15 1.91 (0.5) 148, 20 2.43 (1.5) 145; at 0 and 10 ticks in 1
-/// 1.74 and 1.69, in 2a 1.78 and 1.82, in 3 1.56 and 1.56 mm; brio-hard (runs 121–150 finished,
-/// of 150) 133 and 134.
+/// Ticks by which the pair's verdict lags the ball: the command shows in the measured motion only
+/// after the servo's lag and the sensing latency, and the pair switches only when the innovations
+/// (about 10 ticks of memory) say so; tallied where the ball is, a verdict marks the cells past a
+/// reversal's edge with the sign before it (docs/tuning.md#verdict_lag_ticks).
 pub const VERDICT_LAG_TICKS: usize = 10;
 
 /// Ticks of one cell: per axis those found negated, and all.
@@ -67,12 +52,8 @@ impl Tally {
     }
 }
 
-/// Negated where more than half the ticks found it so. Demanding more was tried against 2a's
-/// false reversed cells (recorded on seed 1, the map answered negated 10–60 ticks after the ball
-/// left the offset region upward, in forward runs): LWPR-4 on tuning seeds 101–105,
-/// runs 171–200, at a share of 0.5 / 0.6 / 0.7 / 0.8, 2a 1.82 / 1.78 / 1.85 / 1.86 mm and 2b
-/// 1.76 / 1.73 / 1.96 / 1.86 mm; with vision sensing, 2a at 0.5 1.81 and at 0.6 1.89 mm. No
-/// gain, so the plain majority.
+/// Negated where more than half the ticks found it so; demanding a larger share did not help
+/// against 2a's false reversed cells (docs/tuning.md#the-majority-share).
 fn majority(shares: [f64; 2]) -> [f64; 2] {
     shares.map(|s| if s > 0.5 { -1.0 } else { 1.0 })
 }

@@ -7,6 +7,7 @@
 pub mod calibrate;
 mod camera;
 pub mod camera_view;
+pub mod display;
 #[cfg(feature = "servo")]
 pub mod hardware_view;
 mod input;

@@ -25,13 +25,9 @@ pub struct ClearanceConfig {
 }
 
 impl Default for ClearanceConfig {
-    /// The shift's bound from the boards' geometry (corridors 25–30 mm wide, the ball 12 mm);
-    /// the reach chosen on brio-hard (the PID alone, tuning seeds 101–120, 10 runs each, runs
-    /// finished of 200; the lag integral at 0.12 and the estimator's wall hold at 30 ticks):
-    /// not cleared 126; reach 0.007 169, 0.009 170, 0.012 156, 0.014 132, 0.016 98 (a far reach
-    /// pushes the route against walls, where the ball bounces); a shift of 14 mm 156 like 10 mm
-    /// at reach 0.012; wall room 1.5 or 5 mm within 4 runs of 3 mm. With the wall hold since
-    /// put back to 10 ticks: not cleared 110, 9 mm 173.
+    /// The shift's bound from the boards' geometry (corridors 25–30 mm wide, the ball 12 mm); the
+    /// reach chosen on brio-hard: a far reach pushes the route against walls, where the ball
+    /// bounces (docs/tuning.md#route-clearance).
     fn default() -> Self {
         ClearanceConfig {
             hole_reach: 0.009,
@@ -88,8 +84,8 @@ pub fn clear_of_holes(
         let (room, away) = walls.room(p);
         if room < config.wall_room {
             // Walls push twice as hard as holes; where a hole faces a wall the route may still
-            // graze it (by 1.4 mm of the ball's room on brio-hard). A stiffer wall made this
-            // explicit relaxation unstable (10×: the PID finished 12 of 200 runs).
+            // graze it. A much stiffer wall makes this explicit relaxation unstable
+            // (docs/tuning.md#route-clearance).
             let k = WALL_STIFFNESS * (config.wall_room - room);
             f[0] += k * away[0];
             f[1] += k * away[1];

@@ -6,13 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::level::geometry::{distance, point_at_arc_length};
 
-/// How the speed follows the path. First choices, checked on tuning seeds 101–105 with the PID
-/// (brio-medium, 10 runs a seed: a hole gain of 2 finished 35 of 50 runs, 4 finished 34; the
-/// top speed 0.04, 0.06 and 0.08 m/s finished 29, 34 and 22). The lateral acceleration is 0.3
-/// rather than 0.15 m/s²: at 0.15 the flat sine's bends (r ≥ 16.5 mm) were slowed below the
-/// usual 0.06 m/s and LWPR-4 taught in 2b no longer finished (tests/runs.rs, tests/record.rs);
-/// at 0.3 the bends of the mazes slow the ball once race mode raises the top speed (brio-easy,
-/// PID, seeds 101–105: 45 of 50 runs finished, 49 at 0.15).
+/// How the speed follows the path: the top speed on straights, √(a·r) on a bend of radius r, slower
+/// past holes, braking ahead of each slow part (docs/tuning.md#profileconfigdefault).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ProfileConfig {
     /// Sideways acceleration a turn may ask of the ball, m/s²: v ≤ √(a·r) on a bend of radius r.

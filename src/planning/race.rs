@@ -22,9 +22,8 @@ pub enum RaceEnd {
     Finished,
     /// It fell, or strayed from the path for too long: too fast.
     Failed,
-    /// It ran out of time without falling: too slow, if anything. A slower run would stall
-    /// more (measured: brio-hard, LWPR-4, seed 1, with time-outs counted as failures: the
-    /// speed sank to the 0.02 m/s floor by run 8 and runs 9–300 all timed out at 293 s).
+    /// It ran out of time without falling: too slow, if anything; counted as a failure it would
+    /// sink the speed until the ball stalls (docs/tuning.md#race-timeouts).
     TimedOut,
 }
 

@@ -18,10 +18,9 @@ pub(super) const GRAVITY: f64 = 9.81;
 /// Physical settings of the simulation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
-    /// Physics steps per second (independent of the loop rate). 1000 Hz: the contact spring
-    /// (200 Hz) is resolved by five steps a period. 500 Hz halves the cost and gives the PID the
-    /// same scores (scenario 1, seed 101: 2.05 against 1.99 mm), but it is another board: LWPR-4
-    /// in 2b finished 87 of 150 late runs on the tuning seeds 101–105 there, 145 at 1000 Hz.
+    /// Physics steps per second (independent of the loop rate). 1000 Hz: the contact spring (200
+    /// Hz) is resolved by five steps a period; 500 Hz halves the cost but is another board
+    /// (docs/tuning.md#physics_hz).
     pub physics_hz: f64,
     pub servo: ServoParams,
     /// Rolling resistance coefficient of steel on wood.

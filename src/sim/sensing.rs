@@ -65,14 +65,10 @@ impl Default for SensingConfig {
 }
 
 impl SensingConfig {
-    /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz;
-    /// USB webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is
-    /// averaged, and the error of this project's vision pipeline in the loop it stands in for
-    /// (`eval --sensing vision`, LWPR-4, scenarios 1 and 3, 40 runs each on seeds 101–105,
-    /// calibrated camera, against the ball's mean over the exposure): 0.067 mm per axis about a
-    /// constant (−0.017, +0.057) mm, the same on every seed within 0.006; of the 0.067, 0.057 mm
-    /// white and 0.036 mm correlated over about 1.2 s (the error's autocorrelation, 0.29 at one
-    /// frame falling to 0.12 at 50, fitted as white plus first order).
+    /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz; USB
+    /// webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is averaged, and
+    /// the error of this project's vision pipeline measured in the loop it stands in for
+    /// (docs/simulation.md; docs/tuning.md#sensingconfigrealistic).
     pub fn realistic(seed: u64) -> SensingConfig {
         SensingConfig {
             noise_sigma: 0.000057,

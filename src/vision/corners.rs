@@ -35,12 +35,10 @@ pub fn checkerboard_view(frame: &Frame, square_m: f64) -> Option<View> {
     Some(view)
 }
 
-/// Calibrates the synthetic camera as a user calibrates a webcam: 40 rendered views of the
-/// default checkerboard, their corners found, then [`calibrate`](super::calibration::calibrate).
-/// Kept per camera for the process's life (evaluations build many apps with one camera).
-/// 40 views was picked on render seeds 1–3 (k₁ 16 % off with 20 views on seed 1, within 3 %
-/// with 40); on seeds 101–103 40 views give k₁ within 7 % and f within 0.4 %, and 20 views
-/// on 101–102 did as well (within 5 %): more views than strictly needed, kept for margin.
+/// Calibrates the synthetic camera as a user calibrates a webcam: 40 rendered views of the default
+/// checkerboard, their corners found, then [`calibrate`](super::calibration::calibrate). Kept per
+/// camera for the process's life (evaluations build many apps with one camera). Why 40:
+/// docs/tuning.md#calibrate_synthetic.
 pub fn calibrate_synthetic(
     config: &crate::camera::SyntheticConfig,
 ) -> Result<super::calibration::Calibration, super::calibration::CalibrationError> {
