@@ -78,6 +78,11 @@ pub enum PlayMode {
     Learner(crate::control::Mapping),
 }
 
+/// How many runs of the session have ended, as the run protocol counts them (the teacher plays
+/// the first ones).
+#[derive(Resource, Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct RunsEnded(pub usize);
+
 /// The choice of who plays, and the person's current command, radians per axis.
 #[derive(Resource, Debug, Clone, Copy, PartialEq)]
 pub struct WhoPlays {

@@ -359,8 +359,8 @@ fn in_3_lwpr4_follows_the_maze_route_past_the_pid() {
 #[test]
 fn the_lqr_on_the_identified_model_follows_the_sine_path() {
     use labyrinth::control::LqrWeights;
-    use labyrinth::estimation::excitation::identify_board;
     use labyrinth::signals::{Actor, ControlSignal};
+    use labyrinth::sim::excitation::identify_board;
     use labyrinth::sim::{SensingConfig, SimConfig};
     let level = find_level("flat-sine").unwrap();
     let sim = SimConfig::realistic(1).for_level(&level);

@@ -1,12 +1,12 @@
 //! System identification on simulated data with known parameters, and the Estimate stage.
 
 use bevy::prelude::*;
-use labyrinth::estimation::excitation::excitation_run;
 use labyrinth::estimation::{
     AxisModel, EstimatePlugin, EstimatorModel, FilterTuning, identify_axis, identify_both,
 };
 use labyrinth::level::find_level;
 use labyrinth::signals::BallState;
+use labyrinth::sim::excitation::excitation_run;
 use labyrinth::sim::{BoardSim, SensingConfig, SimConfig, SimPlugin, SimSensor};
 use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
@@ -186,10 +186,9 @@ fn an_identified_model_file_loads() {
 /// ways.
 #[test]
 fn identification_through_the_camera_takes_the_pipelines_noise() {
-    use labyrinth::estimation::excitation::{
-        Excitation, identify_board, identify_board_through, plate_of,
-    };
-    use labyrinth::vision::feed::CameraSensor;
+    use labyrinth::estimation::excitation::{Excitation, plate_of};
+    use labyrinth::sim::CameraSensor;
+    use labyrinth::sim::excitation::{identify_board, identify_board_through};
     let level = find_level("flat-sine").unwrap();
     let sim = SimConfig::realistic(4).for_level(&level);
     let sensing = SensingConfig::realistic(7);

@@ -270,8 +270,9 @@ fn an_empty_board_gives_no_ball_at_the_start() {
 fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
     use bevy::prelude::*;
     use labyrinth::signals::{BallMeasurement, ControlSignal};
+    use labyrinth::sim::VisionPlugin;
     use labyrinth::sim::{SimBoard, SimPlugin};
-    use labyrinth::vision::{MarkerStatus, VisionPlugin};
+    use labyrinth::vision::MarkerStatus;
     use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
     #[derive(Resource, Default)]

@@ -5,13 +5,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::estimation::excitation::{
-    BoardSensor, Excitation, describe, identify_board_through, plate_of,
-};
+use labyrinth::estimation::excitation::{Excitation, describe, plate_of};
 use labyrinth::level::Level;
 use labyrinth::runs::SensingMode;
-use labyrinth::sim::{BoardKind, SensingConfig, SimConfig, SimSensor};
-use labyrinth::vision::feed::CameraSensor;
+use labyrinth::sim::excitation::{BoardSensor, identify_board_through};
+use labyrinth::sim::{BoardKind, CameraSensor, SensingConfig, SimConfig, SimSensor};
 
 /// Seconds of excitation for the identification before a session (`labyrinth sysid` runs
 /// longer and reports how close it came).

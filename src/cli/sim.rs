@@ -8,8 +8,8 @@ use bevy::prelude::*;
 use clap::{Args, Subcommand};
 use labyrinth::level::find_level;
 use labyrinth::signals::{Actor, ControlSignal};
+use labyrinth::sim::VisionPlugin;
 use labyrinth::sim::{BallLost, BoardSim, GoalReached, ResetRun, SimConfig, SimPlugin, SimSensor};
-use labyrinth::vision::VisionPlugin;
 use labyrinth::{LoopConfig, LoopSystems, StepTicks, headless_app};
 
 #[derive(Args, Debug)]

@@ -6,9 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::Args;
-use labyrinth::estimation::excitation::excitation_run;
 use labyrinth::estimation::{AxisLog, AxisModel, SysidLog, estimator_from, identify_both};
 use labyrinth::level::find_level;
+use labyrinth::sim::excitation::excitation_run;
 
 #[derive(Args, Debug)]
 pub struct SysidArgs {

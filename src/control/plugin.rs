@@ -9,9 +9,8 @@ use super::learner::{HORIZON_TICKS, sign_map_sign, wanted_velocity};
 use super::{Exploration, LqrAxis, Mapping, Pid, PidGains, Teacher};
 use crate::learning::Learning;
 use crate::level::{ActiveLevel, Level};
-use crate::runs::RunLog;
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target, WhoPlays};
+use crate::signals::{Actor, BallState, ControlSignal, PlayMode, RunsEnded, Target, WhoPlays};
 
 /// The controller's choice in the Control stage; a real board may override it after this (to
 /// hold the board level).
@@ -117,10 +116,12 @@ impl Plugin for ControlPlugin {
             learner_ticks: 0,
         };
         controllers.set_level(&level);
-        app.insert_resource(controllers).add_systems(
-            FixedUpdate,
-            control.in_set(LoopSystems::Control).in_set(ChooseControl),
-        );
+        app.insert_resource(controllers)
+            .init_resource::<RunsEnded>()
+            .add_systems(
+                FixedUpdate,
+                control.in_set(LoopSystems::Control).in_set(ChooseControl),
+            );
     }
 }
 
@@ -128,7 +129,7 @@ impl Plugin for ControlPlugin {
 fn control(
     mut controllers: ResMut<Controllers>,
     learning: Res<Learning>,
-    log: Res<RunLog>,
+    runs_ended: Res<RunsEnded>,
     state: Res<BallState>,
     target: Res<Target>,
     config: Res<LoopConfig>,
@@ -137,7 +138,7 @@ fn control(
 ) {
     let dt = config.period_s();
     let mut gains = controllers.gains;
-    let taught = controllers.teacher.filter(|t| t.plays(log.runs.len()));
+    let taught = controllers.teacher.filter(|t| t.plays(runs_ended.0));
     if taught.is_some() {
         // The teacher plays as the paper's PID did, without the lag term: with it, its runs taught
         // the learner less in 2b (docs/tuning.md#the-teacher-without-the-lag-term).
@@ -293,7 +294,7 @@ mod tests {
                 learner_ticks: 0,
             });
             world.insert_resource(Learning::new(learner.map(crate::control::Learner::new)));
-            world.insert_resource(RunLog::default());
+            world.insert_resource(RunsEnded::default());
             world.insert_resource(BallState {
                 position: [0.1, 0.05],
                 negated,

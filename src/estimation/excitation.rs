@@ -1,31 +1,15 @@
-//! Data for identification from the simulated board: a gentle PD hold that wanders slowly over
-//! the middle of the plate, plus a multisine on each axis, recorded through the simulated
-//! sensor or a camera and the vision pipeline ([`BoardSensor`]). The wandering spreads the data
-//! over the surface, so that no one dent's slope biases the servo's parameters (held at one
-//! spot, a dent there biased them by up to 25 %).
+//! The excitation that identification data are recorded under: a gentle PD hold toward a
+//! target that wanders slowly over the middle of the plate, plus a multisine on each axis. The
+//! wandering spreads the data over the surface, so that no one dent's slope biases the servo's
+//! parameters (held at one spot, a dent there biased them by up to 25 %). Plain Rust, of
+//! measurements in and commands out: the board it drives is another room's (the simulated
+//! board's run is `sim::excitation`).
 
 use crate::level::Level;
 use crate::rng::SplitMix64;
-use crate::sim::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
 
-use super::sysid::{AxisLog, SysidLog};
-
-/// What an excitation run sees the ball through: the simulated sensor, or a camera and the
-/// vision pipeline (whose noise the identified measurement noise should be).
-pub trait BoardSensor {
-    /// This tick's measurement of the ball on `board`, if any.
-    fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]>;
-}
-
-impl BoardSensor for SimSensor {
-    fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
-        if board.status() == RunStatus::Rolling {
-            self.observe(board)
-        } else {
-            self.measure(None)
-        }
-    }
-}
+use super::EstimatorModel;
+use super::sysid::{SysidError, SysidLog, estimator_from, identify_both};
 
 /// The level as the excitation run plays it: the plate, without the maze's walls and holes. The
 /// servos and the ball are the same, but a ball stopped by walls breaks the fit
@@ -51,27 +35,6 @@ const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 /// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
 const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
 
-/// Runs the simulated board (its plate, [`plate_of`]) for `seconds` with excitation, seen
-/// through the simulated sensor; the ball is re-placed at the centre whenever a run ends.
-/// Returns the log (what a real recording would hold).
-pub fn excitation_run(
-    level: &Level,
-    sim_config: SimConfig,
-    sensing: SensingConfig,
-    loop_hz: f64,
-    seconds: f64,
-    seed: u64,
-) -> Result<SysidLog, SimError> {
-    let mut sensor = SimSensor::new(SensingConfig { seed, ..sensing });
-    let excitation = Excitation {
-        loop_hz,
-        seconds,
-        seed,
-        latency_ticks: sensing.latency_ticks,
-    };
-    excitation_run_through(level, sim_config, &mut sensor, excitation)
-}
-
 /// How long and how an excitation run plays, and the sensor's latency it is logged with.
 #[derive(Debug, Clone, Copy)]
 pub struct Excitation {
@@ -81,77 +44,79 @@ pub struct Excitation {
     pub latency_ticks: usize,
 }
 
-/// [`excitation_run`] seen through any sensor of the plate (`sensor` must look at
-/// [`plate_of`]`(level)`).
-pub fn excitation_run_through(
-    level: &Level,
-    sim_config: SimConfig,
-    sensor: &mut dyn BoardSensor,
-    excitation: Excitation,
-) -> Result<SysidLog, SimError> {
-    let Excitation {
-        loop_hz,
-        seconds,
-        seed,
-        latency_ticks,
-    } = excitation;
-    let plate = plate_of(level);
-    let mut sim = BoardSim::new(&plate, sim_config)?;
-    let mut rng = SplitMix64::new(seed ^ 0x5EED);
-    let phases: Vec<[f64; 2]> = FREQUENCIES
-        .iter()
-        .map(|_| [rng.u01(), rng.u01()].map(|p| p * std::f64::consts::TAU))
-        .collect();
-    let centre = [level.surface[0] / 2.0, level.surface[1] / 2.0];
-    sim.place_ball(centre, [0.0, 0.0]);
-    let period = 1.0 / loop_hz;
-    let ticks = (seconds * loop_hz).round() as usize;
-    let mut log = SysidLog {
-        period_s: period,
-        latency_ticks,
-        outer: AxisLog::default(),
-        inner: AxisLog::default(),
-    };
-    let mut recent: Vec<[f64; 2]> = Vec::new();
-    for k in 0..ticks {
-        let z = sensor.sense(&sim);
+/// The excitation's commands, tick by tick, from the measurements of the ball.
+#[derive(Debug, Clone)]
+pub struct ExcitationSignal {
+    phases: Vec<[f64; 2]>,
+    centre: [f64; 2],
+    surface: [f64; 2],
+    period: f64,
+    /// The measurements since the ball was last put at the centre.
+    recent: Vec<[f64; 2]>,
+}
+
+impl ExcitationSignal {
+    /// The signal of `seed` on `level`'s plate at `loop_hz`.
+    pub fn new(level: &Level, seed: u64, loop_hz: f64) -> ExcitationSignal {
+        let mut rng = SplitMix64::new(seed ^ 0x5EED);
+        let phases: Vec<[f64; 2]> = FREQUENCIES
+            .iter()
+            .map(|_| [rng.u01(), rng.u01()].map(|p| p * std::f64::consts::TAU))
+            .collect();
+        ExcitationSignal {
+            phases,
+            centre: [level.surface[0] / 2.0, level.surface[1] / 2.0],
+            surface: level.surface,
+            period: 1.0 / loop_hz,
+            recent: Vec::new(),
+        }
+    }
+
+    /// Where the ball is put at the start and after it left the plate.
+    pub fn centre(&self) -> [f64; 2] {
+        self.centre
+    }
+
+    /// Seconds between ticks.
+    pub fn period_s(&self) -> f64 {
+        self.period
+    }
+
+    /// The command of tick `k`, radians per axis, given this tick's measurement `z`.
+    pub fn command(&mut self, k: usize, z: Option<[f64; 2]>) -> [f64; 2] {
         // PD on the measurements keeps the ball near the target (velocity over three ticks).
         if let Some(z) = z {
-            recent.push(z);
+            self.recent.push(z);
         }
-        let t = k as f64 * period;
+        let t = k as f64 * self.period;
         let target: [f64; 2] = std::array::from_fn(|axis| {
             let sweep = (std::f64::consts::TAU * t / WANDER_PERIODS_S[axis]).sin();
-            centre[axis] + WANDER_SHARE * level.surface[axis] * sweep
+            self.centre[axis] + WANDER_SHARE * self.surface[axis] * sweep
         });
+        let recent = &self.recent;
         let mut u = [0.0; 2];
         for axis in 0..2 {
             let hold = match (recent.len(), recent.last()) {
                 (n, Some(last)) if n > 3 => {
-                    let v = (last[axis] - recent[n - 4][axis]) / (3.0 * period);
+                    let v = (last[axis] - recent[n - 4][axis]) / (3.0 * self.period);
                     -HOLD_GAIN * (last[axis] - target[axis]) - HOLD_DAMPING * v
                 }
                 _ => 0.0,
             };
             let multisine: f64 = FREQUENCIES
                 .iter()
-                .zip(&phases)
+                .zip(&self.phases)
                 .map(|(f, p)| amplitude(*f) * (std::f64::consts::TAU * f * t + p[axis]).sin())
                 .sum();
             u[axis] = (hold + multisine).clamp(-0.1, 0.1);
         }
-        log.outer.u.push(u[0]);
-        log.inner.u.push(u[1]);
-        log.outer.y.push(z.map(|p| p[0]));
-        log.inner.y.push(z.map(|p| p[1]));
-        sim.advance(u, period);
-        if sim.status() != RunStatus::Rolling {
-            sim.reset();
-            sim.place_ball(centre, [0.0, 0.0]);
-            recent.clear();
-        }
+        u
     }
-    Ok(log)
+
+    /// The ball was put back at the centre: the hold forgets where it was.
+    pub fn restart(&mut self) {
+        self.recent.clear();
+    }
 }
 
 /// Amplitude (rad) of one multisine component: more near the servo's corner, where its
@@ -161,45 +126,16 @@ fn amplitude(f: f64) -> f64 {
     if f < 2.0 { 0.006 } else { 0.021 }
 }
 
-/// The estimator's model identified on a board as a person would find it: an excitation run of
-/// `seconds` (its own `seed`) through the board's sensing, each axis identified by
-/// [`identify_axis`] from a start far from any servo, and the measurement noise taken as the
-/// identified model's one-step prediction error (an upper bound: it holds the process noise
-/// too). What `eval`, `train` and `play` use unless given a model file.
-pub fn identify_board(
-    level: &Level,
-    sim_config: SimConfig,
-    sensing: SensingConfig,
-    seconds: f64,
-    seed: u64,
-) -> anyhow::Result<crate::estimation::EstimatorModel> {
-    let log = excitation_run(level, sim_config, sensing, 50.0, seconds, seed)?;
-    model_from_log(&log)
-}
-
-/// [`identify_board`] seen through any sensor of the plate, e.g. the camera and the vision
-/// pipeline a session will run with: the measurement noise is then the pipeline's.
-pub fn identify_board_through(
-    level: &Level,
-    sim_config: SimConfig,
-    sensor: &mut dyn BoardSensor,
-    excitation: Excitation,
-) -> anyhow::Result<crate::estimation::EstimatorModel> {
-    let log = excitation_run_through(level, sim_config, sensor, excitation)?;
-    model_from_log(&log)
-}
-
-fn model_from_log(log: &SysidLog) -> anyhow::Result<crate::estimation::EstimatorModel> {
-    let (outer, inner) = super::sysid::identify_both(log)?;
-    Ok(super::sysid::estimator_from(
-        &outer,
-        &inner,
-        log.latency_ticks,
-    ))
+/// The estimator's model from an excitation log: each axis identified by `identify_both` from
+/// a start far from any servo, and the measurement noise taken as the identified model's
+/// one-step prediction error (an upper bound: it holds the process noise too).
+pub fn identified_model(log: &SysidLog) -> Result<EstimatorModel, SysidError> {
+    let (outer, inner) = identify_both(log)?;
+    Ok(estimator_from(&outer, &inner, log.latency_ticks))
 }
 
 /// One line on an identified model, as the commands print it before their runs.
-pub fn describe(model: &crate::estimation::EstimatorModel) -> String {
+pub fn describe(model: &EstimatorModel) -> String {
     let (o, i) = (&model.outer, &model.inner);
     format!(
         "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms, play {:.1}/{:.1} mrad outer/inner, latency {} ticks, σ {:.2} mm)",

@@ -1,7 +1,7 @@
 //! Estimation: the paper's Kalman filter on a linear ball + servo model per axis, and the
 //! system identification that gives it its parameters. `model`, `kalman`, `sysid` and
-//! `optimize` are plain Rust, and so are `sign_bank` and `sign_map`; `excitation` collects
-//! identification data from the simulated board; `plugin` is the Estimate stage.
+//! `optimize` are plain Rust, and so are `sign_bank`, `sign_map` and `excitation` (the signal
+//! identification data are recorded under); `plugin` is the Estimate stage.
 
 pub mod excitation;
 pub mod kalman;

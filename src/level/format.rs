@@ -33,7 +33,7 @@ pub struct Level {
     pub perturbations: Vec<Perturbation>,
     /// This board's own imperfections on the realistic board (the defaults when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub imperfections: Option<crate::sim::Imperfections>,
+    pub imperfections: Option<super::Imperfections>,
 }
 
 /// A straight wall: a segment swept by its thickness, standing `height` above the plate.

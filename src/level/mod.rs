@@ -2,6 +2,7 @@
 
 pub mod format;
 pub mod geometry;
+mod imperfections;
 mod load;
 mod locate;
 mod plugin;
@@ -12,6 +13,7 @@ pub use format::{
     Bump, Effect, Goal, Hole, Level, Perturbation, Region, ServoAxis, Unevenness, Vec2, Wall,
     perturbed,
 };
+pub use imperfections::Imperfections;
 pub use load::{LevelError, Location, Problem, level_files, load_level, parse_level};
 pub use plugin::{ActiveLevel, LevelAsset, LevelPlugin};
 pub use validate::validate;

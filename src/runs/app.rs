@@ -15,8 +15,8 @@ use crate::learning::{Learning, LearningPlugin};
 use crate::level::{ActiveLevel, Level};
 use crate::planning::{Planner, PlannerConfig, PlanningPlugin};
 use crate::schedule::LoopConfig;
+use crate::sim::VisionPlugin;
 use crate::sim::{BoardSim, SensingConfig, SimBoard, SimConfig, SimError, SimPlugin, SimSensor};
-use crate::vision::VisionPlugin;
 
 /// Where the loop's ball measurements come from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]

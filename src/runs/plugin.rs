@@ -14,7 +14,7 @@ use crate::learning::Learning;
 use crate::level::ActiveLevel;
 use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{BallMeasurement, BallState};
+use crate::signals::{BallMeasurement, BallState, RunsEnded};
 use crate::sim::{RunStatus, SimBoard};
 
 /// On a real board: whether the ball has been out of sight for longer than a moment (there is no
@@ -134,12 +134,22 @@ impl Plugin for RunsPlugin {
             scored: PathTracker::default(),
         })
         .init_resource::<RunLog>()
+        .init_resource::<RunsEnded>()
         .add_systems(Startup, start_first_run)
         .add_systems(
             FixedUpdate,
-            score.in_set(ScoreRuns).after(LoopSystems::Actuate),
+            (
+                publish_runs_ended.in_set(LoopSystems::Sense),
+                score.in_set(ScoreRuns).after(LoopSystems::Actuate),
+            ),
         );
     }
+}
+
+/// Tells the other rooms, at the start of each tick, how many runs the log holds (it changes
+/// only after Actuate, or between ticks when a session clears it).
+fn publish_runs_ended(log: Res<RunLog>, mut ended: ResMut<RunsEnded>) {
+    ended.0 = log.runs.len();
 }
 
 fn start_first_run(board: Option<ResMut<SimBoard>>, planner: Res<Planner>) {

@@ -7,10 +7,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use bevy_rapier3d::rapier::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::imperfections::{DrawnBoard, Imperfections, take_up_play};
+use super::imperfections::{DrawnBoard, take_up_play};
 use super::plate::slope;
 use super::servo::{Servo, ServoParams};
 use super::world::{Bodies, build_world};
+use crate::level::Imperfections;
 use crate::level::{Level, Perturbation};
 
 pub(super) const GRAVITY: f64 = 9.81;

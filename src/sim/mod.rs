@@ -1,8 +1,11 @@
 //! The simulated labyrinth: the Sense and Actuate backends for a board that exists only in
 //! software. `board` holds the physics (plain Rust), `servo` the servo model, `sensing` the
-//! simulated measurement, `plugin` the thin Bevy shell.
+//! simulated measurement, `camera` the synthetic camera's frames (Sense for the vision
+//! pipeline), `excitation` the identification's run on the board, `plugin` the thin Bevy shell.
 
 pub mod board;
+pub mod camera;
+pub mod excitation;
 pub mod imperfections;
 pub mod plate;
 pub mod plugin;
@@ -12,8 +15,10 @@ mod view;
 pub mod wander;
 mod world;
 
+pub use crate::level::Imperfections;
 pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};
-pub use imperfections::{DrawnBoard, Imperfections};
+pub use camera::{CameraFeed, CameraSensor, VisionPlugin, calibrated_camera};
+pub use imperfections::DrawnBoard;
 pub use plugin::{BallLost, GoalReached, ResetRun, SimBoard, SimPlugin, SimSensing};
 pub use sensing::{SensingConfig, SimSensor};
 pub use servo::{Servo, ServoParams};

@@ -6,7 +6,6 @@ pub mod ball;
 pub mod calibration;
 pub mod camera_error;
 pub mod corners;
-pub mod feed;
 pub mod homography;
 pub mod markers;
 pub mod pipeline;
@@ -18,6 +17,5 @@ pub use homography::Homography;
 pub use markers::MarkerState;
 pub use pipeline::{Detection, Vision, VisionConfig};
 pub use plugin::{
-    CameraErrorRecord, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline,
-    VisionPlugin,
+    CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline,
 };
