@@ -1,4 +1,7 @@
-//! The headless app that tests and command-line tools build on.
+//! Every app of the loop is built here, from where it runs (stepped headless, real time
+//! headless, or a window) × the board it drives (the simulated board with simulated or vision
+//! sensing, or the real board) × what plays. A board adds only its Sense and Actuate (and the
+//! real board its safety); the stages between are the same on every board.
 
 use std::time::Duration;
 
@@ -7,21 +10,205 @@ use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 
+use crate::control::exploration::LEARNER_EXPLORATION;
+use crate::control::{
+    ControlPlugin, ControlSetup, LqrError, PidGains, Policy, Teacher, Traditional,
+};
+use crate::estimation::{EstimatePlugin, EstimatorModel};
+use crate::learning::LearningPlugin;
+use crate::level::{ActiveLevel, Level};
+use crate::planning::{PlannerConfig, PlanningPlugin};
+use crate::runs::{RunRules, RunsPlugin, SensingMode};
 use crate::schedule::{LoopConfig, LoopPlugin};
+use crate::sim::{
+    BoardSim, SensingConfig, SimConfig, SimError, SimPlugin, SimSensor, VisionPlugin,
+};
 
-/// An app without window or renderer, with the loop's stages, ready to be stepped with
-/// [`StepTicks::step_ticks`] as fast as the CPU allows (wall time is never consulted).
-pub fn headless_app(config: LoopConfig) -> App {
-    let mut app = App::new();
-    app.add_plugins((MinimalPlugins, TransformPlugin, LoopPlugin { config }))
-        .insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+/// Where the loop runs.
+pub enum Shell {
+    /// Headless, stepped with [`StepTicks::step_ticks`] as fast as the CPU allows (wall time is
+    /// never consulted).
+    Stepped(LoopConfig),
+    /// Headless in real time, until Ctrl-C or `AppExit`.
+    RealTime,
+    /// A window with egui (feature `render`), in real time.
+    #[cfg(feature = "render")]
+    Window { title: String, size: (u32, u32) },
+}
+
+/// The board the loop drives: only its Sense and Actuate differ.
+pub enum BoardSetup {
+    /// The simulated board, measured by its sensor or seen by the synthetic camera.
+    Simulated {
+        sim: SimConfig,
+        sensing: SensingConfig,
+        mode: SensingMode,
+    },
+    /// The real board: webcam in, servos out (`servos: None`: a dry run).
+    #[cfg(feature = "servo")]
+    Real {
+        config: crate::hardware::HardwareConfig,
+        capture: crate::camera::Capture,
+        servos: Option<crate::hardware::ServoLink>,
+    },
+}
+
+/// What plays and how, the same on every board: the planner, the traditional controller and
+/// its gains, who plays beside it, a teacher for the first runs, the learner's exploration, and
+/// the run protocol's rules.
+#[derive(Debug, Clone)]
+pub struct PlayConfig {
+    pub planner: PlannerConfig,
+    pub gains: PidGains,
+    pub traditional: Traditional,
+    pub policy: Policy,
+    /// A scripted teacher that plays the first runs instead of the PID and the learner.
+    pub teacher: Option<Teacher>,
+    /// Exploration added to the learner's commands, radians (see `control::exploration`).
+    pub exploration: f64,
+    pub rules: RunRules,
+}
+
+impl Default for PlayConfig {
+    fn default() -> Self {
+        PlayConfig {
+            planner: PlannerConfig::default(),
+            gains: PidGains::default(),
+            traditional: Traditional::Pid,
+            policy: Policy::default(),
+            teacher: None,
+            exploration: LEARNER_EXPLORATION,
+            rules: RunRules::default(),
+        }
+    }
+}
+
+/// Why a loop could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Board(#[from] SimError),
+    #[error("calibrating the synthetic camera: {0}")]
+    Camera(#[from] crate::vision::calibration::CalibrationError),
+    #[error("designing the LQR on the estimator's model: {0}")]
+    Lqr(#[from] LqrError),
+}
+
+/// The loop on `level`: `board` sensed and actuated, estimated with `model`, played as `play`
+/// says, in `shell`. Stepped apps are stepped with [`StepTicks`]; the others run with `run()`.
+pub fn build_loop(
+    shell: Shell,
+    level: &Level,
+    board: BoardSetup,
+    model: EstimatorModel,
+    play: PlayConfig,
+) -> Result<App, BuildError> {
+    let mut app = shell_app(shell);
+    app.insert_resource(ActiveLevel(level.clone()));
+    add_board(&mut app, level, board)?;
+    let period_s = app.world().resource::<LoopConfig>().period_s();
+    let lqr = play
+        .traditional
+        .design(&model.outer, &model.inner, period_s)?;
+    app.add_plugins(EstimatePlugin { model })
+        .add_plugins(PlanningPlugin {
+            config: play.planner,
+        })
+        .add_plugins(ControlPlugin(ControlSetup {
+            gains: play.gains,
+            lqr,
+            signs_alone: play.policy.signs_alone(),
+            teacher: play.teacher,
+            exploration: play.exploration,
+        }))
+        .add_plugins(LearningPlugin {
+            learner: play.policy.into_learner(),
+        })
+        .add_plugins(RunsPlugin { rules: play.rules });
+    Ok(app)
+}
+
+/// The board's Sense and Actuate.
+fn add_board(app: &mut App, level: &Level, board: BoardSetup) -> Result<(), BuildError> {
+    match board {
+        BoardSetup::Simulated { sim, sensing, mode } => {
+            let board = BoardSim::new(level, sim)?;
+            match mode {
+                SensingMode::Sim => {
+                    app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))));
+                }
+                SensingMode::Vision => {
+                    app.add_plugins(SimPlugin::new(board, None))
+                        .add_plugins(VisionPlugin::calibrated(&sensing)?);
+                }
+            }
+        }
+        #[cfg(feature = "servo")]
+        BoardSetup::Real {
+            config,
+            capture,
+            servos,
+        } => {
+            app.add_plugins(crate::hardware::HardwarePlugin::new(
+                capture,
+                servos,
+                config.clone(),
+            ))
+            .add_plugins(crate::vision::PerceivePlugin {
+                vision: config.vision,
+                surface: level.surface,
+                markers: level.markers.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// An app with the loop's stages and nothing on them yet, in `shell` (the one place the loop's
+/// schedule is set up).
+pub fn shell_app(shell: Shell) -> App {
+    let config = match &shell {
+        Shell::Stepped(config) => *config,
+        _ => LoopConfig::default(),
+    };
+    let mut app = match shell {
+        Shell::Stepped(_) => {
+            let mut app = App::new();
+            app.add_plugins((MinimalPlugins, TransformPlugin, LoopPlugin { config }))
+                .insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+            app
+        }
+        Shell::RealTime => {
+            let mut app = App::new();
+            // The runner wakes twice a loop period; Time<Fixed> decides when a tick is due.
+            let wake = Duration::from_secs_f64(config.period_s() / 2.0);
+            app.add_plugins((
+                MinimalPlugins.set(bevy::app::ScheduleRunnerPlugin::run_loop(wake)),
+                bevy::app::TerminalCtrlCHandlerPlugin,
+                LoopPlugin { config },
+            ));
+            app
+        }
+        #[cfg(feature = "render")]
+        Shell::Window { title, size } => {
+            let mut app = crate::game::window_app(title, size);
+            app.add_plugins(LoopPlugin { config });
+            app
+        }
+    };
     single_threaded_fixed_schedules(&mut app);
     app
 }
 
+/// An app without window or renderer, with the loop's stages, ready to be stepped with
+/// [`StepTicks::step_ticks`] as fast as the CPU allows (wall time is never consulted).
+pub fn headless_app(config: LoopConfig) -> App {
+    shell_app(Shell::Stepped(config))
+}
+
 /// The loop's systems run one after another anyway; a single-threaded executor for the fixed
 /// schedules saves the cost of waking worker threads every tick and keeps runs deterministic.
-pub fn single_threaded_fixed_schedules(app: &mut App) {
+fn single_threaded_fixed_schedules(app: &mut App) {
     for label in [
         FixedFirst.intern(),
         FixedPreUpdate.intern(),

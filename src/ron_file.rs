@@ -2,23 +2,69 @@
 //! writing files whole or not at all.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+/// A file that could not be read, written or used; every message starts with the file.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// Opening, reading or writing failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Not RON, or not the document's shape.
+    #[error("{}:{line}:{col}: {message}", path.display())]
+    Syntax {
+        path: PathBuf,
+        line: usize,
+        col: usize,
+        message: String,
+    },
+    /// Parsed, but an item holds what it may not; `what` names the item.
+    #[error("{}: {what}", path.display())]
+    Invalid { path: PathBuf, what: String },
+}
+
+impl FileError {
+    pub fn io(path: &Path, source: std::io::Error) -> FileError {
+        FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub fn invalid(path: &Path, what: impl Into<String>) -> FileError {
+        FileError::Invalid {
+            path: path.to_path_buf(),
+            what: what.into(),
+        }
+    }
+}
+
 /// Reads and parses `path`; a syntax error reads `FILE:LINE:COL: what`.
-pub fn read_ron<T: DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    ron::from_str(&text).map_err(|e| {
-        anyhow::anyhow!(
-            "{}:{}:{}: {}",
-            path.display(),
-            e.span.start.line,
-            e.span.start.col,
-            e.code
-        )
+pub fn read_ron<T: DeserializeOwned>(path: &Path) -> Result<T, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
+    ron::from_str(&text).map_err(|e| FileError::Syntax {
+        path: path.to_path_buf(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: e.code.to_string(),
     })
+}
+
+/// Writes `value` as pretty RON to `path`, whole or not at all.
+pub fn write_ron<T: Serialize>(
+    path: &Path,
+    value: &T,
+    config: ron::ser::PrettyConfig,
+) -> Result<(), FileError> {
+    let text = ron::ser::to_string_pretty(value, config)
+        .map_err(|e| FileError::invalid(path, format!("cannot be written as RON: {e}")))?;
+    write_atomic(path, text.as_bytes()).map_err(|e| FileError::io(path, e))
 }
 
 /// Writes `path` whole or not at all: into a temporary file beside it, flushed to the disk,

@@ -20,10 +20,14 @@ pub enum LoopSystems {
     Learn,
     /// Send the control signal to the servos (simulated or real).
     Actuate,
+    /// Score the tick: the run protocol ends and logs runs; who played the tick is counted.
+    Score,
+    /// Keep what the scored tick did: recordings, a session's runs, the scene's pose.
+    Record,
 }
 
 impl LoopSystems {
-    pub const ALL: [LoopSystems; 7] = [
+    pub const ALL: [LoopSystems; 9] = [
         LoopSystems::Sense,
         LoopSystems::Perceive,
         LoopSystems::Estimate,
@@ -31,6 +35,8 @@ impl LoopSystems {
         LoopSystems::Control,
         LoopSystems::Learn,
         LoopSystems::Actuate,
+        LoopSystems::Score,
+        LoopSystems::Record,
     ];
 }
 
@@ -83,6 +89,8 @@ impl Plugin for LoopPlugin {
                     LoopSystems::Control,
                     LoopSystems::Learn,
                     LoopSystems::Actuate,
+                    LoopSystems::Score,
+                    LoopSystems::Record,
                 )
                     .chain(),
             )

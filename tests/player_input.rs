@@ -63,7 +63,10 @@ fn a_gamepad_and_keys_tilt_the_board_hand_it_over_and_are_recorded() {
     let mut app = runs_app(
         &level,
         RunSetup {
-            learner: Some(Learner::new(Mapping::Lwpr4)),
+            play: labyrinth::app::PlayConfig {
+                policy: labyrinth::control::Policy::Learner(Learner::new(Mapping::Lwpr4)),
+                ..Default::default()
+            },
             ..RunSetup::default()
         },
     )

@@ -64,7 +64,10 @@ fn a_learner_trains_on_every_tick_and_takes_over_where_it_has_data() {
     let mut app = runs_app(
         &level,
         RunSetup {
-            learner: Some(Learner::new(Mapping::Lwpr2)),
+            play: labyrinth::app::PlayConfig {
+                policy: labyrinth::control::Policy::Learner(Learner::new(Mapping::Lwpr2)),
+                ..Default::default()
+            },
             ..RunSetup::default()
         },
     )
@@ -98,7 +101,12 @@ fn lwpr4_takes_over_at_the_pids_level_on_a_shortened_protocol() {
         let mut app = runs_app(
             &level,
             RunSetup {
-                learner: learner.map(Learner::new),
+                play: labyrinth::app::PlayConfig {
+                    policy: learner.map_or_else(Default::default, |m| {
+                        labyrinth::control::Policy::Learner(Learner::new(m))
+                    }),
+                    ..Default::default()
+                },
                 ..RunSetup::default()
             },
         )
@@ -143,9 +151,10 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
             .filter(|r| r.score.outcome == Outcome::Finished)
             .count()
     };
-    let pid = evaluate(Scenario::S2b, None, &options, None, &|_| {}).unwrap();
+    let pid = evaluate(Scenario::S2b, Default::default(), &options, None, &|_| {}).unwrap();
     let learner = labyrinth::control::Learner::new(labyrinth::control::Mapping::Lwpr4);
-    let lwpr4 = evaluate(Scenario::S2b, Some(learner), &options, None, &|_| {}).unwrap();
+    let policy = labyrinth::control::Policy::Learner(learner);
+    let lwpr4 = evaluate(Scenario::S2b, policy, &options, None, &|_| {}).unwrap();
     // The teacher finishes (nearly all) its runs; then only the learner goes on finishing.
     let taught = pid.runs[..40]
         .iter()
@@ -181,7 +190,10 @@ fn a_session_moves_to_another_level_and_plays_its_path() {
     let mut app = runs_app(
         &find_level("flat-sine").unwrap(),
         RunSetup {
-            learner: Some(Learner::new(Mapping::Lwpr4)),
+            play: labyrinth::app::PlayConfig {
+                policy: labyrinth::control::Policy::Learner(Learner::new(Mapping::Lwpr4)),
+                ..Default::default()
+            },
             ..RunSetup::default()
         },
     )
@@ -313,8 +325,8 @@ fn pid_and_lwpr4(
 ) -> [(f64, usize, f64); 2] {
     use labyrinth::eval::{EvalOptions, evaluate};
     let options = EvalOptions::for_scenario(scenario, runs, 1);
-    let score = |learner| {
-        let e = evaluate(scenario, learner, &options, None, &|_| {}).unwrap();
+    let score = |policy| {
+        let e = evaluate(scenario, policy, &options, None, &|_| {}).unwrap();
         let late = &e.runs[late.clone()];
         let finished = late
             .iter()
@@ -324,10 +336,10 @@ fn pid_and_lwpr4(
         let share = late.iter().map(|r| r.learner_share).sum::<f64>() / late.len() as f64;
         (mean, finished, share)
     };
-    let pid = score(None);
-    let lwpr4 = score(Some(labyrinth::control::Learner::new(
-        labyrinth::control::Mapping::Lwpr4,
-    )));
+    let pid = score(Default::default());
+    let lwpr4 = score(labyrinth::control::Policy::Learner(
+        labyrinth::control::Learner::new(labyrinth::control::Mapping::Lwpr4),
+    ));
     eprintln!("{scenario:?}: PID {pid:?}, LWPR-4 {lwpr4:?} (RMSOE mm, finished, learner's share)");
     [pid, lwpr4]
 }
@@ -371,7 +383,10 @@ fn the_lqr_on_the_identified_model_follows_the_sine_path() {
             sim,
             sensing: SensingConfig::realistic(1),
             model,
-            lqr: Some(LqrWeights::default()),
+            play: labyrinth::app::PlayConfig {
+                traditional: labyrinth::control::Traditional::Lqr(LqrWeights::default()),
+                ..Default::default()
+            },
             ..RunSetup::default()
         },
     )
@@ -402,7 +417,10 @@ fn runs_on_a_maze_go_forward_and_on_a_flat_board_alternate() {
         let mut app = runs_app(
             &level,
             RunSetup {
-                rules,
+                play: labyrinth::app::PlayConfig {
+                    rules,
+                    ..Default::default()
+                },
                 ..RunSetup::default()
             },
         )

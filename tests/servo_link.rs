@@ -9,15 +9,16 @@ use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant, SystemTime};
 
+use labyrinth::app::Shell;
 use labyrinth::camera::{BoardView, Capture, Grab, GrabError, PixelFormat, RawFrame};
 use labyrinth::camera::{SyntheticCamera, SyntheticConfig};
 use labyrinth::hardware::{
     Calibration, HardwareConfig, HardwareSetup, HardwareStatus, Hold, Port, Protocol, ServoLink,
-    ServoOutput, Wanted, add_hardware_plugins,
+    ServoOutput, Wanted,
 };
 use labyrinth::level::find_level;
 use labyrinth::signals::ControlSignal;
-use labyrinth::{LoopConfig, LoopTick, StepTicks, headless_app};
+use labyrinth::{LoopConfig, LoopTick, StepTicks};
 use serialport::{SerialPort, TTYPort};
 
 const NEUTRAL: [u8; 8] = [0x84, 0, 0x70, 0x2E, 0x84, 1, 0x70, 0x2E];
@@ -154,22 +155,15 @@ fn board_app(
         Calibration::default(),
         Duration::from_millis(50),
     );
-    let mut app = headless_app(LoopConfig::default());
-    add_hardware_plugins(
-        &mut app,
-        level,
-        HardwareSetup {
-            config,
-            model: Default::default(),
-            planner: Default::default(),
-            gains: Default::default(),
-            rules: Default::default(),
-            learner: None,
-            lqr: None,
-            capture,
-            servos: Some(servos),
-        },
-    );
+    let app = HardwareSetup {
+        config,
+        model: Default::default(),
+        play: Default::default(),
+        capture,
+        servos: Some(servos),
+    }
+    .build(Shell::Stepped(LoopConfig::default()), level)
+    .unwrap();
     (app, boards)
 }
 

@@ -2,7 +2,6 @@
 //! alternating runs — scored by RMSOE over the last 30 runs (171–200 for N = 200), with the
 //! paper's two figures; `--table` runs every scenario × controller in parallel.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -10,9 +9,9 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::exploration::LEARNER_EXPLORATION;
-use labyrinth::control::{Teacher, TeacherKind};
+use labyrinth::control::{Policy, Signs, Teacher, TeacherKind};
 use labyrinth::eval::plots;
-use labyrinth::eval::{EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled};
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, evaluate, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
 
 mod table;
@@ -124,8 +123,7 @@ impl EvalArgs {
         options.sensing = self.sensing;
         options.board = self.board.board;
         options.model = Some(model.clone());
-        options.lqr = controller.lqr();
-        options.follow_sign_map = self.sign_map.for_controller(controller)?;
+        options.traditional = controller.traditional();
         // Recordings take the place of the scenario's teacher.
         if !self.pretrain.is_empty() {
             options.teacher = None;
@@ -152,32 +150,7 @@ impl EvalArgs {
 }
 
 fn write_runs(path: &Path, result: &Evaluation) -> anyhow::Result<()> {
-    let mut text =
-        String::from("run,direction,rmsoe_mm,finished,duration_s,learner_share,receptive_fields\n");
-    for (k, r) in result.runs.iter().enumerate() {
-        writeln!(
-            text,
-            "{},{:?},{:.4},{},{:.3},{:.4},{}",
-            k + 1,
-            r.direction,
-            r.score.rmsoe_mm,
-            r.score.outcome == labyrinth::runs::Outcome::Finished,
-            r.score.duration_s,
-            r.learner_share,
-            r.receptive_fields
-        )?;
-    }
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
-}
-
-/// A table cell: `MEAN (SD) K/N` over the finished of N late runs (all seeds pooled), or `DNF
-/// K/N` when at most half of them finished.
-fn cell(s: &Summary) -> String {
-    if s.dnf() {
-        format!("DNF {}/{}", s.finished, s.of)
-    } else {
-        format!("{:.1} ({:.1}) {}/{}", s.mean_mm, s.sd_mm, s.finished, s.of)
-    }
+    std::fs::write(path, result.runs_csv()).with_context(|| format!("writing {}", path.display()))
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -209,7 +182,8 @@ fn figures(out: &Path, title: &str, result: &Evaluation, pid: Option<f64>) -> an
         &result.runs,
         early,
         late,
-    )
+    )?;
+    Ok(())
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
@@ -223,7 +197,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.controller.expect("clap requires it"),
     );
     // Refused before a board is identified.
-    args.sign_map.for_controller(controller)?;
+    args.sign_map.policy(controller, None)?;
     let seeds = args.seed_list()?;
     if let [seed] = seeds[..] {
         one_seed(&args, scenario, controller, seed, &args.out)?;
@@ -284,13 +258,14 @@ fn one_seed(
         },
         &level,
     )?;
+    let policy = args.sign_map.policy(controller, learner)?;
     let record = match &args.record {
         Some(path) => Some(recording::start(
             path,
             &level,
             scenario.name(),
             &format!("{:?}", options.sensing).to_lowercase(),
-            &format!("{controller:?}").to_lowercase(),
+            controller.name(),
             args.force,
         )?),
         None => None,
@@ -298,15 +273,16 @@ fn one_seed(
     let progress = bar(options.runs);
     progress.set_message(format!("scenario {} {controller}", scenario.name()));
     // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
-    let (result, pid) = std::thread::scope(|scope| {
-        let pid = learner
-            .is_some()
-            .then(|| scope.spawn(|| evaluate(scenario, None, &options, None, &|_| {})));
-        let result = evaluate(scenario, learner, &options, record, &|done| {
+    let (result, pid, follows) = std::thread::scope(|scope| {
+        let pid = policy.learner().is_some().then(|| {
+            scope.spawn(|| evaluate(scenario, Policy::default(), &options, None, &|_| {}))
+        });
+        let follows = policy.signs_alone() == Signs::SignMap;
+        let result = evaluate(scenario, policy, &options, record, &|done| {
             progress.set_position(done as u64)
         });
         let pid = pid.map(|h| h.join().expect("the PID's evaluation does not panic"));
-        (result, pid)
+        (result, pid, follows)
     });
     progress.finish_and_clear();
     let result = result?;
@@ -314,7 +290,7 @@ fn one_seed(
     // A PID that does not finish has no level to draw.
     let pid_level = pid.filter(|p| !p.dnf()).map(|p| p.mean_mm);
     write_runs(&out.join("runs.csv"), &result)?;
-    let follows = if options.follow_sign_map {
+    let follows = if follows {
         " following the sign map"
     } else {
         ""

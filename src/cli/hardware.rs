@@ -7,18 +7,17 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 use clap::Args;
-use labyrinth::LoopTick;
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::hardware::{
-    CameraInput, HardwareConfig, HardwareSetup, HardwareStatus, Hold, ServoOutput, safety,
-};
+use labyrinth::hardware::{HardwareConfig, HardwareSetup, Say, SessionEnd, add_session, safety};
 use labyrinth::level::find_level;
-use labyrinth::record::{RecordPlugin, Recorder};
-use labyrinth::runs::{Outcome, RunLog};
+use labyrinth::record::RecordPlugin;
+use labyrinth::runs::RUN_COLUMNS;
 
 use super::devices::{CameraArgs, ServoArgs};
 use super::recording;
 use super::train::Controller;
+use labyrinth::app::PlayConfig;
+use labyrinth::control::Signs;
 
 #[derive(Args, Debug)]
 pub struct HardwareArgs {
@@ -104,6 +103,7 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
     }
     let (config, _) = load_config(args.config.clone())?;
     let learner = args.learner.learner(args.controller.mapping(), &level)?;
+    let policy = args.controller.policy(Signs::Paper, learner)?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
         None => {
@@ -135,39 +135,24 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
     // Dropping `servos` on an error here levels the board again and stops its thread.
     let capture = args.camera.open(retry)?;
     let writer = match &args.record {
-        Some(path) => {
-            let controller = format!("{:?}", args.controller).to_lowercase();
-            Some(recording::start(
-                path,
-                &level,
-                "hardware",
-                "camera",
-                &controller,
-                args.force,
-            )?)
-        }
-        None => None,
-    };
-    let lqr = match args.controller.lqr() {
-        Some(weights) => Some(
-            labyrinth::control::lqr::design_pair(
-                &model.outer,
-                &model.inner,
-                labyrinth::LoopConfig::default().period_s(),
-                &weights,
-            )
-            .map_err(|e| anyhow::anyhow!("designing the LQR on the estimator's model: {e}"))?,
-        ),
+        Some(path) => Some(recording::start(
+            path,
+            &level,
+            "hardware",
+            "camera",
+            args.controller.name(),
+            args.force,
+        )?),
         None => None,
     };
     let setup = HardwareSetup {
         config,
-        lqr,
         model,
-        planner: Default::default(),
-        gains: Default::default(),
-        rules: Default::default(),
-        learner,
+        play: PlayConfig {
+            traditional: args.controller.traditional(),
+            policy,
+            ..PlayConfig::default()
+        },
         capture,
         servos,
     };
@@ -175,20 +160,18 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
     if let Some(writer) = writer {
         app.add_plugins(RecordPlugin::new(writer));
     }
-    app.insert_resource(Stop {
+    let end = SessionEnd {
         seconds: args.seconds,
         exit_when_frames_end: args.headless,
         panic_after_ticks: args.panic_after_ticks,
-    })
-    .insert_resource(Finish {
         save_model: args.learner.save_model.clone(),
-        outcome: Default::default(),
-    })
-    .init_resource::<Reported>()
-    .add_systems(Update, (report, stop_when_done))
-    .add_systems(Last, finish_on_exit);
-    let outcome = app.world().resource::<Finish>().outcome.clone();
-    println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
+    };
+    let say = Say {
+        out: |line| println!("{line}"),
+        err: |line| eprintln!("{line}"),
+    };
+    let outcome = add_session(&mut app, end, say);
+    println!("{RUN_COLUMNS}");
     // The runner owns the app from here and drops it at the end (which levels the board too).
     let exit = app.run();
     if let Some(Err(e)) = outcome.lock().ok().and_then(|mut o| o.take()) {
@@ -209,14 +192,15 @@ fn build_app(
     screenshot: Option<(PathBuf, u32)>,
 ) -> anyhow::Result<App> {
     Ok(if headless {
-        labyrinth::hardware::headless_hardware_app(level, setup)
+        labyrinth::hardware::headless_hardware_app(level, setup)?
     } else {
         use labyrinth::signals::PlayMode;
         let mode = setup
-            .learner
-            .as_ref()
+            .play
+            .policy
+            .learner()
             .map_or(PlayMode::Pid, |l| PlayMode::Learner(l.mapping));
-        labyrinth::game::hardware_view::app(level, setup, mode, size, screenshot)
+        labyrinth::game::hardware_view::app(level, setup, mode, size, screenshot)?
     })
 }
 
@@ -231,151 +215,5 @@ fn build_app(
     if !headless {
         anyhow::bail!("built without the `render` feature: add --headless");
     }
-    Ok(labyrinth::hardware::headless_hardware_app(level, setup))
-}
-
-/// What to do when the app exits, and how it went.
-#[derive(Resource)]
-struct Finish {
-    save_model: Option<PathBuf>,
-    outcome: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
-}
-
-/// In the update that asks to exit: the end of the session, while the app still has its world
-/// (the window's runner never hands it back).
-fn finish_on_exit(world: &mut World) {
-    if world.resource::<Messages<AppExit>>().is_empty() {
-        return;
-    }
-    let Some(plan) = world.remove_resource::<Finish>() else {
-        return;
-    };
-    let result = finish(world, plan.save_model.as_deref()).map_err(|e| format!("{e:#}"));
-    if let Ok(mut o) = plan.outcome.lock() {
-        *o = Some(result);
-    }
-}
-
-/// Levels the board, stops the threads, closes the recording, saves the learner, and ends the
-/// runs' lines with how many finished.
-fn finish(world: &mut World, save_model: Option<&std::path::Path>) -> anyhow::Result<()> {
-    let runs = &world.resource::<RunLog>().runs;
-    let finished = runs
-        .iter()
-        .filter(|r| r.score.outcome == Outcome::Finished)
-        .count();
-    println!("finished {finished} of {} runs", runs.len());
-    if let Some(mut out) = world.remove_resource::<ServoOutput>()
-        && let Some(mut link) = out.0.take()
-    {
-        link.shutdown();
-        let s = link.status();
-        eprintln!(
-            "servos: neutral on exit; {} commands sent, {} write errors, {} reconnects",
-            s.sent,
-            s.write_errors,
-            s.opens.saturating_sub(1)
-        );
-    }
-    if let Some(camera) = world.remove_resource::<CameraInput>() {
-        let s = camera.0.status();
-        let ages = world.resource::<HardwareStatus>().frame_ages;
-        let age = ages.mean_s().map_or(String::new(), |mean| {
-            format!(
-                "; frames {:.0} ms old on average when used (at most {:.0}; {} of {} timestamped \
-                 by the camera)",
-                mean * 1e3,
-                ages.max_s * 1e3,
-                ages.timestamped,
-                ages.frames
-            )
-        });
-        eprintln!(
-            "camera: {} frames, {} decode errors, {} reopens{age}",
-            s.frames,
-            s.decode_errors,
-            s.opens.saturating_sub(1)
-        );
-    }
-    if let Some(recorder) = world.remove_resource::<Recorder>() {
-        let path = recorder.writer.path().to_path_buf();
-        let rows = recorder.writer.finish()?;
-        eprintln!("recorded {rows} ticks to {}", path.display());
-    }
-    if let Some(path) = save_model
-        && let Some(learner) = &world.resource::<labyrinth::learning::Learning>().learner
-    {
-        learner.save(path)?;
-        eprintln!("saved the learner to {}", path.display());
-    }
-    Ok(())
-}
-
-#[derive(Resource)]
-struct Stop {
-    seconds: Option<f64>,
-    /// Headless: nothing more will happen once a folder of frames has played.
-    exit_when_frames_end: bool,
-    panic_after_ticks: Option<u64>,
-}
-
-#[derive(Resource, Default)]
-struct Reported {
-    runs: usize,
-    hold: Option<Hold>,
-    servo_errors: u32,
-}
-
-/// A line per ended run, and one whenever the board starts or stops being held level.
-fn report(log: Res<RunLog>, status: Res<HardwareStatus>, mut reported: ResMut<Reported>) {
-    for r in &log.runs[reported.runs.min(log.runs.len())..] {
-        println!(
-            "{},{:?},{:.3},{},{:.2},{:.3}",
-            reported.runs + 1,
-            r.direction,
-            r.score.rmsoe_mm,
-            r.score.outcome == Outcome::Finished,
-            r.score.duration_s,
-            r.learner_share
-        );
-        reported.runs += 1;
-    }
-    if reported.hold != status.hold {
-        match status.hold {
-            Some(why) => eprintln!("holding the board level: {why}"),
-            None => eprintln!("playing"),
-        }
-        reported.hold = status.hold;
-    }
-    if let Some(s) = &status.servos
-        && s.write_errors > reported.servo_errors
-    {
-        reported.servo_errors = s.write_errors;
-        eprintln!(
-            "servo controller: {}; reconnecting",
-            s.last_error.as_deref().unwrap_or("error")
-        );
-    }
-}
-
-fn stop_when_done(
-    stop: Res<Stop>,
-    tick: Res<LoopTick>,
-    config: Res<labyrinth::LoopConfig>,
-    status: Res<HardwareStatus>,
-    mut exit: MessageWriter<AppExit>,
-) {
-    if stop.panic_after_ticks.is_some_and(|n| tick.0 >= n) {
-        panic!("--panic-after-ticks {} reached", tick.0);
-    }
-    let timed_out = stop
-        .seconds
-        .is_some_and(|s| tick.0 as f64 * config.period_s() >= s);
-    let ended = status.camera.ended && stop.exit_when_frames_end;
-    if timed_out || ended {
-        if ended {
-            eprintln!("the camera's frames have ended");
-        }
-        exit.write(AppExit::Success);
-    }
+    Ok(labyrinth::hardware::headless_hardware_app(level, setup)?)
 }

@@ -10,7 +10,7 @@ use clap::Args;
 use labyrinth::StepTicks;
 use labyrinth::level::find_level;
 use labyrinth::planning::{Planner, PlannerConfig, Race, TopSpeed};
-use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, runs_app};
+use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
@@ -70,27 +70,24 @@ pub fn run(args: RaceArgs) -> anyhow::Result<ExitCode> {
         &args.model,
         &args.learner,
     )?;
-    let setup = RunSetup {
-        planner: PlannerConfig {
-            speed: race.top.speed,
-            ..planner
-        },
-        // A race goes from start to goal, whatever the board.
-        rules: RunRules {
-            directions: Some(Directions::Forward),
-            ..RunRules::default()
-        },
-        ..base
+    let mut setup = base;
+    setup.play.planner = PlannerConfig {
+        speed: race.top.speed,
+        ..planner
+    };
+    // A race goes from start to goal, whatever the board.
+    setup.play.rules = RunRules {
+        directions: Some(Directions::Forward),
+        ..RunRules::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
     if let Some(path) = &args.record {
-        let controller = format!("{:?}", args.controller).to_lowercase();
         recording::record_session(
             &mut app,
             path,
             &level,
             "race",
-            &controller,
+            args.controller.name(),
             args.force,
             args.runs,
         )?;

@@ -21,7 +21,7 @@ pub fn start(
     force: bool,
 ) -> anyhow::Result<RecordingWriter> {
     let header = Header::for_session(level, scenario, sensing, controller);
-    RecordingWriter::create(path, &header, force)
+    Ok(RecordingWriter::create(path, &header, force)?)
 }
 
 /// Reads `paths` and teaches `learner` from them. A recording of another level or loop rate is

@@ -3,53 +3,16 @@
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use labyrinth::StepTicks;
-use labyrinth::control::Mapping;
-use labyrinth::runs::{Directions, Outcome, RunLog, RunRules, RunSetup, SensingMode, runs_app};
+use labyrinth::app::PlayConfig;
+pub use labyrinth::control::ControllerKind as Controller;
+use labyrinth::control::{Policy, PolicyError, Signs};
+use labyrinth::runs::{Directions, RUN_COLUMNS, RunLog, RunRules, RunSetup, SensingMode, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use labyrinth::level::{Level, find_level};
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Controller {
-    /// The paper's dual PID.
-    Pid,
-    /// LWPR per axis from (v, v⁺) to u, learning online, the PID where it is not confident.
-    Lwpr2,
-    /// LWPR per axis from (v, p_outer, p_inner, v⁺) to u, likewise.
-    Lwpr4,
-    /// A discrete LQR per axis on the identified model (the model-based baseline).
-    Lqr,
-}
-
-impl std::fmt::Display for Controller {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Controller::Pid => "PID",
-            Controller::Lwpr2 => "LWPR-2",
-            Controller::Lwpr4 => "LWPR-4",
-            Controller::Lqr => "LQR",
-        })
-    }
-}
-
-impl Controller {
-    /// The LQR's weights when it is the one chosen.
-    pub fn lqr(self) -> Option<labyrinth::control::LqrWeights> {
-        (self == Controller::Lqr).then(labyrinth::control::LqrWeights::default)
-    }
-
-    /// The learner's mapping; `None` for the PID or the LQR alone.
-    pub fn mapping(self) -> Option<Mapping> {
-        match self {
-            Controller::Pid | Controller::Lqr => None,
-            Controller::Lwpr2 => Some(Mapping::Lwpr2),
-            Controller::Lwpr4 => Some(Mapping::Lwpr4),
-        }
-    }
-}
 
 /// Whether the traditional controller follows the estimator's sign map.
 #[derive(Args, Debug, Clone, Copy)]
@@ -62,15 +25,28 @@ pub struct SignMapArg {
 }
 
 impl SignMapArg {
-    /// The flag for `controller`, refused with a learner.
-    pub fn for_controller(self, controller: Controller) -> anyhow::Result<bool> {
-        if self.follow_sign_map && controller.mapping().is_some() {
-            anyhow::bail!(
+    pub fn signs(self) -> Signs {
+        if self.follow_sign_map {
+            Signs::SignMap
+        } else {
+            Signs::Paper
+        }
+    }
+
+    /// Who plays: `controller`, with `learner` (fresh when `None`) if it learns; the flag is
+    /// refused with a learner.
+    pub fn policy(
+        self,
+        controller: Controller,
+        learner: Option<labyrinth::control::Learner>,
+    ) -> anyhow::Result<Policy> {
+        controller.policy(self.signs(), learner).map_err(|e| match e {
+            PolicyError::SignMapWithLearner(_) => anyhow::anyhow!(
                 "--follow-sign-map is for --controller pid or lqr: {controller} decides its own \
                  sign (LWPR-4 follows the map, LWPR-2 does not)"
-            );
-        }
-        Ok(self.follow_sign_map)
+            ),
+            e => e.into(),
+        })
     }
 }
 
@@ -118,17 +94,19 @@ pub fn session_setup(
     model: &ModelArgs,
     learner: &recording::LearnerArgs,
 ) -> anyhow::Result<RunSetup> {
-    let follow_sign_map = sign_map.for_controller(controller)?;
     let learner = learner.learner(controller.mapping(), level)?;
+    let policy = sign_map.policy(controller, learner)?;
     let (model, line) = model.estimator(board, level, seed, SensingMode::Sim)?;
     eprintln!("{line}");
     Ok(RunSetup {
         sim: board.sim(seed, level),
         sensing: board.sensing(seed),
         model,
-        learner,
-        lqr: controller.lqr(),
-        follow_sign_map,
+        play: PlayConfig {
+            traditional: controller.traditional(),
+            policy,
+            ..PlayConfig::default()
+        },
         ..RunSetup::default()
     })
 }
@@ -144,27 +122,19 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         &args.model,
         &args.learner,
     )?;
-    let setup = RunSetup {
-        rules: RunRules {
-            directions: args.directions,
-            ..RunRules::default()
-        },
-        ..base
+    let mut setup = base;
+    setup.play.rules = RunRules {
+        directions: args.directions,
+        ..RunRules::default()
     };
     let mut app = runs_app(&level, setup).context("building the simulated board")?;
     if let Some(path) = &args.record {
-        let controller = format!("{:?}", args.controller).to_lowercase();
+        let controller = args.controller.name();
         recording::record_session(
-            &mut app,
-            path,
-            &level,
-            "-",
-            &controller,
-            args.force,
-            args.runs,
+            &mut app, path, &level, "-", controller, args.force, args.runs,
         )?;
     }
-    println!("run,direction,rmsoe_mm,finished,duration_s,learner_share");
+    println!("{RUN_COLUMNS}");
     let mut printed = 0;
     let mut ticks = 0u64;
     while printed < args.runs {
@@ -173,14 +143,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
         let log = app.world().resource::<RunLog>();
         for r in log.runs.iter().skip(printed).take(args.runs - printed) {
             printed += 1;
-            println!(
-                "{printed},{:?},{:.3},{},{:.2},{:.3}",
-                r.direction,
-                r.score.rmsoe_mm,
-                r.score.outcome == Outcome::Finished,
-                r.score.duration_s,
-                r.learner_share
-            );
+            println!("{}", r.line(printed));
         }
         if ticks > 50 * 3600 * 24 {
             anyhow::bail!("no run ended in a simulated day");

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::learning::lwpr::{Lwpr, LwprError, ModelFile};
+use crate::ron_file::{FileError, read_ron, write_ron};
 
 /// Which inputs the inverse model takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -299,7 +300,7 @@ const LEARNER_VERSION: u32 = 3;
 
 impl Learner {
     /// Writes both axes' models (RON, floats exact).
-    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+    pub fn save(&self, path: &Path) -> Result<(), FileError> {
         let [outer, inner] = [0, 1].map(|i| self.models[i].to_document());
         let file = LearnerFile {
             format: LEARNER_FORMAT.into(),
@@ -309,35 +310,34 @@ impl Learner {
             outer,
             inner,
         };
-        let config = ron::ser::PrettyConfig::new().depth_limit(3);
-        let text = ron::ser::to_string_pretty(&file, config)?;
         // Whole or not at all: a crash mid-save keeps the old model.
-        crate::ron_file::write_atomic(path, text.as_bytes())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        write_ron(path, &file, ron::ser::PrettyConfig::new().depth_limit(3))
     }
 
     /// Reads a learner written by [`Learner::save`]; it must be of `mapping`.
-    pub fn load(path: &Path, mapping: Mapping) -> anyhow::Result<Learner> {
-        let file: LearnerFile = crate::ron_file::read_ron(path)?;
+    pub fn load(path: &Path, mapping: Mapping) -> Result<Learner, FileError> {
+        let file: LearnerFile = read_ron(path)?;
         let same_meaning = file.version == LEARNER_VERSION
             || (file.version == 2 && file.mapping == Mapping::Lwpr4);
         if file.format != LEARNER_FORMAT || !same_meaning {
-            anyhow::bail!(
-                "{}: not a learner of version {LEARNER_VERSION} (format {:?}, version {}, {:?}; \
+            return Err(FileError::invalid(
+                path,
+                format!(
+                    "not a learner of version {LEARNER_VERSION} (format {:?}, version {}, {:?}; \
                  learners saved before the velocity-change input, and LWPR-2 learners saved \
                  while they followed the estimator's sign map, must be trained again)",
-                path.display(),
-                file.format,
-                file.version,
-                file.mapping
-            );
+                    file.format, file.version, file.mapping
+                ),
+            ));
         }
         if file.mapping != mapping {
-            anyhow::bail!(
-                "{}: the model is {:?}, the controller asked for is {mapping:?}",
-                path.display(),
-                file.mapping
-            );
+            return Err(FileError::invalid(
+                path,
+                format!(
+                    "the model is {:?}, the controller asked for is {mapping:?}",
+                    file.mapping
+                ),
+            ));
         }
         if let Some(v) = file
             .config
@@ -345,17 +345,20 @@ impl Learner {
             .iter()
             .find(|v| !(v.is_finite() && **v > 0.0))
         {
-            anyhow::bail!(
-                "{}: config.position_scale holds {v}, must be positive numbers",
-                path.display()
-            );
+            return Err(FileError::invalid(
+                path,
+                format!("config.position_scale holds {v}, must be positive numbers"),
+            ));
         }
         let mut models = Vec::new();
         for (name, doc) in [("outer", file.outer), ("inner", file.inner)] {
             let m = Lwpr::from_document(doc)
-                .map_err(|e| anyhow::anyhow!("{}: {name} axis: {e}", path.display()))?;
+                .map_err(|e| FileError::invalid(path, format!("{name} axis: {e}")))?;
             if m.params().n_in != mapping.inputs() || m.params().n_out != 1 {
-                anyhow::bail!("{}: {name} axis has the wrong input size", path.display());
+                return Err(FileError::invalid(
+                    path,
+                    format!("{name} axis has the wrong input size"),
+                ));
             }
             models.push(m);
         }

@@ -1,18 +1,22 @@
 //! Control: the controllers of the Control stage. `pid` is the paper's dual PID; the learning
 //! controllers LWPR-2 and LWPR-4 (`learner`) learn from every tick and fall back on the PID;
-//! `lqr` is a model-based baseline on the identified model; `plugin` is the stage that picks who
-//! acts.
+//! `lqr` is a model-based baseline on the identified model; `decide` picks who acts and the
+//! command, `plugin` is its stage; `policy` says who plays.
 
+pub mod decide;
 pub mod exploration;
 pub mod learner;
 pub mod lqr;
 pub mod pid;
 pub mod plugin;
+pub mod policy;
 pub mod teacher;
 
+pub use decide::{ControlSetup, Controllers, Tick};
 pub use exploration::Exploration;
 pub use learner::{Learner, LearnerConfig, Mapping, Support};
 pub use lqr::{LqrAxis, LqrError, LqrWeights};
 pub use pid::{Pid, PidGains};
-pub use plugin::{ChooseControl, ControlPlugin, Controllers};
+pub use plugin::{ChooseControl, ControlPlugin};
+pub use policy::{ControllerKind, Policy, PolicyError, Signs, Traditional};
 pub use teacher::{Teacher, TeacherKind};

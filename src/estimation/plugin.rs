@@ -11,6 +11,7 @@ use super::model::{AxisModel, Discretisation};
 use super::sign_bank::SignTolerantFilter;
 use super::sign_map::SignMap;
 use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
+use crate::ron_file::FileError;
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal};
 
@@ -68,22 +69,23 @@ impl EstimatorModel {
             .expect("plain data serialises")
     }
 
-    pub fn load(path: &Path) -> anyhow::Result<EstimatorModel> {
+    pub fn load(path: &Path) -> Result<EstimatorModel, FileError> {
         let model: EstimatorModel = crate::ron_file::read_ron(path)?;
         if model.format != FORMAT || model.version != 1 {
-            anyhow::bail!(
-                "{}: not an estimator model of version 1 (format {:?}, version {})",
-                path.display(),
-                model.format,
-                model.version
-            );
+            return Err(FileError::invalid(
+                path,
+                format!(
+                    "not an estimator model of version 1 (format {:?}, version {})",
+                    model.format, model.version
+                ),
+            ));
         }
         for (name, axis) in [("outer", &model.outer), ("inner", &model.inner)] {
             if !axis.is_valid() {
-                anyhow::bail!(
-                    "{}: the {name} axis model is not usable: {axis:?}",
-                    path.display()
-                );
+                return Err(FileError::invalid(
+                    path,
+                    format!("the {name} axis model is not usable: {axis:?}"),
+                ));
             }
         }
         let t = &model.tuning;
@@ -95,18 +97,20 @@ impl EstimatorModel {
             ("gate_sigmas", t.gate_sigmas),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                anyhow::bail!(
-                    "{}: tuning.{name} is {v}, must be a positive number",
-                    path.display()
-                );
+                return Err(FileError::invalid(
+                    path,
+                    format!("tuning.{name} is {v}, must be a positive number"),
+                ));
             }
         }
         if model.latency_ticks > MAX_LAG_TICKS {
-            anyhow::bail!(
-                "{}: latency_ticks is {}, at most {MAX_LAG_TICKS} ticks are supported",
-                path.display(),
-                model.latency_ticks
-            );
+            return Err(FileError::invalid(
+                path,
+                format!(
+                    "latency_ticks is {}, at most {MAX_LAG_TICKS} ticks are supported",
+                    model.latency_ticks
+                ),
+            ));
         }
         Ok(model)
     }

@@ -4,5 +4,8 @@
 pub mod plots;
 pub mod race_plots;
 pub mod scenario;
+pub mod table;
 
-pub use scenario::{EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled};
+pub use scenario::{
+    EvalError, EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled,
+};

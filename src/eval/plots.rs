@@ -5,7 +5,6 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::Context;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -23,11 +22,23 @@ fn register_font() {
     });
 }
 
+/// A figure that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("drawing the plot: {0}")]
+    Draw(String),
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        path: std::path::PathBuf,
+        source: image::ImageError,
+    },
+}
+
 /// Draws a white `SIZE` picture with `draw` and writes it to `path` as PNG.
 pub(crate) fn png(
     path: &Path,
-    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
     register_font();
     let mut buffer = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     {
@@ -37,9 +48,12 @@ pub(crate) fn png(
         root.present().map_err(plot_error)?;
     }
     image::RgbImage::from_raw(SIZE.0, SIZE.1, buffer)
-        .context("plot buffer has the image's size")?
+        .ok_or_else(|| PlotError::Draw("the buffer is not of the image's size".into()))?
         .save(path)
-        .with_context(|| format!("writing {}", path.display()))
+        .map_err(|source| PlotError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// The chart of every figure here: metres or seconds against metres or runs, as f64.
@@ -54,7 +68,7 @@ pub(crate) fn legend<'a>(
     chart: &mut Chart<'a, 'a>,
     position: SeriesLabelPosition,
     font_px: u32,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     chart
         .configure_series_labels()
         .position(position)
@@ -65,8 +79,8 @@ pub(crate) fn legend<'a>(
         .map_err(plot_error)
 }
 
-pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing the plot: {e:?}")
+pub(crate) fn plot_error<E: std::fmt::Debug>(e: E) -> PlotError {
+    PlotError::Draw(format!("{e:?}"))
 }
 
 /// RMSOE of every run (finished runs as dots, the others as crosses at their RMSOE so far),
@@ -76,7 +90,7 @@ pub fn learning_curve(
     title: &str,
     runs: &[RunRecord],
     reference: Option<(&str, f64)>,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     png(path, |root| {
         // The scale follows the bulk of the runs; a few failed ones are drawn at the top edge.
         let mut values: Vec<f64> = runs
@@ -164,7 +178,7 @@ pub fn trajectories(
     runs: &[RunRecord],
     early: std::ops::RangeInclusive<usize>,
     late: std::ops::RangeInclusive<usize>,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     png(path, |root| {
         let panels = root.split_evenly((1, 2));
         for (panel, (name, range)) in panels.iter().zip([("early", early), ("late", late)]) {

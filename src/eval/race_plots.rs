@@ -6,12 +6,12 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plots::{legend, plot_error, png};
+use super::plots::{PlotError, legend, plot_error, png};
 use crate::level::Level;
 use crate::runs::{Outcome, RunRecord};
 
 /// Seconds per run: finished runs as dots, the others as crosses.
-pub fn race_times(path: &Path, title: &str, runs: &[RunRecord]) -> anyhow::Result<()> {
+pub fn race_times(path: &Path, title: &str, runs: &[RunRecord]) -> Result<(), PlotError> {
     png(path, |root| {
         let top = runs.iter().map(|r| r.score.duration_s).fold(1.0, f64::max) * 1.05;
         let mut chart = ChartBuilder::on(root)
@@ -65,7 +65,7 @@ pub fn run_over_board(
     level: &Level,
     route: &[[f64; 2]],
     run: &RunRecord,
-) -> anyhow::Result<()> {
+) -> Result<(), PlotError> {
     png(path, |root| {
         let mm = |p: [f64; 2]| (p[0] * 1e3, p[1] * 1e3);
         let mut chart = ChartBuilder::on(root)

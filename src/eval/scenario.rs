@@ -1,11 +1,10 @@
 //! The paper's evaluation: a scenario (level + perturbation), a controller, N alternating runs,
 //! scored by RMSOE over the last 30 runs (171–200 for N = 200).
 
-use anyhow::{Context, bail};
-
 use crate::StepTicks;
+use crate::app::PlayConfig;
 use crate::control::exploration::LEARNER_EXPLORATION;
-use crate::control::{Learner, Teacher, TeacherKind};
+use crate::control::{Learner, Policy, Teacher, TeacherKind, Traditional};
 use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
 use crate::level::{Level, find_level};
@@ -81,10 +80,8 @@ pub struct EvalOptions {
     /// The estimator's model (identified on the board beforehand); `None`: the ideal board's
     /// exact model.
     pub model: Option<EstimatorModel>,
-    /// The LQR baseline in the PID's place, designed on that model.
-    pub lqr: Option<crate::control::LqrWeights>,
-    /// The PID or LQR alone follows the estimator's sign map.
-    pub follow_sign_map: bool,
+    /// The traditional controller (an LQR is designed on that model).
+    pub traditional: Traditional,
 }
 
 impl EvalOptions {
@@ -98,8 +95,7 @@ impl EvalOptions {
             exploration: LEARNER_EXPLORATION,
             board: BoardKind::Ideal,
             model: None,
-            lqr: None,
-            follow_sign_map: false,
+            traditional: Traditional::Pid,
         }
     }
 }
@@ -114,8 +110,7 @@ impl Default for EvalOptions {
             exploration: LEARNER_EXPLORATION,
             board: BoardKind::Ideal,
             model: None,
-            lqr: None,
-            follow_sign_map: false,
+            traditional: Traditional::Pid,
         }
     }
 }
@@ -222,16 +217,29 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
     Ok(seeds)
 }
 
-/// Plays `options.runs` runs of `scenario` with the PID and `learner` (none: the PID alone),
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error(transparent)]
+    Level(#[from] crate::level::LevelError),
+    #[error("building the simulated board: {0}")]
+    Board(#[from] crate::app::BuildError),
+    #[error("fewer than {0} runs in a simulated week")]
+    TooFewRuns(usize),
+    #[error(transparent)]
+    Recording(#[from] crate::record::RecordError),
+}
+
+/// Plays `options.runs` runs of `scenario` as `policy` says (beside the traditional controller),
 /// recording every tick into `record` if given, and calling `progress` with the number of runs
 /// done after each step of the app.
 pub fn evaluate(
     scenario: Scenario,
-    learner: Option<Learner>,
+    policy: Policy,
     options: &EvalOptions,
     record: Option<RecordingWriter>,
     progress: &dyn Fn(usize),
-) -> anyhow::Result<Evaluation> {
+) -> Result<Evaluation, EvalError> {
     let level = find_level(scenario.level_name())?;
     let model = options.model.clone().unwrap_or_default();
     let setup = RunSetup {
@@ -239,14 +247,15 @@ pub fn evaluate(
         sensing: options.board.sensing(options.seed),
         sensing_mode: options.sensing,
         model,
-        learner,
-        teacher: options.teacher,
-        exploration: options.exploration,
-        lqr: options.lqr,
-        follow_sign_map: options.follow_sign_map,
-        ..RunSetup::default()
+        play: PlayConfig {
+            traditional: options.traditional,
+            policy,
+            teacher: options.teacher,
+            exploration: options.exploration,
+            ..PlayConfig::default()
+        },
     };
-    let mut app = runs_app(&level, setup).context("building the simulated board")?;
+    let mut app = runs_app(&level, setup)?;
     if let Some(writer) = record {
         app.add_plugins(RecordPlugin::new(writer));
         app.world_mut().resource_mut::<Recorder>().max_runs = Some(options.runs as u32);
@@ -261,7 +270,7 @@ pub fn evaluate(
         app.step_ticks(250);
         ticks += 250;
         if ticks > 50 * 3600 * 24 * 7 {
-            bail!("fewer than {} runs in a simulated week", options.runs);
+            return Err(EvalError::TooFewRuns(options.runs));
         }
     }
     let mut runs = std::mem::take(&mut app.world_mut().resource_mut::<RunLog>().runs);

@@ -12,15 +12,15 @@ use super::input::{MODE_KEYS, keys_and_sticks, set_mode, start_session};
 use super::panel::learning_plots;
 use super::panel::mode_name;
 use super::session::ActorTally;
-use crate::app::single_threaded_fixed_schedules;
+use crate::app::{BuildError, Shell};
 use crate::control::Controllers;
-use crate::control::{Learner, Mapping};
-use crate::hardware::{HardwareSetup, HardwareStatus, Paused, add_hardware_plugins};
+use crate::control::Mapping;
+use crate::hardware::{HardwareSetup, HardwareStatus, Paused};
 use crate::learning::Learning;
 use crate::level::{ActiveLevel, Level};
 use crate::planning::Planner;
-use crate::runs::{RunLog, RunProtocol, ScoreRuns};
-use crate::schedule::{LoopConfig, LoopPlugin, LoopSystems};
+use crate::runs::{RunLog, RunProtocol};
+use crate::schedule::LoopSystems;
 use crate::signals::{
     Actor, BallMeasurement, BallState, ControlSignal, PlayMode, Target, WhoPlays,
 };
@@ -34,17 +34,11 @@ pub fn app(
     mode: PlayMode,
     size: (u32, u32),
     screenshot: Option<(PathBuf, u32)>,
-) -> App {
-    let mut app = super::window_app(format!("labyrinth — real board — {}", level.name), size);
-    app.add_plugins(LoopPlugin {
-        config: LoopConfig::default(),
-    });
-    single_threaded_fixed_schedules(&mut app);
-    // Both learners learn from every tick, whoever plays, so either can be handed the board.
-    if setup.learner.is_none() {
-        setup.learner = Some(Learner::new(Mapping::Lwpr4));
-    }
-    add_hardware_plugins(&mut app, level, setup);
+) -> Result<App, BuildError> {
+    // The learner learns from every tick, whoever plays, so it can be handed the board.
+    setup.play.policy = setup.play.policy.with_learner_or(Mapping::Lwpr4);
+    let title = format!("labyrinth — real board — {}", level.name);
+    let mut app = setup.build(Shell::Window { title, size }, level)?;
     start_session(app.world_mut(), mode);
     app.add_systems(Update, human_command)
         .init_resource::<CameraView>()
@@ -54,15 +48,15 @@ pub fn app(
         .add_systems(
             FixedUpdate,
             (
-                count_actor.after(LoopSystems::Actuate),
-                close_runs.after(ScoreRuns),
+                count_actor.in_set(LoopSystems::Score),
+                close_runs.in_set(LoopSystems::Record),
             ),
         )
         .add_systems(Update, pause_key)
         .add_systems(Startup, super::camera_view::spawn_ui_camera)
         .add_systems(EguiPrimaryContextPass, panels);
     super::add_screenshot(&mut app, screenshot);
-    app
+    Ok(app)
 }
 
 /// Takes the newest frame after Perceive (nothing reads it later), so the window shows it

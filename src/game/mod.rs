@@ -29,12 +29,11 @@ use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::WindowResolution;
 use bevy_egui::EguiPlugin;
 
-use crate::app::single_threaded_fixed_schedules;
-use crate::control::{Learner, Mapping};
+use crate::app::{Shell, build_loop};
+use crate::control::{Learner, Mapping, Policy};
 use crate::level::Level;
 use crate::record::{RecordPlugin, RecordingWriter};
-use crate::runs::{RunSetup, add_run_plugins};
-use crate::schedule::{LoopConfig, LoopPlugin};
+use crate::runs::RunSetup;
 use crate::signals::PlayMode;
 
 pub use input::stick_command;
@@ -66,19 +65,39 @@ struct ScreenshotPlan {
     outcome: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
 }
 
+/// Why a window could not be opened or ended badly.
+#[derive(Debug, thiserror::Error)]
+pub enum GameError {
+    #[error(transparent)]
+    Board(#[from] crate::sim::SimError),
+    #[error(transparent)]
+    Build(#[from] crate::app::BuildError),
+    #[error("{0}")]
+    Screenshot(String),
+    #[error("the {what} ended with error {code}")]
+    Exit {
+        what: &'static str,
+        code: std::num::NonZeroU8,
+    },
+}
+
 /// Opens the window and runs until it is closed (or the screenshot is taken).
-pub fn run(options: GameOptions) -> anyhow::Result<()> {
-    let mut app = window_app(format!("labyrinth — {}", options.level.name), options.size);
-    app.add_plugins(LoopPlugin {
-        config: LoopConfig::default(),
-    });
-    single_threaded_fixed_schedules(&mut app);
+pub fn run(options: GameOptions) -> Result<(), GameError> {
     // Both learners learn from every tick, whoever plays; the acting one is handed the board.
-    let setup = RunSetup {
-        learner: Some(Learner::new(Mapping::Lwpr4)),
-        ..options.setup.clone()
+    let mut setup = options.setup.clone();
+    setup.play.policy = Policy::Learner(Learner::new(Mapping::Lwpr4));
+    let title = format!("labyrinth — {}", options.level.name);
+    let shell = Shell::Window {
+        title,
+        size: options.size,
     };
-    add_run_plugins(&mut app, &options.level, setup)?;
+    let mut app = build_loop(
+        shell,
+        &options.level,
+        setup.board(),
+        setup.model,
+        setup.play,
+    )?;
     app.insert_resource(session::PidReference(options.setup));
     add_player_input(&mut app, options.mode);
     app.insert_resource(Speed::from_factor(options.speed))
@@ -153,15 +172,20 @@ pub(crate) fn add_screenshot(app: &mut App, screenshot: Option<(PathBuf, u32)>) 
 }
 
 /// Runs the app to its end; a failed screenshot or an error exit is an error.
-fn finish(mut app: App) -> anyhow::Result<()> {
+fn finish(mut app: App) -> Result<(), GameError> {
     let outcome = app.world().resource::<ScreenshotPlan>().outcome.clone();
     let exit = app.run();
     if let Some(result) = outcome.lock().ok().and_then(|o| o.clone()) {
-        result.map_err(|e| anyhow::anyhow!(e))?;
+        result.map_err(GameError::Screenshot)?;
     }
+    exit_result(exit, "window")
+}
+
+/// An app's exit as a result; `what` names the app in the error.
+pub(crate) fn exit_result(exit: AppExit, what: &'static str) -> Result<(), GameError> {
     match exit {
         AppExit::Success => Ok(()),
-        AppExit::Error(code) => anyhow::bail!("the window ended with error {code}"),
+        AppExit::Error(code) => Err(GameError::Exit { what, code }),
     }
 }
 

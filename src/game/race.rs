@@ -6,8 +6,9 @@ use bevy::prelude::*;
 
 use super::scene::{self, Plate};
 use crate::planning::{Planner, Race, TopSpeed};
-use crate::runs::{RunLog, RunProtocol, ScoreRuns};
+use crate::runs::{RunLog, RunProtocol};
 use crate::schedule::LoopConfig;
+use crate::schedule::LoopSystems;
 use crate::sim::SimBoard;
 
 /// Whether the session races, and how the race stands.
@@ -58,7 +59,7 @@ struct Ghost;
 /// Race mode, off until the panel (or `play --race`) starts it.
 pub fn plugin(app: &mut App) {
     app.insert_resource(RaceMode::off())
-        .add_systems(FixedUpdate, follow_runs.after(ScoreRuns))
+        .add_systems(FixedUpdate, follow_runs.in_set(LoopSystems::Record))
         .add_systems(
             Update,
             (spawn_ghost, show_ghost).chain().after(scene::PlaceBoard),

@@ -50,7 +50,7 @@ fn pose_of(r: &Record, radius: f32) -> ([f32; 2], [f32; 3]) {
 }
 
 /// Opens the replay window.
-pub fn run(options: ReplayOptions) -> anyhow::Result<()> {
+pub fn run(options: ReplayOptions) -> Result<(), super::GameError> {
     let board = BoardSim::new(&options.level, SimConfig::default())?;
     let duration_s = options
         .recordings

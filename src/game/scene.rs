@@ -8,7 +8,6 @@ use bevy::prelude::*;
 use super::meshes;
 use crate::level::Level;
 use crate::level::validate::FRAME_WIDTH;
-use crate::runs::ScoreRuns;
 use crate::schedule::LoopSystems;
 use crate::sim::SimBoard;
 
@@ -114,10 +113,8 @@ pub struct PlaceBoard;
 
 /// The scene, following the simulation.
 pub fn plugin(app: &mut App) {
-    app.add_plugins(drawn_board).add_systems(
-        FixedUpdate,
-        capture_pose.after(ScoreRuns).after(LoopSystems::Actuate),
-    );
+    app.add_plugins(drawn_board)
+        .add_systems(FixedUpdate, capture_pose.in_set(LoopSystems::Record));
 }
 
 /// The scene, drawn from whatever sets [`Poses`] (the simulation, or a replay).
@@ -192,6 +189,44 @@ pub fn spawn_level(
     );
 }
 
+/// The board's materials.
+struct Look {
+    plate_wood: Handle<StandardMaterial>,
+    frame_wood: Handle<StandardMaterial>,
+    wall_wood: Handle<StandardMaterial>,
+    dark: Handle<StandardMaterial>,
+    paint: Handle<StandardMaterial>,
+    steel: Handle<StandardMaterial>,
+}
+
+impl Look {
+    fn new(materials: &mut Assets<StandardMaterial>) -> Look {
+        let wood = |m: &mut Assets<StandardMaterial>, r: f32, g: f32, b: f32| {
+            m.add(StandardMaterial {
+                base_color: Color::srgb(r, g, b),
+                perceptual_roughness: 0.75,
+                ..default()
+            })
+        };
+        Look {
+            plate_wood: wood(materials, 0.78, 0.55, 0.32),
+            frame_wood: wood(materials, 0.50, 0.30, 0.15),
+            wall_wood: wood(materials, 0.66, 0.44, 0.24),
+            dark: materials.add(StandardMaterial {
+                base_color: Color::srgb(0.05, 0.04, 0.03),
+                perceptual_roughness: 1.0,
+                ..default()
+            }),
+            paint: materials.add(StandardMaterial {
+                base_color: Color::srgb(0.15, 0.10, 0.06),
+                perceptual_roughness: 0.9,
+                ..default()
+            }),
+            steel: steel(materials, 1.0),
+        }
+    }
+}
+
 fn spawn_board(
     commands: &mut Commands,
     level: &Level,
@@ -200,30 +235,7 @@ fn spawn_board(
     meshes: &mut Assets<Mesh>,
     materials: &mut Assets<StandardMaterial>,
 ) {
-    let [w, d] = [level.surface[0] as f32, level.surface[1] as f32];
-    let pivot = Vec3::new(w / 2.0, d / 2.0, 0.0);
-    let wood = |m: &mut Assets<StandardMaterial>, r: f32, g: f32, b: f32| {
-        m.add(StandardMaterial {
-            base_color: Color::srgb(r, g, b),
-            perceptual_roughness: 0.75,
-            ..default()
-        })
-    };
-    let plate_wood = wood(materials, 0.78, 0.55, 0.32);
-    let frame_wood = wood(materials, 0.50, 0.30, 0.15);
-    let wall_wood = wood(materials, 0.66, 0.44, 0.24);
-    let dark = materials.add(StandardMaterial {
-        base_color: Color::srgb(0.05, 0.04, 0.03),
-        perceptual_roughness: 1.0,
-        ..default()
-    });
-    let paint = materials.add(StandardMaterial {
-        base_color: Color::srgb(0.15, 0.10, 0.06),
-        perceptual_roughness: 0.9,
-        ..default()
-    });
-    let steel = steel(materials, 1.0);
-    let fw = FRAME_WIDTH as f32;
+    let look = Look::new(materials);
     let root = commands
         .spawn((
             LevelScene,
@@ -231,7 +243,32 @@ fn spawn_board(
             Visibility::default(),
         ))
         .id();
-    // The stationary box: a dark floor under the plate (seen through the holes) and its walls.
+    commands
+        .entity(root)
+        .with_children(|c| spawn_box(c, level, meshes, &look));
+    // The plate, pivoting about the surface's centre.
+    let plate = commands
+        .spawn((Plate, Transform::default(), Visibility::default()))
+        .id();
+    commands.entity(root).add_child(plate);
+    let rim_z = rim_height.min(0.012);
+    commands.entity(plate).with_children(|c| {
+        spawn_plate(c, level, rim_z, meshes, &look);
+        spawn_markers(c, level, rim_z, meshes, materials);
+        c.spawn((
+            Ball,
+            Mesh3d(meshes.add(Sphere::new(ball_radius).mesh().uv(48, 24))),
+            MeshMaterial3d(look.steel.clone()),
+            Transform::from_xyz(level.start[0] as f32, level.start[1] as f32, ball_radius),
+        ));
+    });
+}
+
+/// The stationary box: a dark floor under the plate (seen through the holes) and its walls.
+fn spawn_box(c: &mut ChildSpawnerCommands, level: &Level, meshes: &mut Assets<Mesh>, look: &Look) {
+    let [w, d] = [level.surface[0] as f32, level.surface[1] as f32];
+    let pivot = Vec3::new(w / 2.0, d / 2.0, 0.0);
+    let fw = FRAME_WIDTH as f32;
     let (gap, box_wall, floor_z, h) = (BOX_GAP, BOX_WALL, BOX_FLOOR_Z, BOX_WALL_HEIGHT);
     let (bw, bd) = (w + 2.0 * (fw + gap), d + 2.0 * (fw + gap));
     let mut cuboid = |size: Vec3, centre: Vec3, material: Handle<StandardMaterial>| {
@@ -241,130 +278,134 @@ fn spawn_board(
             Transform::from_translation(centre - pivot),
         )
     };
-    commands.entity(root).with_children(|c| {
-        c.spawn(cuboid(
-            Vec3::new(bw + 2.0 * box_wall, bd + 2.0 * box_wall, 0.01),
-            Vec3::new(w / 2.0, d / 2.0, floor_z - 0.005),
-            dark.clone(),
-        ));
-        let z = floor_z + h / 2.0;
-        for (size, centre) in [
-            (
-                Vec3::new(box_wall, bd + 2.0 * box_wall, h),
-                Vec3::new(-fw - gap - box_wall / 2.0, d / 2.0, z),
-            ),
-            (
-                Vec3::new(box_wall, bd + 2.0 * box_wall, h),
-                Vec3::new(w + fw + gap + box_wall / 2.0, d / 2.0, z),
-            ),
-            (
-                Vec3::new(bw, box_wall, h),
-                Vec3::new(w / 2.0, -fw - gap - box_wall / 2.0, z),
-            ),
-            (
-                Vec3::new(bw, box_wall, h),
-                Vec3::new(w / 2.0, d + fw + gap + box_wall / 2.0, z),
-            ),
-        ] {
-            c.spawn(cuboid(size, centre, frame_wood.clone()));
-        }
-    });
-    // The plate, pivoting about the surface's centre.
-    let plate = commands
-        .spawn((Plate, Transform::default(), Visibility::default()))
-        .id();
-    commands.entity(root).add_child(plate);
+    c.spawn(cuboid(
+        Vec3::new(bw + 2.0 * box_wall, bd + 2.0 * box_wall, 0.01),
+        Vec3::new(w / 2.0, d / 2.0, floor_z - 0.005),
+        look.dark.clone(),
+    ));
+    let z = floor_z + h / 2.0;
+    for (size, centre) in [
+        (
+            Vec3::new(box_wall, bd + 2.0 * box_wall, h),
+            Vec3::new(-fw - gap - box_wall / 2.0, d / 2.0, z),
+        ),
+        (
+            Vec3::new(box_wall, bd + 2.0 * box_wall, h),
+            Vec3::new(w + fw + gap + box_wall / 2.0, d / 2.0, z),
+        ),
+        (
+            Vec3::new(bw, box_wall, h),
+            Vec3::new(w / 2.0, -fw - gap - box_wall / 2.0, z),
+        ),
+        (
+            Vec3::new(bw, box_wall, h),
+            Vec3::new(w / 2.0, d + fw + gap + box_wall / 2.0, z),
+        ),
+    ] {
+        c.spawn(cuboid(size, centre, look.frame_wood.clone()));
+    }
+}
+
+/// The plate's surface with its holes and painted route, its raised rim and its walls.
+fn spawn_plate(
+    c: &mut ChildSpawnerCommands,
+    level: &Level,
+    rim_z: f32,
+    meshes: &mut Assets<Mesh>,
+    look: &Look,
+) {
+    let [w, d] = [level.surface[0] as f32, level.surface[1] as f32];
+    let fw = FRAME_WIDTH as f32;
     let t = meshes::PLATE_THICKNESS;
-    let rim_z = rim_height.min(0.012);
-    commands.entity(plate).with_children(|c| {
+    c.spawn((
+        Mesh3d(meshes.add(meshes::surface(level))),
+        MeshMaterial3d(look.plate_wood.clone()),
+        Transform::default(),
+    ));
+    // An empty mesh upsets the renderer's allocator: a board without holes has no shafts.
+    if !level.holes.is_empty() {
         c.spawn((
-            Mesh3d(meshes.add(meshes::surface(level))),
-            MeshMaterial3d(plate_wood.clone()),
+            Mesh3d(meshes.add(meshes::hole_shafts(level))),
+            MeshMaterial3d(look.dark.clone()),
             Transform::default(),
         ));
-        // An empty mesh upsets the renderer's allocator: a board without holes has no shafts.
-        if !level.holes.is_empty() {
-            c.spawn((
-                Mesh3d(meshes.add(meshes::hole_shafts(level))),
-                MeshMaterial3d(dark.clone()),
-                Transform::default(),
-            ));
-        }
+    }
+    c.spawn((
+        Mesh3d(meshes.add(meshes::painted_route(&level.path, 0.003))),
+        MeshMaterial3d(look.paint.clone()),
+        Transform::default(),
+    ));
+    // The rim: the plate's border, raised, where the markers sit.
+    let rim_h = rim_z + t;
+    let zc = (rim_z - t) / 2.0;
+    for (size, centre) in [
+        (
+            Vec3::new(fw, d + 2.0 * fw, rim_h),
+            Vec3::new(-fw / 2.0, d / 2.0, zc),
+        ),
+        (
+            Vec3::new(fw, d + 2.0 * fw, rim_h),
+            Vec3::new(w + fw / 2.0, d / 2.0, zc),
+        ),
+        (Vec3::new(w, fw, rim_h), Vec3::new(w / 2.0, -fw / 2.0, zc)),
+        (
+            Vec3::new(w, fw, rim_h),
+            Vec3::new(w / 2.0, d + fw / 2.0, zc),
+        ),
+    ] {
         c.spawn((
-            Mesh3d(meshes.add(meshes::painted_route(&level.path, 0.003))),
-            MeshMaterial3d(paint.clone()),
-            Transform::default(),
+            Mesh3d(meshes.add(Cuboid::from_size(size))),
+            MeshMaterial3d(look.frame_wood.clone()),
+            Transform::from_translation(centre),
         ));
-        // The rim: the plate's border, raised, where the markers sit.
-        let rim_h = rim_z + t;
-        let zc = (rim_z - t) / 2.0;
-        for (size, centre) in [
-            (
-                Vec3::new(fw, d + 2.0 * fw, rim_h),
-                Vec3::new(-fw / 2.0, d / 2.0, zc),
-            ),
-            (
-                Vec3::new(fw, d + 2.0 * fw, rim_h),
-                Vec3::new(w + fw / 2.0, d / 2.0, zc),
-            ),
-            (Vec3::new(w, fw, rim_h), Vec3::new(w / 2.0, -fw / 2.0, zc)),
-            (
-                Vec3::new(w, fw, rim_h),
-                Vec3::new(w / 2.0, d + fw / 2.0, zc),
-            ),
-        ] {
-            c.spawn((
-                Mesh3d(meshes.add(Cuboid::from_size(size))),
-                MeshMaterial3d(frame_wood.clone()),
-                Transform::from_translation(centre),
-            ));
-        }
-        for wall in &level.walls {
-            let (a, b) = (
-                Vec2::new(wall.from[0] as f32, wall.from[1] as f32),
-                Vec2::new(wall.to[0] as f32, wall.to[1] as f32),
-            );
-            let len = (b - a).length() + wall.thickness as f32;
-            let mid = (a + b) / 2.0;
-            let angle = (b - a).y.atan2((b - a).x);
-            let h = wall.height as f32;
-            c.spawn((
-                Mesh3d(meshes.add(Cuboid::new(len, wall.thickness as f32, h))),
-                MeshMaterial3d(wall_wood.clone()),
-                Transform::from_xyz(mid.x, mid.y, h / 2.0)
-                    .with_rotation(Quat::from_rotation_z(angle)),
-            ));
-        }
-        let colours = [
-            Color::srgb(0.85, 0.1, 0.1),
-            Color::srgb(0.1, 0.7, 0.15),
-            Color::srgb(0.1, 0.25, 0.9),
-            Color::srgb(0.95, 0.85, 0.1),
-        ];
-        for (m, colour) in level.markers.iter().zip(colours) {
-            let on_rim =
-                m[0] < 0.0 || m[1] < 0.0 || m[0] > level.surface[0] || m[1] > level.surface[1];
-            // Thin, lying on the rim's top (where the vision expects the markers' plane).
-            let z = if on_rim { rim_z } else { 0.0 } + 0.0002;
-            c.spawn((
-                Mesh3d(meshes.add(Cylinder::new(0.006, 0.0004))),
-                MeshMaterial3d(materials.add(StandardMaterial {
-                    base_color: colour,
-                    perceptual_roughness: 0.6,
-                    ..default()
-                })),
-                // Cylinders stand along y; the board's up is z.
-                Transform::from_xyz(m[0] as f32, m[1] as f32, z)
-                    .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
-            ));
-        }
+    }
+    for wall in &level.walls {
+        let (a, b) = (
+            Vec2::new(wall.from[0] as f32, wall.from[1] as f32),
+            Vec2::new(wall.to[0] as f32, wall.to[1] as f32),
+        );
+        let len = (b - a).length() + wall.thickness as f32;
+        let mid = (a + b) / 2.0;
+        let angle = (b - a).y.atan2((b - a).x);
+        let h = wall.height as f32;
         c.spawn((
-            Ball,
-            Mesh3d(meshes.add(Sphere::new(ball_radius).mesh().uv(48, 24))),
-            MeshMaterial3d(steel.clone()),
-            Transform::from_xyz(level.start[0] as f32, level.start[1] as f32, ball_radius),
+            Mesh3d(meshes.add(Cuboid::new(len, wall.thickness as f32, h))),
+            MeshMaterial3d(look.wall_wood.clone()),
+            Transform::from_xyz(mid.x, mid.y, h / 2.0).with_rotation(Quat::from_rotation_z(angle)),
         ));
-    });
+    }
+}
+
+/// The four coloured markers, on the plate or lying on the rim's top.
+fn spawn_markers(
+    c: &mut ChildSpawnerCommands,
+    level: &Level,
+    rim_z: f32,
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<StandardMaterial>,
+) {
+    let colours = [
+        Color::srgb(0.85, 0.1, 0.1),
+        Color::srgb(0.1, 0.7, 0.15),
+        Color::srgb(0.1, 0.25, 0.9),
+        Color::srgb(0.95, 0.85, 0.1),
+    ];
+    for (m, colour) in level.markers.iter().zip(colours) {
+        let on_rim = m[0] < 0.0 || m[1] < 0.0 || m[0] > level.surface[0] || m[1] > level.surface[1];
+        // Thin, lying on the rim's top (where the vision expects the markers' plane).
+        let z = if on_rim { rim_z } else { 0.0 } + 0.0002;
+        c.spawn((
+            Mesh3d(meshes.add(Cylinder::new(0.006, 0.0004))),
+            MeshMaterial3d(materials.add(StandardMaterial {
+                base_color: colour,
+                perceptual_roughness: 0.6,
+                ..default()
+            })),
+            // Cylinders stand along y; the board's up is z.
+            Transform::from_xyz(m[0] as f32, m[1] as f32, z)
+                .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+        ));
+    }
 }
 
 fn capture_pose(board: Res<SimBoard>, mut poses: ResMut<Poses>) {

@@ -10,7 +10,7 @@ use bevy::prelude::*;
 
 use crate::StepTicks;
 use crate::level::{Level, find_level};
-use crate::runs::{Outcome, RunLog, RunSetup, ScoreRuns, runs_app};
+use crate::runs::{Outcome, RunLog, RunSetup, runs_app};
 use crate::schedule::LoopSystems;
 use crate::signals::{Actor, ControlSignal};
 use crate::sim::SimBoard;
@@ -123,11 +123,11 @@ pub fn plugin(app: &mut App) {
         .add_systems(Startup, measure_pid_level)
         .add_systems(
             FixedUpdate,
-            count_actor
-                .after(LoopSystems::Control)
-                .before(LoopSystems::Actuate),
+            (
+                count_actor.in_set(LoopSystems::Score),
+                close_runs.in_set(LoopSystems::Record),
+            ),
         )
-        .add_systems(FixedUpdate, close_runs.after(ScoreRuns))
         .add_systems(Update, switch_level);
 }
 

@@ -15,6 +15,7 @@ use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::WindowResolution;
 
 use super::scene::{self, Ball, Poses};
+use super::{GameError, exit_result};
 use crate::camera::{BoardView, CameraPose, Frame, Intrinsics};
 use crate::level::Level;
 use crate::sim::wander::{FrameTruth, Wander};
@@ -81,7 +82,7 @@ struct Job {
 }
 
 /// Renders the frames into `out` (frame_NNNNN.png and truth.csv).
-pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
+pub fn run(options: WebcamRenderOptions) -> Result<(), GameError> {
     let k = options.intrinsics;
     let board = BoardSim::new(&options.level, SimConfig::default())?;
     let mut app = webcam_window(format!("labyrinth webcam — {}", options.level.name), &k);
@@ -104,12 +105,9 @@ pub fn run(options: WebcamRenderOptions) -> anyhow::Result<()> {
         .add_systems(Update, next_frame.before(scene::PlaceBoard));
     let exit = app.run();
     if let Some(result) = outcome.lock().ok().and_then(|o| o.clone()) {
-        result.map_err(|e| anyhow::anyhow!(e))?;
+        result.map_err(GameError::Screenshot)?;
     }
-    match exit {
-        AppExit::Success => Ok(()),
-        AppExit::Error(code) => anyhow::bail!("the renderer ended with error {code}"),
-    }
+    exit_result(exit, "renderer")
 }
 
 /// An app with one window of the webcam's size and nothing else in it (no panels).
@@ -252,7 +250,7 @@ struct StreamShared {
 /// Streams frames until the session is `over`: the camera draws into an image that is read back
 /// every frame (a window's screenshot takes about a second here, a readback a frame). The
 /// window stays (the renderer needs one under winit): run it under Xvfb without a display.
-pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
+pub fn stream(options: WebcamStreamOptions) -> Result<(), GameError> {
     let k = options.intrinsics;
     let board = BoardSim::new(&options.level, SimConfig::default())?;
     let title = format!("labyrinth board-sim webcam — {}", options.level.name);
@@ -271,10 +269,7 @@ pub fn stream(options: WebcamStreamOptions) -> anyhow::Result<()> {
         .add_plugins(scene::drawn_board)
         .add_systems(Startup, spawn_streaming_webcam)
         .add_systems(Update, stream_frame.before(scene::PlaceBoard));
-    match app.run() {
-        AppExit::Success => Ok(()),
-        AppExit::Error(code) => anyhow::bail!("the renderer ended with error {code}"),
-    }
+    exit_result(app.run(), "renderer")
 }
 
 /// The webcam drawing into an image, read back every frame into the sink.

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::servos::Calibration;
+use crate::ron_file::{FileError, write_ron};
 use crate::vision::VisionConfig;
 
 /// The largest latency a config may assume for frames without a timestamp: inside the
@@ -59,27 +60,23 @@ impl HardwareConfig {
 
     /// Reads `path`; a missing file gives the defaults (and says so), a broken one an error that
     /// names file, line and column.
-    pub fn load(path: &Path) -> anyhow::Result<(HardwareConfig, bool)> {
+    pub fn load(path: &Path) -> Result<(HardwareConfig, bool), FileError> {
         if !path.exists() {
             return Ok((HardwareConfig::default(), false));
         }
         let config: HardwareConfig = crate::ron_file::read_ron(path)?;
-        config
-            .check()
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        config.check().map_err(|e| FileError::invalid(path, e))?;
         Ok((config, true))
     }
 
     /// Writes `path` (creating its folder), through a temporary file so a crash never leaves
     /// half a config.
-    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
-        self.check().map_err(anyhow::Error::msg)?;
+    pub fn save(&self, path: &Path) -> Result<(), FileError> {
+        self.check().map_err(|e| FileError::invalid(path, e))?;
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
+            std::fs::create_dir_all(dir).map_err(|e| FileError::io(dir, e))?;
         }
-        let text = ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default())?;
-        crate::ron_file::write_atomic(path, text.as_bytes())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        write_ron(path, self, ron::ser::PrettyConfig::default())
     }
 
     /// Values that would make the board unsafe or the loop meaningless.

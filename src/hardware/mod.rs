@@ -11,10 +11,12 @@ pub mod plugin;
 pub mod protocol;
 pub mod safety;
 pub mod servos;
+pub mod session;
 
-pub use app::{HardwareSetup, add_hardware_plugins, headless_hardware_app};
+pub use app::{HardwareSetup, headless_hardware_app};
 pub use config::HardwareConfig;
 pub use link::{LinkStatus, Port, PortOpener, ServoLink, Wanted};
 pub use plugin::{CameraInput, HardwarePlugin, HardwareStatus, Hold, Paused, ServoOutput};
 pub use protocol::{Protocol, ServoEncoder};
 pub use servos::{AxisCalibration, Calibration, Servos};
+pub use session::{Say, SessionEnd, add_session};

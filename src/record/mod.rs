@@ -15,4 +15,4 @@ pub use plugin::{RecordPlugin, Recorder, add_recorder_system};
 pub use pretrain::{Transition, check_compatible, pretrain, transitions};
 pub use read::{ReadError, Recording, parse_recording, read_recording};
 pub use summary::{RunSummary, summarise};
-pub use write::RecordingWriter;
+pub use write::{RecordError, RecordingWriter};

@@ -7,7 +7,7 @@ use super::format::{Event, Record};
 use super::write::RecordingWriter;
 use crate::planning::Direction;
 use crate::planning::Planner;
-use crate::runs::{Outcome, RunLog, ScoreRuns};
+use crate::runs::{Outcome, RunLog};
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
 use crate::signals::{BallMeasurement, BallState, ControlSignal, Target};
 
@@ -75,8 +75,7 @@ pub fn add_recorder_system(app: &mut App) {
         FixedUpdate,
         record
             .run_if(resource_exists::<Recorder>)
-            .after(ScoreRuns)
-            .after(LoopSystems::Actuate),
+            .in_set(LoopSystems::Record),
     );
 }
 

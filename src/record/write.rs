@@ -12,6 +12,20 @@ use super::format::{Header, Record};
 
 const FLUSH_EVERY: Duration = Duration::from_millis(500);
 
+/// A recording that could not be started or finished.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("{}: already exists; not overwriting a recording (use --force to replace it)", .0.display())]
+    Exists(PathBuf),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the recording thread panicked")]
+    Panicked,
+}
+
 /// A recording being written.
 pub struct RecordingWriter {
     path: PathBuf,
@@ -21,7 +35,15 @@ pub struct RecordingWriter {
 
 impl RecordingWriter {
     /// Starts a recording at `path`. An existing file is never replaced unless `force`.
-    pub fn create(path: &Path, header: &Header, force: bool) -> anyhow::Result<RecordingWriter> {
+    pub fn create(
+        path: &Path,
+        header: &Header,
+        force: bool,
+    ) -> Result<RecordingWriter, RecordError> {
+        let io = |source| RecordError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
         let mut options = OpenOptions::new();
         options.write(true);
         if force {
@@ -31,21 +53,19 @@ impl RecordingWriter {
         }
         let file = options.open(path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::AlreadyExists {
-                anyhow::anyhow!(
-                    "{}: already exists; not overwriting a recording (use --force to replace it)",
-                    path.display()
-                )
+                RecordError::Exists(path.to_path_buf())
             } else {
-                anyhow::anyhow!("{}: {e}", path.display())
+                io(e)
             }
         })?;
         let mut out = BufWriter::new(file);
-        out.write_all(header.encode().as_bytes())?;
-        out.flush()?;
+        out.write_all(header.encode().as_bytes()).map_err(io)?;
+        out.flush().map_err(io)?;
         let (tx, rx) = channel::<String>();
         let thread = std::thread::Builder::new()
             .name("recording".into())
-            .spawn(move || write_rows(out, rx))?;
+            .spawn(move || write_rows(out, rx))
+            .map_err(io)?;
         Ok(RecordingWriter {
             path: path.to_path_buf(),
             rows: Some(tx),
@@ -66,17 +86,20 @@ impl RecordingWriter {
     }
 
     /// Writes what is queued, closes the file, and says how many rows it holds.
-    pub fn finish(mut self) -> anyhow::Result<u64> {
+    pub fn finish(mut self) -> Result<u64, RecordError> {
         self.close()
     }
 
-    fn close(&mut self) -> anyhow::Result<u64> {
+    fn close(&mut self) -> Result<u64, RecordError> {
         self.rows = None;
         match self.thread.take() {
             Some(t) => t
                 .join()
-                .map_err(|_| anyhow::anyhow!("the recording thread panicked"))?
-                .map_err(|e| anyhow::anyhow!("{}: {e}", self.path.display())),
+                .map_err(|_| RecordError::Panicked)?
+                .map_err(|source| RecordError::Io {
+                    path: self.path.clone(),
+                    source,
+                }),
             None => Ok(0),
         }
     }

@@ -6,6 +6,6 @@ pub mod app;
 pub mod plugin;
 pub mod rules;
 
-pub use app::{PlayPlugins, RunSetup, SensingMode, add_run_plugins, runs_app, switch_level};
-pub use plugin::{BallPresence, RunLog, RunProtocol, RunRecord, RunsPlugin, ScoreRuns};
+pub use app::{RunSetup, SensingMode, runs_app, switch_level};
+pub use plugin::{BallPresence, RUN_COLUMNS, RunLog, RunProtocol, RunRecord, RunsPlugin};
 pub use rules::{Directions, Outcome, RunRules, RunScore, RunTracker};

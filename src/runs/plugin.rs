@@ -24,10 +24,6 @@ pub struct BallPresence {
     pub lost: bool,
 }
 
-/// Scoring runs and starting the next, after Actuate (a recorder runs after it).
-#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct ScoreRuns;
-
 /// One run that ended.
 #[derive(Debug, Clone)]
 pub struct RunRecord {
@@ -41,6 +37,23 @@ pub struct RunRecord {
     pub trajectory: Vec<[f32; 2]>,
     /// The ball's true position each tick where a simulator knows it (else empty).
     pub truth: Vec<[f32; 2]>,
+}
+
+/// The columns of a line per run (`train`, `hardware`); `eval`'s runs.csv adds more.
+pub const RUN_COLUMNS: &str = "run,direction,rmsoe_mm,finished,duration_s,learner_share";
+
+impl RunRecord {
+    /// The run's line under [`RUN_COLUMNS`], as run number `n` (from 1).
+    pub fn line(&self, n: usize) -> String {
+        format!(
+            "{n},{:?},{:.3},{},{:.2},{:.3}",
+            self.direction,
+            self.score.rmsoe_mm,
+            self.score.outcome == super::Outcome::Finished,
+            self.score.duration_s,
+            self.learner_share
+        )
+    }
 }
 
 /// The runs so far.
@@ -140,7 +153,7 @@ impl Plugin for RunsPlugin {
             FixedUpdate,
             (
                 publish_runs_ended.in_set(LoopSystems::Sense),
-                score.in_set(ScoreRuns).after(LoopSystems::Actuate),
+                score.in_set(LoopSystems::Score),
             ),
         );
     }

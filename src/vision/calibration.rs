@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::homography::Homography;
 use crate::camera::Intrinsics;
+use crate::ron_file::FileError;
 
 /// One view of the checkerboard: its corners on the board (metres, the board's plane z = 0)
 /// and the pixels they were seen at.
@@ -245,32 +246,31 @@ const CAMERA_FORMAT: &str = "labyrinth-camera";
 
 impl Calibration {
     /// Writes the calibration (RON), whole or not at all.
-    pub fn save(&self, path: &std::path::Path) -> anyhow::Result<()> {
+    pub fn save(&self, path: &std::path::Path) -> Result<(), FileError> {
         let file = CameraFile {
             format: CAMERA_FORMAT.into(),
             version: 1,
             calibration: *self,
         };
-        let text = ron::ser::to_string_pretty(&file, ron::ser::PrettyConfig::default())?;
-        crate::ron_file::write_atomic(path, text.as_bytes())
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        crate::ron_file::write_ron(path, &file, ron::ser::PrettyConfig::default())
     }
 
     /// Reads a calibration written by [`Calibration::save`], checked.
-    pub fn load(path: &std::path::Path) -> anyhow::Result<Calibration> {
+    pub fn load(path: &std::path::Path) -> Result<Calibration, FileError> {
         let file: CameraFile = crate::ron_file::read_ron(path)?;
         if file.format != CAMERA_FORMAT || file.version != 1 {
-            anyhow::bail!(
-                "{}: not a camera calibration of version 1 (format {:?}, version {})",
-                path.display(),
-                file.format,
-                file.version
-            );
+            return Err(FileError::invalid(
+                path,
+                format!(
+                    "not a camera calibration of version 1 (format {:?}, version {})",
+                    file.format, file.version
+                ),
+            ));
         }
         file.calibration
             .intrinsics
             .check()
-            .map_err(|e| anyhow::anyhow!("{}: calibration.intrinsics: {e}", path.display()))?;
+            .map_err(|e| FileError::invalid(path, format!("calibration.intrinsics: {e}")))?;
         Ok(file.calibration)
     }
 }

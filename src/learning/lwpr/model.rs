@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::error::LwprError;
 use super::math::quadratic_form;
+use super::metric::Activation;
 use super::params::{Kernel, Params};
 use super::reach::{Reach, Screen};
 use super::rf::{ReceptiveField, Workspace};
@@ -216,7 +217,8 @@ impl Lwpr {
                     sum_w += w;
                 }
                 if params.update_d {
-                    rf.update_distance_metric(params, w, dwdq, ddwdqdq, e_cv, e, xn, ws);
+                    let act = Activation { w, dwdq, ddwdqdq };
+                    rf.update_distance_metric(params, act, (e_cv, e), xn, ws);
                 }
                 reach.set(k, rf);
                 rf.check_add_projection(params);
@@ -229,27 +231,14 @@ impl Lwpr {
         }
         ws.candidates = candidates;
         let prediction = if sum_w > 0.0 { yp / sum_w } else { 0.0 };
-
-        if w_max <= params.w_gen {
-            let template = ind_max
-                .filter(|&k| w_max > 0.1 * params.w_gen && sub.rfs[k].trustworthy)
-                .map(|k| &sub.rfs[k]);
-            let rf = ReceptiveField::new(params, template, xn, yn);
-            reach.push(&rf);
-            sub.rfs.push(rf);
-        } else if w_sec > params.w_prune
-            && let (Some(a), Some(b)) = (ind_max, ind_sec)
-        {
-            let trace = |rf: &ReceptiveField| (0..n).map(|i| rf.d[i + i * n]).sum::<f64>();
-            let prune = if trace(&sub.rfs[a]) < trace(&sub.rfs[b]) {
-                a
-            } else {
-                b
-            };
-            sub.rfs.swap_remove(prune);
-            reach.swap_remove(prune);
-            sub.n_pruned += 1;
-        }
+        grow_or_prune(
+            params,
+            sub,
+            reach,
+            xn,
+            yn,
+            [(w_max, ind_max), (w_sec, ind_sec)],
+        );
         prediction
     }
 
@@ -296,5 +285,40 @@ pub(super) fn kernel(kind: Kernel, q: f64) -> (f64, f64, f64) {
                 (a * a, -0.5 * a, 0.125)
             }
         }
+    }
+}
+
+/// After an update: a new field at `xn` where no field was activated above `w_gen` (copying the
+/// nearest one's metric where it is trustworthy), or, where two fields are both activated
+/// above `w_prune`, the wider one pruned. `best` holds the largest and the second activation.
+fn grow_or_prune(
+    params: &Params,
+    sub: &mut SubModel,
+    reach: &mut Reach,
+    xn: &[f64],
+    yn: f64,
+    best: [(f64, Option<usize>); 2],
+) {
+    let n = params.n_in;
+    let [(w_max, ind_max), (w_sec, ind_sec)] = best;
+    if w_max <= params.w_gen {
+        let template = ind_max
+            .filter(|&k| w_max > 0.1 * params.w_gen && sub.rfs[k].trustworthy)
+            .map(|k| &sub.rfs[k]);
+        let rf = ReceptiveField::new(params, template, xn, yn);
+        reach.push(&rf);
+        sub.rfs.push(rf);
+    } else if w_sec > params.w_prune
+        && let (Some(a), Some(b)) = (ind_max, ind_sec)
+    {
+        let trace = |rf: &ReceptiveField| (0..n).map(|i| rf.d[i + i * n]).sum::<f64>();
+        let prune = if trace(&sub.rfs[a]) < trace(&sub.rfs[b]) {
+            a
+        } else {
+            b
+        };
+        sub.rfs.swap_remove(prune);
+        reach.swap_remove(prune);
+        sub.n_pruned += 1;
     }
 }

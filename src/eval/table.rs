@@ -1,0 +1,368 @@
+//! The paper's table (`eval --table`): every scenario × controller over the seeds, on all
+//! cores, each board identified once per seed, the late runs pooled over the seeds.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::scenario::{EvalError, EvalOptions, Evaluation, Scenario, Summary, evaluate, pooled};
+use crate::control::{ControllerKind, PolicyError, Signs};
+use crate::estimation::EstimatorModel;
+use crate::level::{Level, LevelError, find_level};
+use crate::ron_file::{FileError, write_atomic};
+use crate::runs::{Outcome, RUN_COLUMNS};
+use crate::vision::CameraErrorLog;
+
+/// The table's columns.
+pub const CONTROLLERS: [ControllerKind; 4] = [
+    ControllerKind::Pid,
+    ControllerKind::Lqr,
+    ControllerKind::Lwpr2,
+    ControllerKind::Lwpr4,
+];
+
+/// Why the table could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error(transparent)]
+    Level(#[from] LevelError),
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// What the caller's identification or options refused.
+    #[error(transparent)]
+    Setup(Box<dyn std::error::Error + Send + Sync>),
+}
+
+/// One cell's evaluation on one seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TableJob {
+    pub scenario: Scenario,
+    pub controller: ControllerKind,
+    pub seed: u64,
+}
+
+/// The boards of the scenarios, each identified once per seed.
+pub struct Identified {
+    seeds: Vec<u64>,
+    /// Per scenario (in `Scenario::ALL` order), its board's index.
+    board_of: Vec<usize>,
+    /// Per (board, seed) pair, the model and the line that says how it was found.
+    pairs: Vec<(usize, u64)>,
+    models: Vec<(EstimatorModel, String)>,
+}
+
+type SetupResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+/// Identifies each distinct board of the scenarios on each seed with `identify`, on all cores:
+/// levels that differ only in their perturbations (and name) are one board, identified without
+/// its perturbations anyway.
+pub fn identify(
+    seeds: &[u64],
+    identify: impl Fn(&Level, u64) -> SetupResult<(EstimatorModel, String)> + Sync,
+) -> Result<Identified, TableError> {
+    let bare = |level: &Level| Level {
+        name: String::new(),
+        description: String::new(),
+        perturbations: Vec::new(),
+        ..level.clone()
+    };
+    let mut boards: Vec<Level> = Vec::new();
+    let mut board_of = Vec::new();
+    for s in Scenario::ALL {
+        let board = bare(&find_level(s.level_name())?);
+        let k = match boards.iter().position(|b| *b == board) {
+            Some(k) => k,
+            None => {
+                boards.push(board);
+                boards.len() - 1
+            }
+        };
+        board_of.push(k);
+    }
+    let pairs: Vec<(usize, u64)> = (0..boards.len())
+        .flat_map(|b| seeds.iter().map(move |s| (b, *s)))
+        .collect();
+    let models = in_parallel(pairs.len(), |k| {
+        let (board, seed) = pairs[k];
+        identify(&boards[board], seed).map_err(TableError::Setup)
+    })?;
+    Ok(Identified {
+        seeds: seeds.to_vec(),
+        board_of,
+        pairs,
+        models,
+    })
+}
+
+impl Identified {
+    fn model(&self, s: Scenario, seed: u64) -> &(EstimatorModel, String) {
+        let board = self.board_of[Scenario::ALL.iter().position(|x| *x == s).expect("listed")];
+        let k = self
+            .pairs
+            .iter()
+            .position(|p| *p == (board, seed))
+            .expect("identified");
+        &self.models[k]
+    }
+
+    /// A line per scenario and seed: how its board's model was found.
+    pub fn lines(&self) -> Vec<String> {
+        let mut lines = Vec::new();
+        for s in Scenario::ALL {
+            for &seed in &self.seeds {
+                lines.push(format!(
+                    "{}, seed {seed}: {}",
+                    s.level_name(),
+                    self.model(s, seed).1
+                ));
+            }
+        }
+        lines
+    }
+
+    /// Every job: scenario × controller × seed.
+    pub fn jobs(&self) -> Vec<TableJob> {
+        let mut jobs = Vec::new();
+        for scenario in Scenario::ALL {
+            for controller in CONTROLLERS {
+                for &seed in &self.seeds {
+                    jobs.push(TableJob {
+                        scenario,
+                        controller,
+                        seed,
+                    });
+                }
+            }
+        }
+        jobs
+    }
+
+    /// Plays every job on all cores with the options `options` gives it on its board's model;
+    /// `progress` hears the runs done over all jobs.
+    pub fn run(
+        self,
+        options: impl Fn(&TableJob, &EstimatorModel) -> SetupResult<EvalOptions>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Table, TableError> {
+        let jobs = self.jobs();
+        let options: Vec<EvalOptions> = jobs
+            .iter()
+            .map(|j| options(j, &self.model(j.scenario, j.seed).0))
+            .collect::<SetupResult<_>>()
+            .map_err(TableError::Setup)?;
+        let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
+        let results = in_parallel(jobs.len(), |k| -> Result<Evaluation, TableError> {
+            let policy = jobs[k].controller.policy(Signs::Paper, None)?;
+            Ok(evaluate(
+                jobs[k].scenario,
+                policy,
+                &options[k],
+                None,
+                &|n| {
+                    done[k].store(n, Ordering::Relaxed);
+                    progress(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+                },
+            )?)
+        })?;
+        Ok(Table {
+            several_seeds: self.seeds.len() > 1,
+            jobs,
+            results,
+        })
+    }
+}
+
+/// Every job's evaluation.
+pub struct Table {
+    several_seeds: bool,
+    pub jobs: Vec<TableJob>,
+    pub results: Vec<Evaluation>,
+}
+
+impl Table {
+    fn cell(
+        &self,
+        s: Scenario,
+        c: ControllerKind,
+    ) -> impl Iterator<Item = (&TableJob, &Evaluation)> {
+        self.jobs
+            .iter()
+            .zip(&self.results)
+            .filter(move |(j, _)| j.scenario == s && j.controller == c)
+    }
+
+    /// The paper's table in Markdown: a row per scenario, a column per controller, each cell
+    /// the late runs pooled over the seeds.
+    pub fn markdown(&self) -> String {
+        let mut text =
+            String::from("| scenario | PID | LQR | LWPR-2 | LWPR-4 |\n|---|---|---|---|---|\n");
+        for s in Scenario::ALL {
+            let cells: Vec<String> = CONTROLLERS
+                .iter()
+                .map(|&c| {
+                    let mine: Vec<&Evaluation> = self.cell(s, c).map(|(_, r)| r).collect();
+                    cell(&pooled(&mine))
+                })
+                .collect();
+            let _ = writeln!(text, "| {} | {} |", s.name(), cells.join(" | "));
+        }
+        text
+    }
+
+    /// The file name's stem of a job's runs and model (`2a_lwpr4_seed3`).
+    fn stem(&self, j: &TableJob) -> String {
+        let (s, c, seed) = (j.scenario.name(), j.controller, j.seed);
+        if self.several_seeds {
+            format!("{s}_{c:?}_seed{seed}").to_lowercase()
+        } else {
+            format!("{s}_{c:?}").to_lowercase()
+        }
+    }
+
+    /// Writes each job's runs (`runs_STEM.csv`) and `table.csv` into `out`, and each learner
+    /// as it ended into `save_model` (`model_STEM.ron`) when given.
+    pub fn write(&self, out: &Path, save_model: Option<&Path>) -> Result<(), TableError> {
+        if let Some(dir) = save_model {
+            std::fs::create_dir_all(dir).map_err(|e| FileError::io(dir, e))?;
+        }
+        let mut csv =
+            String::from("scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
+        for s in Scenario::ALL {
+            for c in CONTROLLERS {
+                for (j, r) in self.cell(s, c) {
+                    let stem = self.stem(j);
+                    let path = out.join(format!("runs_{stem}.csv"));
+                    write_atomic(&path, r.runs_csv().as_bytes())
+                        .map_err(|e| FileError::io(&path, e))?;
+                    if let (Some(dir), Some(learner)) = (save_model, &r.learner) {
+                        learner.save(&dir.join(format!("model_{stem}.ron")))?;
+                    }
+                    let m = r.summary();
+                    let _ = writeln!(
+                        csv,
+                        "{},{c:?},{},{:.3},{:.3},{},{}",
+                        s.name(),
+                        j.seed,
+                        m.mean_mm,
+                        m.sd_mm,
+                        m.finished,
+                        m.of
+                    );
+                }
+            }
+        }
+        let path = out.join("table.csv");
+        write_atomic(&path, csv.as_bytes()).map_err(|e| FileError::io(&path, e))?;
+        Ok(())
+    }
+
+    /// With vision sensing: each cell's camera error against the ball the camera drew, written
+    /// to `out/camera_error.csv`, and a line of all cells pooled (`None` without vision).
+    pub fn write_camera_errors(&self, out: &Path) -> Result<Option<String>, TableError> {
+        let mut csv = String::from(
+            "scenario,controller,seed,frames,detected,false,bias_x_mm,bias_y_mm,sd_x_mm,sd_y_mm,\
+             rms_x_mm,rms_y_mm\n",
+        );
+        let mut all = CameraErrorLog::default();
+        let mut cells = 0;
+        for (j, r) in self.jobs.iter().zip(&self.results) {
+            let Some(log) = &r.camera_error else { continue };
+            all.merge(log);
+            cells += 1;
+            let (frames, detected, outliers, [bx, by], [sx, sy], [rx, ry]) = match log.summary() {
+                Some(e) => (
+                    e.frames, e.detected, e.outliers, e.bias_mm, e.sd_mm, e.rms_mm,
+                ),
+                None => (0, 0, 0, [f64::NAN; 2], [f64::NAN; 2], [f64::NAN; 2]),
+            };
+            let _ = writeln!(
+                csv,
+                "{},{:?},{},{frames},{detected},{outliers},{bx:.4},{by:.4},{sx:.4},{sy:.4},\
+                 {rx:.4},{ry:.4}",
+                j.scenario.name(),
+                j.controller,
+                j.seed
+            );
+        }
+        if cells == 0 {
+            return Ok(None);
+        }
+        let path = out.join("camera_error.csv");
+        write_atomic(&path, csv.as_bytes()).map_err(|e| FileError::io(&path, e))?;
+        Ok(Some(match all.summary() {
+            Some(e) => format!("{cells} cells pooled: {e}; each in {}", path.display()),
+            None => format!(
+                "{cells} cells: the camera detected no ball; see {}",
+                path.display()
+            ),
+        }))
+    }
+}
+
+/// A table cell: `MEAN (SD) K/N` over the finished of N late runs (all seeds pooled), or `DNF
+/// K/N` when at most half of them finished.
+pub fn cell(s: &Summary) -> String {
+    if s.dnf() {
+        format!("DNF {}/{}", s.finished, s.of)
+    } else {
+        format!("{:.1} ({:.1}) {}/{}", s.mean_mm, s.sd_mm, s.finished, s.of)
+    }
+}
+
+impl Evaluation {
+    /// The runs as CSV: a line per run, with the learner's receptive fields when it ended.
+    pub fn runs_csv(&self) -> String {
+        let mut text = format!("{RUN_COLUMNS},receptive_fields\n");
+        for (k, r) in self.runs.iter().enumerate() {
+            let _ = writeln!(
+                text,
+                "{},{:?},{:.4},{},{:.3},{:.4},{}",
+                k + 1,
+                r.direction,
+                r.score.rmsoe_mm,
+                r.score.outcome == Outcome::Finished,
+                r.score.duration_s,
+                r.learner_share,
+                r.receptive_fields
+            );
+        }
+        text
+    }
+}
+
+/// Runs `job(0..n)` on all cores; the results in order, or the first error.
+pub fn in_parallel<T: Send, E: Send>(
+    n: usize,
+    job: impl Fn(usize) -> Result<T, E> + Sync,
+) -> Result<Vec<T>, E> {
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(n.max(1));
+    let next = AtomicUsize::new(0);
+    let results: std::sync::Mutex<Vec<Option<Result<T, E>>>> =
+        std::sync::Mutex::new((0..n).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    if k >= n {
+                        break;
+                    }
+                    let r = job(k);
+                    results.lock().expect("no worker panicked")[k] = Some(r);
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("no worker panicked")
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect()
+}
