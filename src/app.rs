@@ -14,12 +14,13 @@ use crate::control::exploration::LEARNER_EXPLORATION;
 use crate::control::{
     ControlPlugin, ControlSetup, LqrError, PidGains, Policy, Teacher, Traditional,
 };
+use crate::estimation::identify::ExcitePlugin;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
 use crate::learning::LearningPlugin;
 use crate::level::{ActiveLevel, Level};
 use crate::planning::{PlannerConfig, PlanningPlugin};
 use crate::runs::{RunRules, RunsPlugin, SensingMode};
-use crate::schedule::{LoopConfig, LoopPlugin};
+use crate::schedule::{LoopConfig, LoopPlugin, LoopSystems};
 use crate::sim::{
     BoardSim, SensingConfig, SimConfig, SimError, SimPlugin, SimSensor, VisionPlugin,
 };
@@ -125,6 +126,33 @@ pub fn build_loop(
             learner: play.policy.into_learner(),
         })
         .add_plugins(RunsPlugin { rules: play.rules });
+    Ok(app)
+}
+
+/// The loop on `level` with the excitation playing `board` in the controllers' place and no
+/// run protocol: what `labyrinth sysid` runs, stepped on the simulated board (where the ball
+/// that left the plate is put back at its centre, as a person would) or in real time on the
+/// real one.
+pub fn build_excitation(
+    shell: Shell,
+    level: &Level,
+    board: BoardSetup,
+    excite: ExcitePlugin,
+) -> Result<App, BuildError> {
+    let mut app = shell_app(shell);
+    app.insert_resource(ActiveLevel(level.clone()));
+    let simulated = matches!(board, BoardSetup::Simulated { .. });
+    add_board(&mut app, level, board)?;
+    app.add_plugins(EstimatePlugin {
+        model: EstimatorModel::nominal_hobby_servo(),
+    })
+    .add_plugins(excite);
+    if simulated {
+        app.add_systems(
+            FixedUpdate,
+            crate::sim::put_back_at_centre.in_set(LoopSystems::Score),
+        );
+    }
     Ok(app)
 }
 

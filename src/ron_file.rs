@@ -24,6 +24,13 @@ pub enum FileError {
         col: usize,
         message: String,
     },
+    /// A line of a text file that is not what it must be.
+    #[error("{}:{line}: {message}", path.display())]
+    Line {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
     /// Parsed, but an item holds what it may not; `what` names the item.
     #[error("{}: {what}", path.display())]
     Invalid { path: PathBuf, what: String },

@@ -58,6 +58,8 @@ pub enum Actor {
     Teacher,
     /// The model-based baseline (`control::lqr`).
     Lqr,
+    /// The identification's excitation (`labyrinth sysid`).
+    Excitation,
 }
 
 /// The command to the servos (Control writes it, Actuate sends it).

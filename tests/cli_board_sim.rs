@@ -1,13 +1,14 @@
-//! The hardware loop played closed against the simulated board behind the real interfaces:
-//! `board-sim` decodes the servo protocol on a pseudo-terminal and serves its camera as MJPEG over
-//! HTTP; `hardware --headless` plays it through them in real time, on flat-sine, with the
-//! estimator's model identified first (`sysid`). Flat-sine rather than a maze: what is tested is
-//! the plumbing, and on brio-easy whole sessions went by with the PID falling in every run (CI:
-//! Maestro 0 of 18 runs finished in 180 s, SSC-32 0 of 14; alone, the same test passed). With
-//! no model (the nominal hobby servo) the PID finished no run in 55 s through SSC-32 once in CI,
-//! so the tests do not rely on it.
+//! The hardware loop played closed against the simulated board behind the real interfaces, in
+//! real time: `board-sim` decodes the servo protocol on a pseudo-terminal and serves its camera
+//! as MJPEG over HTTP; `sysid` identifies the board through them, and `hardware --headless`
+//! plays it with that model. The fewest sessions that prove the loop closes: the emulator's
+//! plumbing (protocols, frame stamps, faults, the person's rules, Ctrl-C) is tested on a stepped
+//! clock in `hardware::emulator`. Flat-sine rather than a maze: what is tested is the plumbing,
+//! and on brio-easy whole sessions went by with the PID falling in every run.
 
 #![cfg(feature = "servo")]
+
+mod common;
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -45,22 +46,49 @@ fn run_ok(command: &mut Command) {
 }
 
 fn labyrinth() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+    common::command()
 }
 
-/// The simulated board's estimator model, identified once (board-sim's default seed, 1).
-fn model() -> &'static PathBuf {
-    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    made_once(&MODEL, |dir| {
-        let path = dir.join("board.ron");
-        run_ok(
-            labyrinth()
-                .args(["sysid", "--level", LEVEL, "--seed", "1", "--seconds", "90"])
+/// The board's estimator model, identified once through its camera and servos by `sysid`, as
+/// a real board's is; what sysid printed with it.
+fn model() -> &'static (PathBuf, String) {
+    static MODEL: OnceLock<(tempfile::TempDir, (PathBuf, String))> = OnceLock::new();
+    &MODEL
+        .get_or_init(|| {
+            let dir = tempfile::tempdir().unwrap();
+            let config = config_in(dir.path());
+            let path = dir.path().join("board.ron");
+            let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+            let board = BoardSim::start(LEVEL, "maestro", &[]);
+            let out = labyrinth()
+                .args(["sysid", "--level", LEVEL, "--seconds", "60"])
+                .args(["--camera", &board.camera, "--servo", &board.servo])
+                .args([
+                    "--protocol",
+                    "maestro",
+                    "--config",
+                    config.to_str().unwrap(),
+                ])
                 .arg("--out")
-                .arg(&path),
-        );
-        path
-    })
+                .arg(&path)
+                .output()
+                .expect("sysid runs");
+            let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+            assert!(
+                out.status.success(),
+                "{stdout}\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            (dir, (path, stdout))
+        })
+        .1
+}
+
+/// A config folder for `hardware` and `sysid`: the camera's calibration beside the (absent)
+/// calibration file, where they look for it.
+fn config_in(dir: &std::path::Path) -> PathBuf {
+    std::fs::copy(calibration(), dir.join("camera.ron")).unwrap();
+    dir.join("hardware.ron")
 }
 
 struct BoardSim {
@@ -167,9 +195,7 @@ fn play(
     model: Option<&PathBuf>,
 ) -> (Vec<(bool, f64)>, String, String) {
     let tmp = tempfile::tempdir().unwrap();
-    let config = tmp.path().join("hardware.ron");
-    // hardware finds the camera's calibration beside its config file.
-    std::fs::copy(calibration(), tmp.path().join("camera.ron")).unwrap();
+    let config = config_in(tmp.path());
     let out = labyrinth()
         .args([
             "hardware",
@@ -206,49 +232,32 @@ fn play(
     (runs, stderr, last)
 }
 
-/// A flat-sine run takes the PID about 7 s in `train`, so 180 s leave room for many; one must
-/// finish. (On brio-easy, 25 s a run, CI saw the PID finish none in 55 s, 90 s and 180 s.)
-fn finishes_runs_through(protocol: &str, model: Option<&PathBuf>) {
-    let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let board = BoardSim::start(LEVEL, protocol, &[]);
-    let (runs, stderr, last) = play(&board, protocol, 180, model);
-    let finished = runs.iter().filter(|r| r.0).count();
-    assert!(finished >= 1, "{protocol}: {runs:?} ({last})\n{stderr}");
-    assert!(stderr.contains("0 write errors"), "{stderr}");
-    assert_eq!(
-        stderr.contains("assuming a nominal hobby servo"),
-        model.is_none(),
-        "{stderr}"
-    );
-    // Every frame says when it was exposed, so measurements are stamped with their tick:
-    // "…; K of N timestamped by the camera)". Nearly all, not all: a stamp more than 10 s
-    // from the clock is rightly taken for no stamp, and a fresh-clone CI once saw 433 of 8548
-    // so (frames 1.45 s old on average, the loop twice without frames: the machine stalled).
-    let counts: Vec<u64> = stderr
-        .split(" timestamped by the camera")
-        .next()
-        .and_then(|head| head.rsplit("; ").next())
-        .map(|kn| kn.split(" of ").filter_map(|v| v.parse().ok()).collect())
+/// `sysid` excites the board behind board-sim through its servo line and camera, as it would a
+/// real board: the measurements' lag is measured (the webcam's two ticks and what encoding,
+/// HTTP and decoding add), and the model predicts the ball a tick ahead to within the camera's
+/// noise.
+#[test]
+fn sysid_identifies_the_board_through_its_camera_and_servos() {
+    let (path, stdout) = model();
+    let latency: usize = stdout
+        .split("latency ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!((2..=6).contains(&latency), "{stdout}");
+    let rms: Vec<f64> = stdout
+        .split("RMS one-step prediction error: ")
+        .nth(1)
+        .map(|l| {
+            l.split(" mm")
+                .filter_map(|p| p.rsplit(' ').next()?.parse().ok())
+                .collect()
+        })
         .unwrap_or_default();
-    assert!(
-        counts.len() == 2 && counts[0] as f64 >= 0.9 * counts[1] as f64 && counts[0] > 0,
-        "{counts:?}\n{stderr}"
-    );
-}
-
-#[test]
-fn the_pid_finishes_runs_through_the_maestro_protocol_and_the_http_camera() {
-    finishes_runs_through("maestro", Some(model()));
-}
-
-#[test]
-fn the_pid_finishes_runs_through_the_ssc32_protocol() {
-    finishes_runs_through("ssc32", Some(model()));
-}
-
-#[test]
-fn the_pid_finishes_runs_through_the_arduino_protocol() {
-    finishes_runs_through("arduino", Some(model()));
+    assert!(rms.len() == 2 && rms.iter().all(|e| *e < 1.0), "{stdout}");
+    let model = labyrinth::estimation::EstimatorModel::load(path).unwrap();
+    assert_eq!(model.latency_ticks, latency);
 }
 
 /// The serial line is cut at 5 s and the camera frozen at 10 s, each for 2 s: the loop holds the
@@ -257,7 +266,7 @@ fn the_pid_finishes_runs_through_the_arduino_protocol() {
 /// a run after the faults (CI, once: falls at 8 and 19 s).
 #[test]
 fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
-    let model = model();
+    let model = &model().0;
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start(
         "flat-sine",
@@ -279,6 +288,20 @@ fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
         })
         .count();
     assert!(late_finished >= 2, "{runs:?}\n{stderr}");
+    // Every frame says when it was exposed, so measurements are stamped with their tick:
+    // "…; K of N timestamped by the camera)". Nearly all, not all: a stamp more than 10 s
+    // from the clock is rightly taken for no stamp (a fresh-clone CI once saw 433 of 8548 so,
+    // the machine stalled).
+    let counts: Vec<u64> = stderr
+        .split(" timestamped by the camera")
+        .next()
+        .and_then(|head| head.rsplit("; ").next())
+        .map(|kn| kn.split(" of ").filter_map(|v| v.parse().ok()).collect())
+        .unwrap_or_default();
+    assert!(
+        counts.len() == 2 && counts[0] as f64 >= 0.9 * counts[1] as f64 && counts[0] > 0,
+        "{counts:?}\n{stderr}"
+    );
 }
 
 /// A slow webcam: frames sent 200 ms after exposure, over 10 loop ticks old when used. The
@@ -287,7 +310,7 @@ fn a_cut_serial_line_and_a_frozen_camera_are_survived() {
 /// late, 0 of 16 runs finished).
 #[test]
 fn a_slow_camera_is_played_through() {
-    let model = model();
+    let model = &model().0;
     let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let board = BoardSim::start("flat-sine", "maestro", &["--camera-latency", "0.2"]);
     let (runs, stderr, _) = play(&board, "maestro", 40, Some(model));

@@ -6,9 +6,7 @@ use std::process::Command;
 mod common;
 
 fn labyrinth() -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_labyrinth"));
-    cmd.current_dir(env!("CARGO_MANIFEST_DIR"));
-    cmd
+    common::command()
 }
 
 #[test]

@@ -1,11 +1,13 @@
 //! `labyrinth lwpr train` / `predict` on a user's CSV file.
 
+mod common;
+
 use std::process::Command;
 
 use labyrinth::learning::lwpr::tasks::{self, SplitMix64};
 
 fn labyrinth() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_labyrinth"))
+    common::command()
 }
 
 fn write_cross_csv(path: &std::path::Path, n: usize, seed: u64) {

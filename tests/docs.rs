@@ -7,6 +7,7 @@ mod common;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+#[cfg(feature = "render")]
 use std::process::Command;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");

@@ -11,6 +11,7 @@ pub mod mjpeg_server;
 pub mod pinhole;
 pub mod raw;
 pub mod rays;
+pub mod scene;
 pub mod synthetic;
 #[cfg(feature = "webcam")]
 pub mod webcam;

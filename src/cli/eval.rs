@@ -9,18 +9,18 @@ use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use labyrinth::control::exploration::LEARNER_EXPLORATION;
-use labyrinth::control::{Policy, Signs, Teacher, TeacherKind};
-use labyrinth::eval::plots;
-use labyrinth::eval::{EvalOptions, Evaluation, Scenario, evaluate, parse_seeds, pooled};
+use labyrinth::control::{Teacher, TeacherKind};
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
 
+mod one;
 mod table;
 
+use one::one_seed;
+
 use super::board::{BoardArgs, ModelArgs};
-use super::recording;
 use super::train::{Controller, SignMapArg};
 use labyrinth::estimation::EstimatorModel;
-use labyrinth::level::find_level;
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
@@ -163,29 +163,6 @@ fn bar(total: usize) -> ProgressBar {
     bar
 }
 
-/// The two figures of one evaluation.
-fn figures(out: &Path, title: &str, result: &Evaluation, pid: Option<f64>) -> anyhow::Result<()> {
-    plots::learning_curve(
-        &out.join("learning_curve.png"),
-        title,
-        &result.runs,
-        pid.map(|level| ("PID, last 30 runs", level)),
-    )?;
-    let n = result.runs.len();
-    let early = 1..=n.min(4);
-    let late = n.saturating_sub(3).max(1)..=n;
-    plots::trajectories(
-        &out.join("trajectories.png"),
-        title,
-        &result.level.path,
-        [result.level.surface[0], result.level.surface[1]],
-        &result.runs,
-        early,
-        late,
-    )?;
-    Ok(())
-}
-
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -232,95 +209,4 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         s.of
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// One evaluation on the board of `seed`, its runs and figures written to `out`.
-fn one_seed(
-    args: &EvalArgs,
-    scenario: Scenario,
-    controller: Controller,
-    seed: u64,
-    out: &Path,
-) -> anyhow::Result<Evaluation> {
-    let level = find_level(scenario.level_name())?;
-    let (model, line) = args
-        .model
-        .estimator(&args.board, &level, seed, args.sensing)?;
-    println!("{line}");
-    let options = args.options(scenario, controller, seed, &model)?;
-    let learner = recording::learner_from_flags(
-        recording::LearnerFlags {
-            mapping: controller.mapping(),
-            load_model: args.load_model.as_deref(),
-            save_model: args.save_model.is_some(),
-            pretrain: &args.pretrain,
-            pretrain_force: args.pretrain_force,
-        },
-        &level,
-    )?;
-    let policy = args.sign_map.policy(controller, learner)?;
-    let record = match &args.record {
-        Some(path) => Some(recording::start(
-            path,
-            &level,
-            scenario.name(),
-            &format!("{:?}", options.sensing).to_lowercase(),
-            controller.name(),
-            args.force,
-        )?),
-        None => None,
-    };
-    let progress = bar(options.runs);
-    progress.set_message(format!("scenario {} {controller}", scenario.name()));
-    // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
-    let (result, pid, follows) = std::thread::scope(|scope| {
-        let pid = policy.learner().is_some().then(|| {
-            scope.spawn(|| evaluate(scenario, Policy::default(), &options, None, &|_| {}))
-        });
-        let follows = policy.signs_alone() == Signs::SignMap;
-        let result = evaluate(scenario, policy, &options, record, &|done| {
-            progress.set_position(done as u64)
-        });
-        let pid = pid.map(|h| h.join().expect("the PID's evaluation does not panic"));
-        (result, pid, follows)
-    });
-    progress.finish_and_clear();
-    let result = result?;
-    let pid = pid.transpose()?.map(|p| p.summary());
-    // A PID that does not finish has no level to draw.
-    let pid_level = pid.filter(|p| !p.dnf()).map(|p| p.mean_mm);
-    write_runs(&out.join("runs.csv"), &result)?;
-    let follows = if follows {
-        " following the sign map"
-    } else {
-        ""
-    };
-    let title = format!("scenario {}, {controller}{follows}", scenario.name());
-    figures(out, &title, &result, pid_level)?;
-    if let (Some(path), Some(learner)) = (&args.save_model, &result.learner) {
-        learner.save(path)?;
-        println!("saved the learner to {}", path.display());
-    }
-    println!(
-        "wrote runs.csv, learning_curve.png, trajectories.png to {}",
-        out.display()
-    );
-    if let (Some(path), Some(rows)) = (&args.record, result.recorded_rows) {
-        println!("recorded {rows} ticks to {}", path.display());
-    }
-    if let Some(e) = result.camera_error.as_ref().and_then(|log| log.summary()) {
-        println!("{e}");
-    }
-    if let Some(p) = pid {
-        println!(
-            "PID over the same runs: {:.2} mm, finished {}/{}",
-            p.mean_mm, p.finished, p.of
-        );
-    }
-    let s = result.summary();
-    println!(
-        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}",
-        s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of
-    );
-    Ok(result)
 }

@@ -1,22 +1,19 @@
 //! `labyrinth vision render` (synthetic camera frames of a sim run) and `labyrinth vision run`
 //! (the pipeline over a folder of frames).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
-use labyrinth::camera::checkerboard::{Checkerboard, render_views};
-use labyrinth::camera::{FrameSource, ImageFolder, SyntheticCamera, SyntheticConfig};
+use labyrinth::camera::scene::RenderedScene;
+use labyrinth::camera::{FrameSource, ImageFolder};
 use labyrinth::level::find_level;
-use labyrinth::sim::BoardSim;
-use labyrinth::sim::wander::{FrameTruth, Wander};
 use labyrinth::table::read_table;
 use labyrinth::vision::calibration::Calibration;
+use labyrinth::vision::score::DetectionScore;
 use labyrinth::vision::{MarkerState, Vision, VisionConfig};
-use serde::{Deserialize, Serialize};
 
 #[derive(Args, Debug)]
 pub struct VisionArgs {
@@ -73,13 +70,9 @@ pub enum Renderer {
     Bevy,
 }
 
-/// What `render` used, so that `run` can read the frames back.
-#[derive(Serialize, Deserialize)]
-struct Scene {
-    level: String,
-    camera: SyntheticConfig,
-    fps: f64,
-}
+mod render;
+
+use render::{render, render_bevy, render_checkerboard};
 
 pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
     match args.action {
@@ -122,140 +115,13 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn render(
-    level_name: &str,
-    frames: usize,
-    seed: u64,
-    board: &super::board::BoardArgs,
-    out: &Path,
-) -> anyhow::Result<ExitCode> {
-    let level = find_level(level_name)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let config = SyntheticConfig {
-        seed,
-        ..SyntheticConfig::default()
-    };
-    let mut camera = SyntheticCamera::new(&level, config);
-    let sim = BoardSim::new(&level, board.sim(seed, &level))?;
-    let fps = 50.0;
-    let mut run = Wander::new(sim, seed, fps, board.sensing(seed).exposure_s);
-    let mut truth = format!("{}\n", FrameTruth::CSV_HEADER);
-    for k in 0..frames {
-        let (view, row) = run.next_frame();
-        camera
-            .render(&view)
-            .save_png(&out.join(format!("frame_{k:05}.png")))?;
-        writeln!(truth, "{}", row.csv_row())?;
-    }
-    std::fs::write(out.join("truth.csv"), truth)?;
-    write_scene(out, &level.name, &config, fps)?;
-    println!(
-        "wrote {frames} frames, truth.csv and camera.ron to {}",
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(feature = "render")]
-fn render_bevy(
-    level_name: &str,
-    frames: usize,
-    seed: u64,
-    board: &super::board::BoardArgs,
-    out: &Path,
-) -> anyhow::Result<ExitCode> {
-    use labyrinth::camera::{CameraPose, Intrinsics};
-    use labyrinth::game::webcam_render::{WebcamRenderOptions, run};
-    let level = find_level(level_name)?;
-    super::require_display("--renderer bevy", Some("--renderer synthetic"))?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let sim = BoardSim::new(&level, board.sim(seed, &level))?;
-    let fps = 50.0;
-    // The 3D scene is drawn at an instant: no exposure blur, so none in the truth either.
-    let wander = Wander::new(sim, seed, fps, 0.0);
-    let camera = SyntheticConfig {
-        intrinsics: Intrinsics::default(),
-        pose: CameraPose::default(),
-        noise: 0.0,
-        shake: 0.0,
-        vignette: 0.0,
-        seed,
-    };
-    run(WebcamRenderOptions {
-        level: level.clone(),
-        run: wander,
-        frames,
-        out: out.to_path_buf(),
-        intrinsics: camera.intrinsics,
-        pose: camera.pose,
-    })?;
-    write_scene(out, &level.name, &camera, fps)?;
-    println!(
-        "wrote {frames} frames of the 3D scene, truth.csv and camera.ron to {}",
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-#[cfg(not(feature = "render"))]
-fn render_bevy(
-    _: &str,
-    _: usize,
-    _: u64,
-    _: &super::board::BoardArgs,
-    _: &Path,
-) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("built without the `render` feature: only the synthetic renderer works")
-}
-
-fn render_checkerboard(
-    level: &str,
-    frames: usize,
-    seed: u64,
-    out: &Path,
-) -> anyhow::Result<ExitCode> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let config = SyntheticConfig {
-        seed,
-        ..SyntheticConfig::default()
-    };
-    let views = render_views(&config, &Checkerboard::default(), frames);
-    for (k, frame) in views.iter().enumerate() {
-        frame.save_png(&out.join(format!("checker_{k:03}.png")))?;
-    }
-    write_scene(out, level, &config, 50.0)?;
-    println!(
-        "wrote {} checkerboard views (9 x 7 squares of 20 mm) and camera.ron to {}",
-        views.len(),
-        out.display()
-    );
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Writes DIR/camera.ron: what rendered the frames (for checking a calibration against; the
-/// pipeline never reads it).
-fn write_scene(out: &Path, level: &str, camera: &SyntheticConfig, fps: f64) -> anyhow::Result<()> {
-    let scene = Scene {
-        level: level.to_string(),
-        camera: *camera,
-        fps,
-    };
-    std::fs::write(
-        out.join("camera.ron"),
-        ron::ser::to_string_pretty(&scene, ron::ser::PrettyConfig::default())?,
-    )?;
-    Ok(())
-}
-
 fn run_pipeline(
     dir: &Path,
     truth: Option<&Path>,
     level: Option<&str>,
     camera: Option<&Path>,
 ) -> anyhow::Result<ExitCode> {
-    let scene: Option<Scene> = std::fs::read_to_string(dir.join("camera.ron"))
-        .ok()
-        .and_then(|t| ron::from_str(&t).ok());
+    let scene = RenderedScene::read(dir).ok();
     let level_name = level
         .map(str::to_string)
         .or_else(|| scene.as_ref().map(|s| s.level.clone()));
@@ -294,8 +160,7 @@ fn run_pipeline(
     let mut vision = Vision::new(config, level.surface, &level.markers);
     println!("frame,x_m,y_m,confidence,markers_seen,homography_age");
     let (mut seconds, mut k) = (0.0, 0usize);
-    let (mut visible, mut detected, mut false_detections, mut se, mut scored) =
-        (0usize, 0usize, 0usize, 0.0, 0usize);
+    let mut score = DetectionScore::default();
     while let Some(frame) = source.next_frame() {
         let start = Instant::now();
         let d = vision.process(&frame);
@@ -313,33 +178,15 @@ fn run_pipeline(
             None => println!("{k},,,0,{seen},{}", d.homography_age),
         }
         if let Some(t) = truth.as_ref().and_then(|t| t.rows.get(k)) {
-            // Frame 0 only starts the background model.
-            if k > 0 {
-                if t[4] > 0.5 {
-                    visible += 1;
-                    if let Some(p) = d.position {
-                        detected += 1;
-                        se += (p[0] - t[2]).powi(2) + (p[1] - t[3]).powi(2);
-                        scored += 1;
-                    }
-                } else if d.position.is_some() {
-                    false_detections += 1;
-                }
-            }
+            score.add(k, t, d.position);
         }
         k += 1;
     }
     println!("# frames: {k}");
     if truth.is_some() {
-        println!(
-            "# detection rate: {:.2} % ({detected} of {visible} frames with the ball visible)",
-            100.0 * detected as f64 / visible.max(1) as f64
-        );
-        println!(
-            "# RMS error: {:.3} mm",
-            1e3 * (se / scored.max(1) as f64).sqrt()
-        );
-        println!("# false detections: {false_detections}");
+        for line in score.lines() {
+            println!("{line}");
+        }
     }
     if let Some(f) = vision.estimated_focal_length() {
         println!("# focal length estimated from the markers: {f:.1} px");

@@ -240,3 +240,31 @@ pub fn trajectories(
         Ok(())
     })
 }
+
+/// The two figures of one evaluation in `out`: `learning_curve.png` (against the PID's level
+/// `pid`, when known) and `trajectories.png` (the first runs and the last).
+pub fn evaluation_figures(
+    out: &Path,
+    title: &str,
+    result: &super::Evaluation,
+    pid: Option<f64>,
+) -> Result<(), PlotError> {
+    learning_curve(
+        &out.join("learning_curve.png"),
+        title,
+        &result.runs,
+        pid.map(|level| ("PID, last 30 runs", level)),
+    )?;
+    let n = result.runs.len();
+    let early = 1..=n.min(4);
+    let late = n.saturating_sub(3).max(1)..=n;
+    trajectories(
+        &out.join("trajectories.png"),
+        title,
+        &result.level.path,
+        [result.level.surface[0], result.level.surface[1]],
+        &result.runs,
+        early,
+        late,
+    )
+}

@@ -98,7 +98,6 @@ fn axis_controls(ui: &mut egui::Ui, name: &str, a: &mut AxisCalibration, tilt: &
     ui.add(egui::Slider::new(tilt, -0.1..=0.1).text("try tilt (rad)"));
 }
 
-#[allow(clippy::too_many_arguments)]
 fn panels(
     mut contexts: EguiContexts,
     mut images: ResMut<Assets<Image>>,
@@ -114,76 +113,7 @@ fn panels(
     let state = &mut *state;
     egui::Panel::left("servos")
         .default_size(380.0)
-        .show(&mut root, |ui| {
-            ui.heading("Servos");
-            ui.small(
-                "1. Neutral: adjust until a ball in the middle stays put. \
-                 2. Direction: a positive try tilt must roll the ball right (outer) or away \
-                 from you (inner). 3. µs per radian: try 0.05 rad (2.9°), measure the plate's \
-                 tilt, adjust until they agree. 4. Limits: just short of the board's stops.",
-            );
-            let c = &mut state.config.calibration;
-            axis_controls(
-                ui,
-                "Outer axis (ball along x)",
-                &mut c.outer,
-                &mut state.test_tilt[0],
-            );
-            ui.separator();
-            axis_controls(
-                ui,
-                "Inner axis (ball along y)",
-                &mut c.inner,
-                &mut state.test_tilt[1],
-            );
-            ui.separator();
-            ui.add(
-                egui::Slider::new(&mut c.max_rate_us_per_s, 500.0..=10000.0)
-                    .text("rate limit µs/s"),
-            );
-            if ui.button("Level (both tilts 0)").clicked() {
-                state.test_tilt = [0.0; 2];
-            }
-            match servos.0.as_ref().map(|l| l.status()) {
-                Some(s) => ui.label(format!(
-                    "{} · pulses {}",
-                    if s.connected {
-                        "connected"
-                    } else {
-                        "reconnecting"
-                    },
-                    s.last_pulses
-                        .map_or("-".into(), |p| format!("{:.0} / {:.0} µs", p[0], p[1]))
-                )),
-                None => ui.label("no servos (--servo none): the values are only edited"),
-            };
-            ui.separator();
-            match &state.path {
-                Some(path) => {
-                    if ui.button(format!("Save to {}", path.display())).clicked() {
-                        state.saved = Some(
-                            state
-                                .config
-                                .save(path)
-                                .map(|()| format!("saved {}", path.display()))
-                                .map_err(|e| e.to_string()),
-                        );
-                    }
-                }
-                None => {
-                    ui.label("no config folder: cannot save (give --config FILE)");
-                }
-            }
-            match &state.saved {
-                Some(Ok(m)) => {
-                    ui.label(m);
-                }
-                Some(Err(e)) => {
-                    ui.colored_label(egui::Color32::RED, e);
-                }
-                None => {}
-            }
-        });
+        .show(&mut root, |ui| servo_panel(ui, state, &servos));
     egui::CentralPanel::default().show(&mut root, |ui| {
         let names = ["red", "green", "blue", "yellow"];
         let found: Vec<String> = names
@@ -221,4 +151,73 @@ fn panels(
         });
     });
     Ok(())
+}
+
+/// The servos' calibration: each axis, the rate limit, the link's state, and saving.
+fn servo_panel(ui: &mut egui::Ui, state: &mut Calibrating, servos: &ServoOutput) {
+    ui.heading("Servos");
+    ui.small(
+        "1. Neutral: adjust until a ball in the middle stays put. \
+         2. Direction: a positive try tilt must roll the ball right (outer) or away \
+         from you (inner). 3. µs per radian: try 0.05 rad (2.9°), measure the plate's \
+         tilt, adjust until they agree. 4. Limits: just short of the board's stops.",
+    );
+    let c = &mut state.config.calibration;
+    axis_controls(
+        ui,
+        "Outer axis (ball along x)",
+        &mut c.outer,
+        &mut state.test_tilt[0],
+    );
+    ui.separator();
+    axis_controls(
+        ui,
+        "Inner axis (ball along y)",
+        &mut c.inner,
+        &mut state.test_tilt[1],
+    );
+    ui.separator();
+    ui.add(egui::Slider::new(&mut c.max_rate_us_per_s, 500.0..=10000.0).text("rate limit µs/s"));
+    if ui.button("Level (both tilts 0)").clicked() {
+        state.test_tilt = [0.0; 2];
+    }
+    match servos.0.as_ref().map(|l| l.status()) {
+        Some(s) => ui.label(format!(
+            "{} · pulses {}",
+            if s.connected {
+                "connected"
+            } else {
+                "reconnecting"
+            },
+            s.last_pulses
+                .map_or("-".into(), |p| format!("{:.0} / {:.0} µs", p[0], p[1]))
+        )),
+        None => ui.label("no servos (--servo none): the values are only edited"),
+    };
+    ui.separator();
+    match &state.path {
+        Some(path) => {
+            if ui.button(format!("Save to {}", path.display())).clicked() {
+                state.saved = Some(
+                    state
+                        .config
+                        .save(path)
+                        .map(|()| format!("saved {}", path.display()))
+                        .map_err(|e| e.to_string()),
+                );
+            }
+        }
+        None => {
+            ui.label("no config folder: cannot save (give --config FILE)");
+        }
+    }
+    match &state.saved {
+        Some(Ok(m)) => {
+            ui.label(m);
+        }
+        Some(Err(e)) => {
+            ui.colored_label(egui::Color32::RED, e);
+        }
+        None => {}
+    }
 }

@@ -117,22 +117,39 @@ fn human_command(
     who.human_u = [c.x as f64 * limit, c.y as f64 * limit];
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the real board's panels change: pause, the run, who plays, the learners.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Controls<'w> {
+    paused: ResMut<'w, Paused>,
+    protocol: ResMut<'w, RunProtocol>,
+    learning: ResMut<'w, Learning>,
+    who: ResMut<'w, WhoPlays>,
+}
+
+/// What the real board's panels show.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Shown<'w> {
+    view: Res<'w, CameraView>,
+    pipeline: Res<'w, Pipeline>,
+    level: Res<'w, ActiveLevel>,
+    status: Res<'w, HardwareStatus>,
+    log: Res<'w, RunLog>,
+    actors: Res<'w, RunActors>,
+    planner: Res<'w, Planner>,
+    state: Res<'w, BallState>,
+    target: Res<'w, Target>,
+    signal: Res<'w, ControlSignal>,
+}
+
 fn panels(
     mut contexts: EguiContexts,
     mut images: ResMut<Assets<Image>>,
     mut textures: ResMut<ViewTextures>,
-    view: Res<CameraView>,
-    pipeline: Res<Pipeline>,
-    level: Res<ActiveLevel>,
-    status: Res<HardwareStatus>,
-    mut paused: ResMut<Paused>,
-    mut protocol: ResMut<RunProtocol>,
-    (log, actors, planner): (Res<RunLog>, Res<RunActors>, Res<Planner>),
-    (mut learning, mut who): (ResMut<Learning>, ResMut<WhoPlays>),
-    (state, target, signal): (Res<BallState>, Res<Target>, Res<ControlSignal>),
+    mut c: Controls,
+    shown: Shown,
 ) -> Result {
-    textures.refresh(&mut images, &mut contexts, &view);
+    let (view, status, signal) = (&shown.view, &shown.status, &shown.signal);
+    textures.refresh(&mut images, &mut contexts, view);
     let ctx = contexts.ctx_mut()?.clone();
     let mut root = super::root_ui(&ctx, "hardware");
     egui::Panel::bottom("status").show(&mut root, |ui| {
@@ -148,93 +165,22 @@ fn panels(
     });
     egui::Panel::right("learning")
         .default_size(340.0)
-        .show(&mut root, |ui| {
-            ui.heading("labyrinth — real board");
-            match status.hold {
-                Some(why) => ui.colored_label(
-                    egui::Color32::from_rgb(230, 150, 20),
-                    format!("Board held level: {why}"),
-                ),
-                None => ui.colored_label(egui::Color32::from_rgb(40, 170, 90), "Playing"),
-            };
-            ui.horizontal(|ui| {
-                let label = if paused.0 {
-                    "Resume (Space)"
-                } else {
-                    "Pause, level (Space)"
-                };
-                if ui.button(label).clicked() {
-                    paused.0 = !paused.0;
-                }
-                if ui.button("Restart run").clicked() {
-                    protocol.restart = true;
-                }
-            });
-            ui.label("Who plays (1–4; you: arrows/WASD or a gamepad's stick):");
-            ui.horizontal(|ui| {
-                for (_, mode) in MODE_KEYS {
-                    if ui
-                        .selectable_label(who.mode == mode, mode_name(mode))
-                        .clicked()
-                    {
-                        set_mode(mode, &mut who, &mut learning, &mut protocol);
-                    }
-                }
-            });
-            match &status.servos {
-                Some(s) => ui.label(format!(
-                    "Servos: {} · pulses {} · {} sent · {} errors · {} reconnects",
-                    if s.connected {
-                        "connected"
-                    } else {
-                        "reconnecting"
-                    },
-                    s.last_pulses
-                        .map_or("-".into(), |p| format!("{:.0}/{:.0} µs", p[0], p[1])),
-                    s.sent,
-                    s.write_errors,
-                    s.opens.saturating_sub(1),
-                )),
-                None => ui.label("Servos: dry run (nothing is sent)"),
-            };
-            if let Some(e) = status
-                .camera
-                .last_error
-                .as_ref()
-                .filter(|_| !status.camera.open)
-            {
-                ui.colored_label(egui::Color32::RED, format!("Camera: {e}"));
-            }
-            ui.separator();
-            ui.label(format!(
-                "Run {} ({:?}), {:.1} s",
-                log.runs.len() + 1,
-                planner.direction,
-                protocol.elapsed_s()
-            ));
-            // Coloured by who played most of each run.
-            learning_plots(ui, &log, &actors.0, None);
-            if let Some(l) = &learning.learner {
-                ui.label(format!(
-                    "Receptive fields: {:?} {}",
-                    l.mapping,
-                    l.receptive_fields()
-                ));
-            }
-        });
+        .show(&mut root, |ui| board_panel(ui, &mut c, &shown));
+    let (level, pipeline, state, target) =
+        (&shown.level, &shown.pipeline, &shown.state, &shown.target);
     egui::CentralPanel::default().show(&mut root, |ui| {
         let width = (ui.available_width() / 2.0 - 8.0).max(100.0);
         ui.horizontal_top(|ui| {
             ui.vertical(|ui| {
                 ui.label("Camera (rings: markers found)");
-                camera_image(ui, &textures, &view, width);
+                camera_image(ui, &textures, view, width);
             });
             ui.vertical(|ui| {
                 ui.label("Rectified plate: path, ball seen (red), estimate (blue), target (green)");
                 plate_image(
                     ui,
                     &textures,
-                    &view,
+                    view,
                     &pipeline.0,
                     PlateOverlay {
                         path: &level.0.path,
@@ -248,4 +194,82 @@ fn panels(
         });
     });
     Ok(())
+}
+
+/// The board's state (held or playing, servos, camera), pause and restart, who plays, the run
+/// and the learning plots.
+fn board_panel(ui: &mut egui::Ui, c: &mut Controls, shown: &Shown) {
+    let status = &shown.status;
+    ui.heading("labyrinth — real board");
+    match status.hold {
+        Some(why) => ui.colored_label(
+            egui::Color32::from_rgb(230, 150, 20),
+            format!("Board held level: {why}"),
+        ),
+        None => ui.colored_label(egui::Color32::from_rgb(40, 170, 90), "Playing"),
+    };
+    ui.horizontal(|ui| {
+        let label = if c.paused.0 {
+            "Resume (Space)"
+        } else {
+            "Pause, level (Space)"
+        };
+        if ui.button(label).clicked() {
+            c.paused.0 = !c.paused.0;
+        }
+        if ui.button("Restart run").clicked() {
+            c.protocol.restart = true;
+        }
+    });
+    ui.label("Who plays (1–4; you: arrows/WASD or a gamepad's stick):");
+    ui.horizontal(|ui| {
+        for (_, mode) in MODE_KEYS {
+            if ui
+                .selectable_label(c.who.mode == mode, mode_name(mode))
+                .clicked()
+            {
+                set_mode(mode, &mut c.who, &mut c.learning, &mut c.protocol);
+            }
+        }
+    });
+    match &status.servos {
+        Some(s) => ui.label(format!(
+            "Servos: {} · pulses {} · {} sent · {} errors · {} reconnects",
+            if s.connected {
+                "connected"
+            } else {
+                "reconnecting"
+            },
+            s.last_pulses
+                .map_or("-".into(), |p| format!("{:.0}/{:.0} µs", p[0], p[1])),
+            s.sent,
+            s.write_errors,
+            s.opens.saturating_sub(1),
+        )),
+        None => ui.label("Servos: dry run (nothing is sent)"),
+    };
+    if let Some(e) = status
+        .camera
+        .last_error
+        .as_ref()
+        .filter(|_| !status.camera.open)
+    {
+        ui.colored_label(egui::Color32::RED, format!("Camera: {e}"));
+    }
+    ui.separator();
+    ui.label(format!(
+        "Run {} ({:?}), {:.1} s",
+        shown.log.runs.len() + 1,
+        shown.planner.direction,
+        c.protocol.elapsed_s()
+    ));
+    // Coloured by who played most of each run.
+    learning_plots(ui, &shown.log, &shown.actors.0, None);
+    if let Some(l) = &c.learning.learner {
+        ui.label(format!(
+            "Receptive fields: {:?} {}",
+            l.mapping,
+            l.receptive_fields()
+        ));
+    }
 }

@@ -39,17 +39,27 @@ pub fn stick_command(stick: Vec2) -> Vec2 {
     stick / len * ((len - DEAD_ZONE) / (1.0 - DEAD_ZONE)).min(1.0)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The mouse: its left button and how far it moved, and whether it is over a panel.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Mouse<'w> {
+    buttons: Res<'w, ButtonInput<MouseButton>>,
+    motion: Res<'w, AccumulatedMouseMotion>,
+    over_ui: Res<'w, PointerOverUi>,
+}
+
 fn human_command(
     keys: Res<ButtonInput<KeyCode>>,
-    buttons: Res<ButtonInput<MouseButton>>,
-    motion: Res<AccumulatedMouseMotion>,
-    over_ui: Res<PointerOverUi>,
+    mouse: Mouse,
     gamepads: Query<&Gamepad>,
     controllers: Res<Controllers>,
     mut drag: ResMut<Drag>,
     mut who: ResMut<WhoPlays>,
 ) {
+    let Mouse {
+        buttons,
+        motion,
+        over_ui,
+    } = mouse;
     let limit = controllers.gains.limit;
     let mut command = keys_and_sticks(&keys, &gamepads);
     if buttons.just_pressed(MouseButton::Left) && !over_ui.0 {

@@ -72,6 +72,8 @@ pub enum GameError {
     Board(#[from] crate::sim::SimError),
     #[error(transparent)]
     Build(#[from] crate::app::BuildError),
+    #[error("the board: {0}")]
+    Emulator(String),
     #[error("{0}")]
     Screenshot(String),
     #[error("the {what} ended with error {code}")]

@@ -49,6 +49,7 @@ fn actor_colour(actor: Actor) -> egui::Color32 {
         Actor::Lwpr4 => egui::Color32::from_rgb(40, 110, 230),
         Actor::Teacher => egui::Color32::from_rgb(170, 60, 170),
         Actor::Lqr => egui::Color32::from_rgb(200, 80, 60),
+        Actor::Excitation => egui::Color32::from_rgb(20, 170, 170),
         Actor::Nobody => egui::Color32::WHITE,
     }
 }
@@ -62,119 +63,62 @@ pub(super) fn mode_name(mode: PlayMode) -> &'static str {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the panels change: who plays, the learners, the run, the speed, the session, the race.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Controls<'w> {
+    who: ResMut<'w, WhoPlays>,
+    learning: ResMut<'w, Learning>,
+    protocol: ResMut<'w, RunProtocol>,
+    speed: ResMut<'w, Speed>,
+    session: ResMut<'w, Session>,
+    planner: ResMut<'w, Planner>,
+    race: ResMut<'w, RaceMode>,
+}
+
+/// What the panels show.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Shown<'w> {
+    levels: Res<'w, LevelNames>,
+    log: Res<'w, RunLog>,
+    board: Res<'w, SimBoard>,
+    state: Res<'w, BallState>,
+    signal: Res<'w, ControlSignal>,
+    record: Res<'w, super::recording::RecordStatus>,
+}
+
 fn panels(
     mut contexts: EguiContexts,
     (mut over_ui, mut view_area): (ResMut<PointerOverUi>, ResMut<ViewArea>),
-    mut who: ResMut<WhoPlays>,
-    mut learning: ResMut<Learning>,
-    mut protocol: ResMut<RunProtocol>,
-    mut speed: ResMut<Speed>,
-    mut session: ResMut<Session>,
-    levels: Res<LevelNames>,
-    (log, mut planner, mut race): (Res<RunLog>, ResMut<Planner>, ResMut<RaceMode>),
-    board: Res<SimBoard>,
-    state: Res<BallState>,
-    signal: Res<ControlSignal>,
-    record: Res<super::recording::RecordStatus>,
+    mut c: Controls,
+    shown: Shown,
 ) -> Result {
     let ctx = contexts.ctx_mut()?.clone();
     let mut root = super::root_ui(&ctx, "labyrinth");
-    let level_name = board.0.level().name.clone();
+    let level_name = shown.board.0.level().name.clone();
     egui::Panel::bottom("status").show(&mut root, |ui| {
-        let estimate = if state.stale { "stale" } else { "fresh" };
+        let estimate = if shown.state.stale { "stale" } else { "fresh" };
         ui.label(format!(
             "sensing: simulated · estimate: {estimate} · acting: {:?} · speed {}{} · level {level_name}",
-            signal.actor,
-            speed.label(),
-            if speed.paused { " (paused)" } else { "" },
+            shown.signal.actor,
+            c.speed.label(),
+            if c.speed.paused { " (paused)" } else { "" },
         ));
     });
     egui::Panel::right("learning")
         .default_size(330.0)
         .show(&mut root, |ui| {
             ui.heading("labyrinth");
-            let mut chosen = level_name.clone();
-            egui::ComboBox::from_label("level")
-                .selected_text(&chosen)
-                .show_ui(ui, |ui| {
-                    for name in &levels.0 {
-                        ui.selectable_value(&mut chosen, name.clone(), name);
-                    }
-                });
-            if chosen != level_name {
-                session.pending_level = Some(chosen);
-            }
-            if let Some(e) = &session.level_error {
-                ui.colored_label(egui::Color32::RED, e);
-            }
+            level_choice(ui, &level_name, &shown.levels, &mut c.session);
             ui.separator();
-            ui.label("Who plays (1–4, Tab):");
-            ui.horizontal(|ui| {
-                for mode in [
-                    PlayMode::Human,
-                    PlayMode::Pid,
-                    PlayMode::Learner(Mapping::Lwpr2),
-                    PlayMode::Learner(Mapping::Lwpr4),
-                ] {
-                    if ui
-                        .selectable_label(who.mode == mode, mode_name(mode))
-                        .clicked()
-                    {
-                        set_mode(mode, &mut who, &mut learning, &mut protocol);
-                    }
-                }
-            });
-            ui.horizontal(|ui| {
-                ui.label("Speed (+/−):");
-                if ui.button("−").clicked() {
-                    speed.slower();
-                }
-                ui.label(speed.label());
-                if ui.button("+").clicked() {
-                    speed.faster();
-                }
-                let pause = if speed.paused { "resume" } else { "pause" };
-                if ui.button(pause).clicked() {
-                    speed.paused = !speed.paused;
-                }
-            });
+            who_and_speed(ui, &mut c);
             ui.separator();
-            let best = session
-                .best
-                .0
-                .get(&level_name)
-                .map_or("none yet".to_string(), |b| format!("{b:.2} s"));
-            ui.label(format!(
-                "Run {} ({:?}), {:.1} s · falls {} · your best {best}",
-                log.runs.len() + 1,
-                planner.direction,
-                protocol.elapsed_s(),
-                session.falls
-            ));
-            if ui.button("Restart run (R)").clicked() {
-                protocol.restart = true;
-            }
-            let mut racing = race.on;
-            ui.horizontal(|ui| {
-                ui.checkbox(&mut racing, "Race")
-                    .on_hover_text("top speed up after a finished run, down after a fall");
-                if race.on {
-                    let best = race.race.best.as_ref().map_or("none yet".into(), |b| {
-                        format!("{:.2} s (run {}, the ghost)", b.seconds, b.run)
-                    });
-                    ui.label(format!(
-                        "top speed {:.3} m/s · best {best}",
-                        planner.follower.config.speed
-                    ));
-                }
-            });
-            set_race(racing, &mut race, &mut planner, &log);
+            run_and_race(ui, &level_name, &mut c, &shown.log);
             ui.separator();
-            let pid_level = session.pid_level.lock().ok().and_then(|l| *l);
-            learning_plots(ui, &log, &session.run_actors, pid_level);
-            if let Some(l) = &learning.learner {
-                let others: Vec<String> = learning
+            let pid_level = c.session.pid_level.lock().ok().and_then(|l| *l);
+            learning_plots(ui, &shown.log, &c.session.run_actors, pid_level);
+            if let Some(l) = &c.learning.learner {
+                let others: Vec<String> = c
+                    .learning
                     .others
                     .iter()
                     .map(|o| format!("{:?} {}", o.mapping, o.receptive_fields()))
@@ -186,8 +130,8 @@ fn panels(
                     others.join(", ")
                 ));
             }
-            if !record.0.is_empty() {
-                ui.label(&record.0);
+            if !shown.record.0.is_empty() {
+                ui.label(&shown.record.0);
             }
             ui.separator();
             ui.small(
@@ -198,6 +142,94 @@ fn panels(
     over_ui.0 = ctx.is_pointer_over_egui() || ctx.egui_wants_pointer_input();
     view_area.0 = Some(free_rect(&root));
     Ok(())
+}
+
+/// The level menu; a new choice waits in the session to be switched to.
+fn level_choice(ui: &mut egui::Ui, level_name: &str, levels: &LevelNames, session: &mut Session) {
+    let mut chosen = level_name.to_string();
+    egui::ComboBox::from_label("level")
+        .selected_text(&chosen)
+        .show_ui(ui, |ui| {
+            for name in &levels.0 {
+                ui.selectable_value(&mut chosen, name.clone(), name);
+            }
+        });
+    if chosen != level_name {
+        session.pending_level = Some(chosen);
+    }
+    if let Some(e) = &session.level_error {
+        ui.colored_label(egui::Color32::RED, e);
+    }
+}
+
+/// Who plays, and the speed with pause.
+fn who_and_speed(ui: &mut egui::Ui, c: &mut Controls) {
+    ui.label("Who plays (1–4, Tab):");
+    ui.horizontal(|ui| {
+        for mode in [
+            PlayMode::Human,
+            PlayMode::Pid,
+            PlayMode::Learner(Mapping::Lwpr2),
+            PlayMode::Learner(Mapping::Lwpr4),
+        ] {
+            if ui
+                .selectable_label(c.who.mode == mode, mode_name(mode))
+                .clicked()
+            {
+                set_mode(mode, &mut c.who, &mut c.learning, &mut c.protocol);
+            }
+        }
+    });
+    let speed = &mut c.speed;
+    ui.horizontal(|ui| {
+        ui.label("Speed (+/−):");
+        if ui.button("−").clicked() {
+            speed.slower();
+        }
+        ui.label(speed.label());
+        if ui.button("+").clicked() {
+            speed.faster();
+        }
+        let pause = if speed.paused { "resume" } else { "pause" };
+        if ui.button(pause).clicked() {
+            speed.paused = !speed.paused;
+        }
+    });
+}
+
+/// The run (its number, direction, time, falls, your best), restart, and the race's switch.
+fn run_and_race(ui: &mut egui::Ui, level_name: &str, c: &mut Controls, log: &RunLog) {
+    let best = c
+        .session
+        .best
+        .0
+        .get(level_name)
+        .map_or("none yet".to_string(), |b| format!("{b:.2} s"));
+    ui.label(format!(
+        "Run {} ({:?}), {:.1} s · falls {} · your best {best}",
+        log.runs.len() + 1,
+        c.planner.direction,
+        c.protocol.elapsed_s(),
+        c.session.falls
+    ));
+    if ui.button("Restart run (R)").clicked() {
+        c.protocol.restart = true;
+    }
+    let mut racing = c.race.on;
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut racing, "Race")
+            .on_hover_text("top speed up after a finished run, down after a fall");
+        if c.race.on {
+            let best = c.race.race.best.as_ref().map_or("none yet".into(), |b| {
+                format!("{:.2} s (run {}, the ghost)", b.seconds, b.run)
+            });
+            ui.label(format!(
+                "top speed {:.3} m/s · best {best}",
+                c.planner.follower.config.speed
+            ));
+        }
+    });
+    set_race(racing, &mut c.race, &mut c.planner, log);
 }
 
 /// What the panels attached to `root` leave of the window, for the 3D view.

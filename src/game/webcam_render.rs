@@ -342,3 +342,44 @@ fn stream_frame(
     });
     shared.drawn.push_back(at.filter(|_| ready.get()));
 }
+
+/// The emulated board drawn by the game's 3D scene: the board steps on another thread (the
+/// renderer needs the main one, its window) and hands it views; frames leave through `publish`
+/// as JPEG as soon as they are drawn (their age is the renderer's time). A renderer that ends
+/// (its window closed, a signal) or fails (no display) stops the board too.
+#[cfg(feature = "servo")]
+pub fn stream_emulator(
+    board: crate::hardware::emulator::BoardEmulator,
+    mut publish: crate::hardware::emulator::FrameSink,
+) -> Result<(), GameError> {
+    use crate::hardware::emulator::{Frames, jpeg};
+    let latest = Arc::new(Mutex::new(None));
+    let (level, over) = (board.level.clone(), board.over.clone());
+    let looping = {
+        let (latest, over) = (latest.clone(), over.clone());
+        std::thread::spawn(move || {
+            let result = board.run(Frames::Shared { latest });
+            over.store(true, Ordering::SeqCst);
+            result
+        })
+    };
+    let rendered = stream(WebcamStreamOptions {
+        level,
+        intrinsics: Intrinsics::default(),
+        pose: CameraPose::default(),
+        latest,
+        over: over.clone(),
+        sink: Box::new(move |frame, exposed_at| match jpeg(&frame) {
+            Ok(bytes) => publish(bytes, exposed_at),
+            Err(e) => eprintln!("board-sim: encoding a camera frame: {e}"),
+        }),
+    });
+    over.store(true, Ordering::SeqCst);
+    let looped = looping.join().map_err(|_| {
+        GameError::Board(crate::sim::SimError::Config(
+            "the board loop panicked".into(),
+        ))
+    })?;
+    rendered?;
+    looped.map_err(|e| GameError::Emulator(e.to_string()))
+}

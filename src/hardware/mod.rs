@@ -6,6 +6,7 @@
 pub mod app;
 pub mod config;
 pub mod decode;
+pub mod emulator;
 pub mod link;
 pub mod plugin;
 pub mod protocol;

@@ -16,6 +16,7 @@ use super::config::HardwareConfig;
 use super::link::{LinkStatus, ServoLink, Wanted};
 use crate::camera::{Capture, CaptureStatus};
 use crate::control::ChooseControl;
+use crate::estimation::identify::Excite;
 use crate::estimation::plugin::{Estimator, MAX_LAG_TICKS};
 use crate::runs::{BallPresence, RunProtocol};
 use crate::schedule::{LoopConfig, LoopSystems};
@@ -120,6 +121,11 @@ struct Watch {
 
 /// Sense and Actuate for the real board (add the PerceivePlugin, EstimatePlugin and PlayPlugins
 /// beside it).
+/// The real board's safety: after whatever chose the command, the board is held level while it
+/// is paused, without fresh frames or the ball, or waiting for the ball at the start.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct BoardSafety;
+
 pub struct HardwarePlugin {
     parts: Mutex<Option<(Capture, Option<ServoLink>)>>,
     config: HardwareConfig,
@@ -162,10 +168,14 @@ impl Plugin for HardwarePlugin {
             .init_resource::<ControlSignal>()
             .add_systems(FixedUpdate, sense.in_set(LoopSystems::Sense))
             .add_systems(FixedUpdate, watch_ball.in_set(LoopSystems::Estimate))
-            .add_systems(
+            .configure_sets(
                 FixedUpdate,
-                hold_level.in_set(LoopSystems::Control).after(ChooseControl),
+                BoardSafety
+                    .in_set(LoopSystems::Control)
+                    .after(ChooseControl)
+                    .after(Excite),
             )
+            .add_systems(FixedUpdate, hold_level.in_set(BoardSafety))
             .add_systems(FixedUpdate, actuate.in_set(LoopSystems::Actuate));
     }
 }
@@ -239,8 +249,10 @@ fn hold_level(
     paused: Res<Paused>,
     mut status: ResMut<HardwareStatus>,
     mut signal: ResMut<ControlSignal>,
-    mut protocol: ResMut<RunProtocol>,
+    protocol: Option<ResMut<RunProtocol>>,
 ) {
+    let mut protocol = protocol;
+    let awaiting_start = protocol.as_ref().is_some_and(|p| p.awaiting_start);
     let hold = if paused.0 {
         Some(Hold::Paused)
     } else if status.frame_age_s > watch.config.frame_timeout_s && status.frame_too_old {
@@ -252,17 +264,19 @@ fn hold_level(
         Some(Hold::NoFrames)
     } else if presence.lost {
         Some(Hold::BallLost)
-    } else if protocol.awaiting_start {
+    } else if awaiting_start {
         Some(Hold::AwaitingStart)
     } else {
         None
     };
     status.hold = hold;
     // A pause or a camera gap voids the run; a lost ball ends it as a fall (the run protocol's).
-    protocol.held = matches!(
-        hold,
-        Some(Hold::Paused | Hold::NoFrames | Hold::FramesTooOld { .. })
-    );
+    if let Some(protocol) = protocol.as_mut() {
+        protocol.held = matches!(
+            hold,
+            Some(Hold::Paused | Hold::NoFrames | Hold::FramesTooOld { .. })
+        );
+    }
     if hold.is_some() {
         *signal = ControlSignal {
             u: [0.0, 0.0],

@@ -43,7 +43,10 @@ pub const COLUMNS: [(&str, &str); 26] = [
     ("desired_vy_mps", "f64"),
     ("u_outer_rad", "f64"),
     ("u_inner_rad", "f64"),
-    ("actor", "nobody|human|pid|lwpr2|lwpr4|teacher|lqr"),
+    (
+        "actor",
+        "nobody|human|pid|lwpr2|lwpr4|teacher|lqr|excitation",
+    ),
     ("events", "text"),
     ("crc32", "hex"),
 ];
@@ -196,6 +199,7 @@ fn actor_name(a: Actor) -> &'static str {
         Actor::Lwpr4 => "lwpr4",
         Actor::Teacher => "teacher",
         Actor::Lqr => "lqr",
+        Actor::Excitation => "excitation",
     }
 }
 
@@ -208,6 +212,7 @@ fn parse_actor(s: &str) -> Option<Actor> {
         "lwpr4" => Actor::Lwpr4,
         "teacher" => Actor::Teacher,
         "lqr" => Actor::Lqr,
+        "excitation" => Actor::Excitation,
         _ => return None,
     })
 }
@@ -439,6 +444,7 @@ mod tests {
             Actor::Lwpr4,
             Actor::Teacher,
             Actor::Lqr,
+            Actor::Excitation,
         ] {
             let name = actor_name(actor);
             assert!(listed.contains(&name), "{name} missing from {listed:?}");

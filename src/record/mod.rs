@@ -8,6 +8,7 @@ pub mod plugin;
 pub mod pretrain;
 pub mod read;
 pub mod summary;
+mod sysid;
 pub mod write;
 
 pub use format::{Event, Header, Record, VERSION, level_hash};

@@ -79,18 +79,28 @@ pub fn add_recorder_system(app: &mut App) {
     );
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What the loop published this tick, as a row records it.
+#[derive(bevy::ecs::system::SystemParam)]
+struct Published<'w> {
+    measurement: Res<'w, BallMeasurement>,
+    state: Res<'w, BallState>,
+    target: Res<'w, Target>,
+    signal: Res<'w, ControlSignal>,
+}
+
 fn record(
     mut recorder: ResMut<Recorder>,
-    tick: Res<LoopTick>,
-    config: Res<LoopConfig>,
-    measurement: Res<BallMeasurement>,
-    state: Res<BallState>,
-    target: Res<Target>,
-    signal: Res<ControlSignal>,
+    (tick, config): (Res<LoopTick>, Res<LoopConfig>),
+    published: Published,
     log: Option<Res<RunLog>>,
     planner: Option<Res<Planner>>,
 ) {
+    let Published {
+        measurement,
+        state,
+        target,
+        signal,
+    } = published;
     if recorder.max_runs.is_some_and(|m| recorder.run >= m) {
         return;
     }

@@ -209,31 +209,11 @@ fn score(
         protocol.restart = true;
     }
     let planner = &mut *stages.planner;
-    if stages.board.is_none() && protocol.tracker.elapsed_s() == 0.0 {
-        // A real board waits, level, for the ball to be put back: no runs are scored meanwhile.
-        // On a maze it must be put at the start: a person picks it up at the goal or out of a
-        // hole and sets it there.
-        let start = planner.follower.start(Direction::Forward);
-        protocol.awaiting_start = lost
-            || (!protocol.alternate
-                && (start[0] - truth[0]).hypot(start[1] - truth[1]) > START_RADIUS_M);
-        if protocol.awaiting_start {
-            return;
-        }
-        // On a flat board a run goes from the end the ball is nearer to (after a finished run,
-        // that is the next run's start, so the runs still alternate).
-        if protocol.alternate {
-            let from = |d| {
-                let s = planner.follower.start(d);
-                (s[0] - truth[0]).hypot(s[1] - truth[1])
-            };
-            planner.direction = if from(Direction::Reverse) < from(Direction::Forward) {
-                Direction::Reverse
-            } else {
-                Direction::Forward
-            };
-        }
-        planner.new_run();
+    if stages.board.is_none()
+        && protocol.tracker.elapsed_s() == 0.0
+        && !start_on_real_board(protocol, planner, truth, lost)
+    {
+        return;
     }
     // Each on the part of the path it is on, as the planner follows it: where legs pass close,
     // a cut corner is not scored against another leg.
@@ -279,6 +259,48 @@ fn score(
             };
         }
     }
+    begin_next_run(protocol, &mut stages);
+}
+
+/// A run on a real board starts only once the ball is back (at the start, on a maze); then
+/// the direction is chosen and the planner starts the run. Whether it started.
+fn start_on_real_board(
+    protocol: &mut RunProtocol,
+    planner: &mut Planner,
+    truth: [f64; 2],
+    lost: bool,
+) -> bool {
+    // A real board waits, level, for the ball to be put back: no runs are scored meanwhile.
+    // On a maze it must be put at the start: a person picks it up at the goal or out of a
+    // hole and sets it there.
+    let start = planner.follower.start(Direction::Forward);
+    protocol.awaiting_start = lost
+        || (!protocol.alternate
+            && (start[0] - truth[0]).hypot(start[1] - truth[1]) > START_RADIUS_M);
+    if protocol.awaiting_start {
+        return false;
+    }
+    // On a flat board a run goes from the end the ball is nearer to (after a finished run,
+    // that is the next run's start, so the runs still alternate).
+    if protocol.alternate {
+        let from = |d| {
+            let s = planner.follower.start(d);
+            (s[0] - truth[0]).hypot(s[1] - truth[1])
+        };
+        planner.direction = if from(Direction::Reverse) < from(Direction::Forward) {
+            Direction::Reverse
+        } else {
+            Direction::Forward
+        };
+    }
+    planner.new_run();
+    true
+}
+
+/// After a run ended (or was restarted): the protocol's trackers and the other stages start
+/// afresh, and on the simulated board the ball is put at the start.
+fn begin_next_run(protocol: &mut RunProtocol, stages: &mut Stages) {
+    let planner = &mut *stages.planner;
     protocol.trajectory.clear();
     protocol.truth.clear();
     protocol.progress.reset();

@@ -2,9 +2,10 @@
 //! board (its plate) and a sensor of it records the log that identification reads, as a real
 //! recording would hold it.
 
+use crate::estimation::AxisModel;
 use crate::estimation::EstimatorModel;
 use crate::estimation::excitation::{Excitation, ExcitationSignal, identified_model, plate_of};
-use crate::estimation::sysid::{AxisLog, SysidError, SysidLog};
+use crate::estimation::sysid::{AxisLog, Identified, SysidError, SysidLog};
 use crate::level::Level;
 
 use super::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
@@ -124,4 +125,81 @@ pub fn identify_board_through(
 ) -> Result<EstimatorModel, IdentifyError> {
     let log = excitation_run_through(level, sim_config, sensor, excitation)?;
     Ok(identified_model(&log)?)
+}
+
+/// The identified axes against the simulated board's truth `truth` (`None`: a board whose truth
+/// nobody knows), a line each: the parameters, the delay, the ball's gain and the one-step
+/// prediction errors.
+pub fn identification_report(
+    log: &SysidLog,
+    [outer, inner]: [&Identified; 2],
+    truth: Option<&SimConfig>,
+) -> Vec<String> {
+    let mut lines = vec![
+        format!(
+            "{} ticks at {:.0} Hz, latency {} ticks",
+            log.outer.u.len(),
+            1.0 / log.period_s,
+            log.latency_ticks
+        ),
+        format!(
+            "{:<22} {:>10} {:>10} {:>10} {:>8} {:>8}",
+            "parameter", "true", "outer", "inner", "err out", "err in"
+        ),
+    ];
+    let tau = |m: &AxisModel| m.a / m.bk;
+    let (o, i) = (&outer.model, &inner.model);
+    let true_of = |f: fn(&SimConfig) -> f64| truth.map(f);
+    let rows: [(&str, Option<f64>, f64, f64); 6] = [
+        (
+            "servo lag a/bK (s)",
+            true_of(|t| t.servo.a / (t.servo.b * t.servo.k)),
+            tau(o),
+            tau(i),
+        ),
+        ("a (1/s)", true_of(|t| t.servo.a), o.a, i.a),
+        ("bK (1/s²)", true_of(|t| t.servo.b * t.servo.k), o.bk, i.bk),
+        ("K₂", true_of(|t| t.servo.k2), o.k2, i.k2),
+        (
+            "backlash (rad)",
+            true_of(|t| t.imperfections.backlash_rad),
+            o.backlash_rad,
+            i.backlash_rad,
+        ),
+        ("d (1/s)", truth.map(|_| 0.0), o.d, i.d),
+    ];
+    for (name, t, o, i) in rows {
+        lines.push(match t {
+            Some(t) if t != 0.0 => format!(
+                "{name:<22} {t:>10.4} {o:>10.4} {i:>10.4} {:>7.1}% {:>7.1}%",
+                100.0 * (o - t) / t,
+                100.0 * (i - t) / t
+            ),
+            Some(t) => format!(
+                "{name:<22} {t:>10.4} {o:>10.4} {i:>10.4} {:>8} {:>8}",
+                "(abs)", "(abs)"
+            ),
+            None => format!("{name:<22} {:>10} {o:>10.4} {i:>10.4}", "-"),
+        });
+    }
+    // The delay has no single true value on the realistic board (pulse phase, exposure).
+    lines.push(format!(
+        "{:<22} {:>10} {:>10.4} {:>10.4}",
+        "input delay (s)", "-", o.input_delay_s, i.input_delay_s
+    ));
+    lines.push(format!(
+        "{:<22} {:>10.4} {:>10.4} {:>10.4}   (5/7·g, fixed by physics)",
+        "c (m/s² per rad)", o.c, o.c, i.c
+    ));
+    lines.push(
+        "(d is viscous damping; the simulated board has none, only Coulomb rolling resistance, \
+         which d absorbs)"
+            .into(),
+    );
+    lines.push(format!(
+        "RMS one-step prediction error: outer {:.3} mm, inner {:.3} mm",
+        outer.rms_prediction_error * 1e3,
+        inner.rms_prediction_error * 1e3
+    ));
+    lines
 }

@@ -3,6 +3,7 @@
 //! simulated measurement, `camera` the synthetic camera's frames (Sense for the vision
 //! pipeline), `excitation` the identification's run on the board, `plugin` the thin Bevy shell.
 
+pub mod bench;
 pub mod board;
 pub mod camera;
 pub mod excitation;
@@ -19,7 +20,9 @@ pub use crate::level::Imperfections;
 pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};
 pub use camera::{CameraFeed, CameraSensor, VisionPlugin, calibrated_camera};
 pub use imperfections::DrawnBoard;
-pub use plugin::{BallLost, GoalReached, ResetRun, SimBoard, SimPlugin, SimSensing};
+pub use plugin::{
+    BallLost, GoalReached, ResetRun, SimBoard, SimPlugin, SimSensing, put_back_at_centre,
+};
 pub use sensing::{SensingConfig, SimSensor};
 pub use servo::{Servo, ServoParams};
 

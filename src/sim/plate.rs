@@ -23,8 +23,38 @@ pub struct SurfacePieces {
 }
 
 pub fn surface_pieces(level: &Level) -> SurfacePieces {
+    let patches = hole_patches(level);
+    let mut pieces = SurfacePieces::default();
+    let mut earcut = earcut::Earcut::new();
+    for (rect, holes) in &patches {
+        let base = pieces.vertices.len() as u32;
+        let mut polygon = vec![
+            [rect[0], rect[1]],
+            [rect[2], rect[1]],
+            [rect[2], rect[3]],
+            [rect[0], rect[3]],
+        ];
+        let mut starts = Vec::new();
+        for &h in holes {
+            starts.push(polygon.len() as u32);
+            polygon.extend(hole_polygon(level.holes[h].centre, level.holes[h].radius));
+        }
+        let mut indices: Vec<u32> = Vec::new();
+        earcut.earcut(polygon.iter().copied(), &starts, &mut indices);
+        for t in indices.chunks_exact(3) {
+            pieces
+                .triangles
+                .push(counter_clockwise(&polygon, [t[0], t[1], t[2]]).map(|i| i + base));
+        }
+        pieces.vertices.extend(polygon);
+    }
+    pieces.rectangles = open_rectangles(level.surface, &patches);
+    pieces
+}
+
+/// Boxes around the holes (each with the holes it holds), merged while they overlap.
+fn hole_patches(level: &Level) -> Vec<([f64; 4], Vec<usize>)> {
     let [w, d] = level.surface;
-    // Patch boxes around holes, merged while they overlap.
     let mut patches: Vec<([f64; 4], Vec<usize>)> = level
         .holes
         .iter()
@@ -62,34 +92,15 @@ pub fn surface_pieces(level: &Level) -> SurfacePieces {
         }
         break;
     }
-    let mut pieces = SurfacePieces::default();
-    let mut earcut = earcut::Earcut::new();
-    for (rect, holes) in &patches {
-        let base = pieces.vertices.len() as u32;
-        let mut polygon = vec![
-            [rect[0], rect[1]],
-            [rect[2], rect[1]],
-            [rect[2], rect[3]],
-            [rect[0], rect[3]],
-        ];
-        let mut starts = Vec::new();
-        for &h in holes {
-            starts.push(polygon.len() as u32);
-            polygon.extend(hole_polygon(level.holes[h].centre, level.holes[h].radius));
-        }
-        let mut indices: Vec<u32> = Vec::new();
-        earcut.earcut(polygon.iter().copied(), &starts, &mut indices);
-        for t in indices.chunks_exact(3) {
-            pieces
-                .triangles
-                .push(counter_clockwise(&polygon, [t[0], t[1], t[2]]).map(|i| i + base));
-        }
-        pieces.vertices.extend(polygon);
-    }
-    // The rest: cells of the grid through every patch edge, merged into strips and blocks.
+    patches
+}
+
+/// The surface outside the patches: cells of the grid through every patch edge, merged into
+/// strips and blocks.
+fn open_rectangles([w, d]: [f64; 2], patches: &[([f64; 4], Vec<usize>)]) -> Vec<[f64; 4]> {
     let mut xs: Vec<f64> = vec![0.0, w];
     let mut ys: Vec<f64> = vec![0.0, d];
-    for (r, _) in &patches {
+    for (r, _) in patches {
         xs.extend([r[0], r[2]]);
         ys.extend([r[1], r[3]]);
     }
@@ -126,8 +137,7 @@ pub fn surface_pieces(level: &Level) -> SurfacePieces {
             }
         }
     }
-    pieces.rectangles = open;
-    pieces
+    open
 }
 
 /// The polygon that stands for a hole: it circumscribes the circle, so the opening is never

@@ -126,3 +126,13 @@ fn actuate(
         }
     }
 }
+
+/// Where no run protocol puts the ball back (an excitation run): a ball that left the plate is
+/// put back at its centre, as a person would.
+pub fn put_back_at_centre(mut board: ResMut<SimBoard>) {
+    if board.0.status() != super::RunStatus::Rolling {
+        let s = board.0.level().surface;
+        board.0.reset();
+        board.0.place_ball([s[0] / 2.0, s[1] / 2.0], [0.0, 0.0]);
+    }
+}

@@ -100,3 +100,61 @@ impl Wander {
         (view, truth)
     }
 }
+
+/// Why a folder of frames could not be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(transparent)]
+    Board(#[from] super::SimError),
+    #[error(transparent)]
+    File(#[from] crate::ron_file::FileError),
+    #[error("{}: {source}", path.display())]
+    Image {
+        path: std::path::PathBuf,
+        source: image::ImageError,
+    },
+}
+
+/// Renders `frames` frames of a wandering run on `level` (a board of `config`, the camera's
+/// `exposure_s`) with the synthetic camera of `seed` into `out`: `frame_NNNNN.png`,
+/// `truth.csv` and `camera.ron`.
+pub fn render_folder(
+    level: &crate::level::Level,
+    (config, exposure_s): (super::SimConfig, f64),
+    seed: u64,
+    frames: usize,
+    out: &std::path::Path,
+) -> Result<(), RenderError> {
+    use crate::camera::scene::RenderedScene;
+    use crate::camera::{SyntheticCamera, SyntheticConfig};
+    use crate::ron_file::FileError;
+    std::fs::create_dir_all(out).map_err(|e| FileError::io(out, e))?;
+    let camera_config = SyntheticConfig {
+        seed,
+        ..SyntheticConfig::default()
+    };
+    let mut camera = SyntheticCamera::new(level, camera_config);
+    let sim = BoardSim::new(level, config)?;
+    let fps = 50.0;
+    let mut run = Wander::new(sim, seed, fps, exposure_s);
+    let mut truth = format!("{}\n", FrameTruth::CSV_HEADER);
+    for k in 0..frames {
+        let (view, row) = run.next_frame();
+        let path = out.join(format!("frame_{k:05}.png"));
+        camera
+            .render(&view)
+            .save_png(&path)
+            .map_err(|source| RenderError::Image { path, source })?;
+        truth.push_str(&row.csv_row());
+        truth.push('\n');
+    }
+    let path = out.join("truth.csv");
+    std::fs::write(&path, truth).map_err(|e| FileError::io(&path, e))?;
+    RenderedScene {
+        level: level.name.clone(),
+        camera: camera_config,
+        fps,
+    }
+    .write(out)?;
+    Ok(())
+}

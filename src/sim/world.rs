@@ -32,6 +32,47 @@ pub(super) fn build_world(level: &Level, config: &SimConfig) -> Result<Bodies, S
     world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
 
     let plate = world.insert_body(RigidBodyBuilder::kinematic_position_based());
+    let surfaces = insert_surfaces(&mut world, plate, level, config)?;
+    // Walls and rim as one compound collider: one broad-phase entry however many walls.
+    let shapes = wall_shapes(level, config);
+    let walls = ColliderBuilder::compound(shapes)
+        .friction(config.wall_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .restitution(config.wall_restitution as f32)
+        .restitution_combine_rule(CoefficientCombineRule::Min);
+    world.insert_collider(walls, Some(plate));
+
+    let r = config.ball_radius;
+    let ball = world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .ccd_enabled(true)
+            .can_sleep(false),
+    );
+    world.insert_collider(
+        ColliderBuilder::ball(r as f32)
+            .density(config.ball_density as f32)
+            .friction(config.friction as f32)
+            .restitution(config.wall_restitution as f32),
+        Some(ball),
+    );
+    let ball_mass = world.bodies[ball].mass() as f64;
+    Ok(Bodies {
+        world,
+        plate,
+        surfaces,
+        ball,
+        ball_mass,
+    })
+}
+
+/// The playing surface's colliders on `plate`: its rectangles as one compound, the pieces
+/// around the holes as one triangle mesh.
+fn insert_surfaces(
+    world: &mut PhysicsWorld,
+    plate: RigidBodyHandle,
+    level: &Level,
+    config: &SimConfig,
+) -> Result<Vec<ColliderHandle>, SimError> {
     let pieces = surface_pieces(level);
     let slab = 0.002;
     let mut surfaces = Vec::new();
@@ -76,7 +117,11 @@ pub(super) fn build_world(level: &Level, config: &SimConfig) -> Result<Bodies, S
         .restitution(0.0);
         surfaces.push(world.insert_collider(builder, Some(plate)));
     }
-    // Walls and rim as one compound collider: one broad-phase entry however many walls.
+    Ok(surfaces)
+}
+
+/// The walls and the rim around the surface, as the shapes of one compound collider.
+fn wall_shapes(level: &Level, config: &SimConfig) -> Vec<(Pose, SharedShape)> {
     let mut shapes: Vec<(Pose, SharedShape)> = Vec::new();
     for wall in &level.walls {
         let (dx, dy) = (wall.to[0] - wall.from[0], wall.to[1] - wall.from[1]);
@@ -110,32 +155,5 @@ pub(super) fn build_world(level: &Level, config: &SimConfig) -> Result<Bodies, S
             SharedShape::cuboid(hx as f32, hy as f32, (h / 2.0) as f32),
         ));
     }
-    let walls = ColliderBuilder::compound(shapes)
-        .friction(config.wall_friction as f32)
-        .friction_combine_rule(CoefficientCombineRule::Min)
-        .restitution(config.wall_restitution as f32)
-        .restitution_combine_rule(CoefficientCombineRule::Min);
-    world.insert_collider(walls, Some(plate));
-
-    let r = config.ball_radius;
-    let ball = world.insert_body(
-        RigidBodyBuilder::dynamic()
-            .ccd_enabled(true)
-            .can_sleep(false),
-    );
-    world.insert_collider(
-        ColliderBuilder::ball(r as f32)
-            .density(config.ball_density as f32)
-            .friction(config.friction as f32)
-            .restitution(config.wall_restitution as f32),
-        Some(ball),
-    );
-    let ball_mass = world.bodies[ball].mass() as f64;
-    Ok(Bodies {
-        world,
-        plate,
-        surfaces,
-        ball,
-        ball_mass,
-    })
+    shapes
 }

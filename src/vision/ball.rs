@@ -42,12 +42,63 @@ impl BallSearch {
         side: usize,
         foreground: &Foreground,
     ) -> Option<Blob> {
-        let (gw, gh) = (grid.width, grid.height);
         let (w, h) = (region.width(), region.height());
         let pad = side / 2;
         if region.is_empty() || side + 2 * pad >= w || side + 2 * pad >= h {
             return None;
         }
+        self.weigh(image, grid, region, foreground);
+        let ii = &self.integral;
+        let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
+            ii[y1 * (w + 1) + x1] + ii[y0 * (w + 1) + x0]
+                - ii[y0 * (w + 1) + x1]
+                - ii[y1 * (w + 1) + x0]
+        };
+        // A ball is a ball-sized blob with little foreground around it: a hand or a shadow over
+        // the board is foreground too, but not a small one. Only where the surrounding ring lies
+        // wholly in the region, so a blob cut by the border cannot pass.
+        let (mut best, mut bx, mut by, mut best_fill) = (0i64, 0, 0, 0.0);
+        for y in pad..=h - side - pad {
+            for x in pad..=w - side - pad {
+                let inner = sum(x, y, x + side, y + side) as i64;
+                if inner * 100 < (side * side) as i64 * 35 {
+                    continue;
+                }
+                let ring = sum(x - pad, y - pad, x + side + pad, y + side + pad) as i64 - inner;
+                let score = inner - 2 * ring;
+                if score > best {
+                    (best, bx, by, best_fill) = (score, x, y, inner as f64 / (side * side) as f64);
+                }
+            }
+        }
+        if best <= 0 {
+            return None;
+        }
+        // Weighted centroid in a window around the best box.
+        let margin = side / 2 + 2;
+        let (x0, y0) = (bx.saturating_sub(margin), by.saturating_sub(margin));
+        let (x1, y1) = ((bx + side + margin).min(w), (by + side + margin).min(h));
+        let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let wgt = self.weights[y * w + x] as f64;
+                sx += wgt * (x as f64 + 0.5);
+                sy += wgt * (y as f64 + 0.5);
+                sw += wgt;
+            }
+        }
+        (sw > 0.0).then(|| Blob {
+            x: sx / sw + region.x0 as f64,
+            y: sy / sw + region.y0 as f64,
+            fill: (best_fill / (std::f64::consts::PI / 4.0)).min(1.0),
+        })
+    }
+
+    /// Each pixel's foreground weight in `region`, and the integral image of where there is
+    /// foreground at all.
+    fn weigh(&mut self, image: &[u8], grid: &RectGrid, region: Region, foreground: &Foreground) {
+        let (gw, gh) = (grid.width, grid.height);
+        let (w, h) = (region.width(), region.height());
         self.weights.resize(w * h, 0);
         self.integral.clear();
         self.integral.resize((w + 1) * (h + 1), 0);
@@ -93,50 +144,6 @@ impl BallSearch {
                 self.integral[(y + 1) * (w + 1) + x + 1] = self.integral[y * (w + 1) + x + 1] + run;
             }
         }
-        let ii = &self.integral;
-        let sum = |x0: usize, y0: usize, x1: usize, y1: usize| {
-            ii[y1 * (w + 1) + x1] + ii[y0 * (w + 1) + x0]
-                - ii[y0 * (w + 1) + x1]
-                - ii[y1 * (w + 1) + x0]
-        };
-        // A ball is a ball-sized blob with little foreground around it: a hand or a shadow over
-        // the board is foreground too, but not a small one. Only where the surrounding ring lies
-        // wholly in the region, so a blob cut by the border cannot pass.
-        let (mut best, mut bx, mut by, mut best_fill) = (0i64, 0, 0, 0.0);
-        for y in pad..=h - side - pad {
-            for x in pad..=w - side - pad {
-                let inner = sum(x, y, x + side, y + side) as i64;
-                if inner * 100 < (side * side) as i64 * 35 {
-                    continue;
-                }
-                let ring = sum(x - pad, y - pad, x + side + pad, y + side + pad) as i64 - inner;
-                let score = inner - 2 * ring;
-                if score > best {
-                    (best, bx, by, best_fill) = (score, x, y, inner as f64 / (side * side) as f64);
-                }
-            }
-        }
-        if best <= 0 {
-            return None;
-        }
-        // Weighted centroid in a window around the best box.
-        let margin = side / 2 + 2;
-        let (x0, y0) = (bx.saturating_sub(margin), by.saturating_sub(margin));
-        let (x1, y1) = ((bx + side + margin).min(w), (by + side + margin).min(h));
-        let (mut sx, mut sy, mut sw) = (0.0, 0.0, 0.0);
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let wgt = self.weights[y * w + x] as f64;
-                sx += wgt * (x as f64 + 0.5);
-                sy += wgt * (y as f64 + 0.5);
-                sw += wgt;
-            }
-        }
-        (sw > 0.0).then(|| Blob {
-            x: sx / sw + region.x0 as f64,
-            y: sy / sw + region.y0 as f64,
-            fill: (best_fill / (std::f64::consts::PI / 4.0)).min(1.0),
-        })
     }
 }
 

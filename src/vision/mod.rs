@@ -11,6 +11,7 @@ pub mod markers;
 pub mod pipeline;
 pub mod plugin;
 pub mod rectify;
+pub mod score;
 
 pub use camera_error::{CameraErrorLog, CameraErrorSummary};
 pub use homography::Homography;

@@ -1,7 +1,17 @@
 //! Shared by the command-line tests: running the `labyrinth` binary as a user would.
+// Each test binary that includes this module uses part of it.
+#![allow(dead_code)]
 
 use std::ffi::OsStr;
 use std::process::{Command, Output};
+
+/// The `labyrinth` binary as a command, run in the project folder.
+#[allow(dead_code)] // not every test binary that shares this module builds its own commands
+pub fn command() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_labyrinth"));
+    command.current_dir(env!("CARGO_MANIFEST_DIR"));
+    command
+}
 
 /// Runs `labyrinth ARGS…` in the project folder.
 fn labyrinth<I, S>(args: I) -> Output
@@ -9,11 +19,7 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<OsStr>,
 {
-    Command::new(env!("CARGO_BIN_EXE_labyrinth"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
+    command().args(args).output().expect("the binary runs")
 }
 
 /// Runs `labyrinth ARGS…`, requires it to fail, and returns stderr.

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::error::LwprError;
 use super::model::{Lwpr, SubModel};
 use super::params::Params;
+use super::rf::ReceptiveField;
 
 /// Version of the model file format written by [`Lwpr::save`].
 pub const FORMAT_VERSION: u32 = 1;
@@ -229,83 +230,95 @@ fn check_values(file: &ModelFile) -> Result<(), LwprError> {
     }
     for (dim, sub) in file.outputs.iter().enumerate() {
         for (k, rf) in sub.rfs.iter().enumerate() {
-            let at = |field: &str| format!("output {dim}, receptive field {k}, {field}");
-            let arrays: [(&str, &Vec<f64>); 23] = [
-                ("c", &rf.c),
-                ("D", &rf.d),
-                ("M", &rf.m),
-                ("alpha", &rf.alpha),
-                ("b", &rf.b),
-                ("h", &rf.h),
-                ("mean_x", &rf.mean_x),
-                ("var_x", &rf.var_x),
-                ("beta", &rf.beta),
-                ("SSs2", &rf.ss_s2),
-                ("SSYres", &rf.ss_yres),
-                ("H", &rf.h_proj),
-                ("r", &rf.r),
-                ("sum_w", &rf.sum_w),
-                ("sum_e_cv2", &rf.sum_e_cv2),
-                ("n_data", &rf.n_data),
-                ("lambda", &rf.lambda),
-                ("s", &rf.s),
-                ("SXresYres", &rf.sxres_yres),
-                ("SSXres", &rf.ssxres),
-                ("U", &rf.u),
-                ("P", &rf.p),
-                (
-                    "beta0/sum_e2/SSp/w",
-                    &vec![rf.beta0, rf.sum_e2, rf.ssp, rf.w],
-                ),
-            ];
-            for (name, v) in arrays {
-                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                    return bad(format!(
-                        "{}[{i}] is {}, not a finite number",
-                        at(name),
-                        v[i]
-                    ));
-                }
-            }
-            for i in 0..n {
-                let d = rf.d[i + i * n];
-                if d <= 0.0 {
-                    return bad(format!(
-                        "{}: diagonal entry {i} is {d}; a distance metric is positive definite",
-                        at("D")
-                    ));
-                }
-            }
-            if let Some(i) = rf.n_data.iter().position(|x| *x < 0.0) {
-                return bad(format!(
-                    "{}[{i}] is {}, a count",
-                    at("n_data"),
-                    rf.n_data[i]
-                ));
-            }
-            if let Some(i) = rf.lambda.iter().position(|l| !(*l > 0.0 && *l <= 1.0)) {
-                return bad(format!(
-                    "{}[{i}] is {}, a forgetting factor in (0, 1]",
-                    at("lambda"),
-                    rf.lambda[i]
-                ));
-            }
-            if let Some(i) = rf.var_x.iter().position(|x| *x < 0.0) {
-                return bad(format!(
-                    "{}[{i}] is {}, a variance",
-                    at("var_x"),
-                    rf.var_x[i]
-                ));
-            }
-            if rf.trustworthy && rf.n_data[0] <= 2.0 * n as f64 {
-                return bad(format!(
-                    "{}: trustworthy with n_data {} (it becomes so past {})",
-                    at("trustworthy"),
-                    rf.n_data[0],
-                    2 * n
-                ));
-            }
+            check_field(rf, n, |field| {
+                format!("output {dim}, receptive field {k}, {field}")
+            })?;
         }
+    }
+    Ok(())
+}
+
+/// One receptive field's numbers usable (see [`check_values`]); `at` names a field of it.
+fn check_field(
+    rf: &ReceptiveField,
+    n: usize,
+    at: impl Fn(&str) -> String,
+) -> Result<(), LwprError> {
+    let bad = |what: String| Err(LwprError::Format(what));
+    let arrays: [(&str, &Vec<f64>); 23] = [
+        ("c", &rf.c),
+        ("D", &rf.d),
+        ("M", &rf.m),
+        ("alpha", &rf.alpha),
+        ("b", &rf.b),
+        ("h", &rf.h),
+        ("mean_x", &rf.mean_x),
+        ("var_x", &rf.var_x),
+        ("beta", &rf.beta),
+        ("SSs2", &rf.ss_s2),
+        ("SSYres", &rf.ss_yres),
+        ("H", &rf.h_proj),
+        ("r", &rf.r),
+        ("sum_w", &rf.sum_w),
+        ("sum_e_cv2", &rf.sum_e_cv2),
+        ("n_data", &rf.n_data),
+        ("lambda", &rf.lambda),
+        ("s", &rf.s),
+        ("SXresYres", &rf.sxres_yres),
+        ("SSXres", &rf.ssxres),
+        ("U", &rf.u),
+        ("P", &rf.p),
+        (
+            "beta0/sum_e2/SSp/w",
+            &vec![rf.beta0, rf.sum_e2, rf.ssp, rf.w],
+        ),
+    ];
+    for (name, v) in arrays {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return bad(format!(
+                "{}[{i}] is {}, not a finite number",
+                at(name),
+                v[i]
+            ));
+        }
+    }
+    for i in 0..n {
+        let d = rf.d[i + i * n];
+        if d <= 0.0 {
+            return bad(format!(
+                "{}: diagonal entry {i} is {d}; a distance metric is positive definite",
+                at("D")
+            ));
+        }
+    }
+    if let Some(i) = rf.n_data.iter().position(|x| *x < 0.0) {
+        return bad(format!(
+            "{}[{i}] is {}, a count",
+            at("n_data"),
+            rf.n_data[i]
+        ));
+    }
+    if let Some(i) = rf.lambda.iter().position(|l| !(*l > 0.0 && *l <= 1.0)) {
+        return bad(format!(
+            "{}[{i}] is {}, a forgetting factor in (0, 1]",
+            at("lambda"),
+            rf.lambda[i]
+        ));
+    }
+    if let Some(i) = rf.var_x.iter().position(|x| *x < 0.0) {
+        return bad(format!(
+            "{}[{i}] is {}, a variance",
+            at("var_x"),
+            rf.var_x[i]
+        ));
+    }
+    if rf.trustworthy && rf.n_data[0] <= 2.0 * n as f64 {
+        return bad(format!(
+            "{}: trustworthy with n_data {} (it becomes so past {})",
+            at("trustworthy"),
+            rf.n_data[0],
+            2 * n
+        ));
     }
     Ok(())
 }

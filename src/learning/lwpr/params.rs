@@ -173,60 +173,9 @@ impl Params {
                 format!("takes true/false or 1/0, got {other:?}"),
             )),
         };
-        let n = self.n_in;
         match key {
-            "init_D" => {
-                let v = nums()?;
-                match v.len() {
-                    1 => self.set_init_d_spherical(v[0])?,
-                    l if l == n => self.set_init_d_diagonal(&v)?,
-                    l if l == n * n => self.set_init_d(&v)?,
-                    l => {
-                        return Err(invalid(
-                            key,
-                            format!("takes 1, {n} or {} numbers, got {l}", n * n),
-                        ));
-                    }
-                }
-            }
-            "init_alpha" => {
-                let v = nums()?;
-                match v.len() {
-                    1 => self.set_init_alpha(v[0])?,
-                    l if l == n * n && v.iter().all(|a| a.is_finite() && *a > 0.0) => {
-                        self.init_alpha = v
-                    }
-                    _ => {
-                        return Err(invalid(
-                            key,
-                            format!("takes 1 or {} positive numbers", n * n),
-                        ));
-                    }
-                }
-            }
-            "norm_in" | "norm_out" => {
-                let len = if key == "norm_in" { n } else { self.n_out };
-                let mut v = nums()?;
-                if v.len() == 1 {
-                    v = vec![v[0]; len];
-                }
-                check_len(
-                    if key == "norm_in" {
-                        "norm_in"
-                    } else {
-                        "norm_out"
-                    },
-                    v.len(),
-                    len,
-                )?;
-                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-                    return Err(invalid(key, "entries must be positive".into()));
-                }
-                if key == "norm_in" {
-                    self.norm_in = v
-                } else {
-                    self.norm_out = v
-                }
+            "init_D" | "init_alpha" | "norm_in" | "norm_out" | "extrapolation_sd_in" => {
+                self.set_list(key, nums()?)?
             }
             "diag_only" => self.diag_only = flag()?,
             "meta" => self.meta = flag()?,
@@ -249,14 +198,6 @@ impl Params {
                     _ => Some(positive(key, one()?)?),
                 }
             }
-            "extrapolation_sd_in" => {
-                let v = nums()?;
-                check_len("extrapolation_sd_in", v.len(), n)?;
-                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-                    return Err(invalid(key, "entries must be positive".into()));
-                }
-                self.extrapolation_sd_in = v;
-            }
             "weight_by_fit" => self.weight_by_fit = flag()?,
             "meta_rate" => self.meta_rate = positive(key, one()?)?,
             "penalty" => self.penalty = non_negative(key, one()?)?,
@@ -273,6 +214,68 @@ impl Params {
                     format!("unknown; known are {}", Self::NAMES.join(", ")),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// Sets a vector parameter of [`Params::set`] from its numbers.
+    fn set_list(&mut self, key: &str, mut v: Vec<f64>) -> Result<(), LwprError> {
+        let n = self.n_in;
+        match key {
+            "init_D" => match v.len() {
+                1 => self.set_init_d_spherical(v[0])?,
+                l if l == n => self.set_init_d_diagonal(&v)?,
+                l if l == n * n => self.set_init_d(&v)?,
+                l => {
+                    return Err(invalid(
+                        key,
+                        format!("takes 1, {n} or {} numbers, got {l}", n * n),
+                    ));
+                }
+            },
+            "init_alpha" => match v.len() {
+                1 => self.set_init_alpha(v[0])?,
+                l if l == n * n && v.iter().all(|a| a.is_finite() && *a > 0.0) => {
+                    self.init_alpha = v
+                }
+                _ => {
+                    return Err(invalid(
+                        key,
+                        format!("takes 1 or {} positive numbers", n * n),
+                    ));
+                }
+            },
+            "norm_in" | "norm_out" => {
+                let len = if key == "norm_in" { n } else { self.n_out };
+                if v.len() == 1 {
+                    v = vec![v[0]; len];
+                }
+                check_len(
+                    if key == "norm_in" {
+                        "norm_in"
+                    } else {
+                        "norm_out"
+                    },
+                    v.len(),
+                    len,
+                )?;
+                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(invalid(key, "entries must be positive".into()));
+                }
+                if key == "norm_in" {
+                    self.norm_in = v
+                } else {
+                    self.norm_out = v
+                }
+            }
+            "extrapolation_sd_in" => {
+                check_len("extrapolation_sd_in", v.len(), n)?;
+                if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(invalid(key, "entries must be positive".into()));
+                }
+                self.extrapolation_sd_in = v;
+            }
+            _ => return Err(invalid(key, "is not a list parameter".into())),
         }
         Ok(())
     }
