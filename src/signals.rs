@@ -91,3 +91,33 @@ pub struct WhoPlays {
     pub mode: PlayMode,
     pub human_u: [f64; 2],
 }
+
+/// Where the board knows the ball to be, and whether it is lost, after Actuate: the simulated
+/// board knows the truth (its ball off the plate is lost); a real board knows only whether the
+/// ball has been out of sight for longer than a moment. The board's Sense or Actuate writes it.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct BallWhereabouts {
+    pub truth: Option<[f64; 2]>,
+    pub lost: bool,
+}
+
+/// The learner's part in the run so far: the share of the axis-ticks it commanded (Control
+/// writes it) and its receptive fields (Learn writes them).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct LearnerPart {
+    pub share: f64,
+    pub receptive_fields: usize,
+}
+
+/// A new run begins at `start` (the run protocol sends it after a run ended or was restarted):
+/// the controllers and learners start their run afresh, and a simulated board puts the ball
+/// there.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct RunBegun {
+    pub start: [f64; 2],
+}
+
+/// The ball was put somewhere by hand (the simulated board at a run's start): the estimate of
+/// where it was is void.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct BallPlaced;

@@ -45,10 +45,6 @@ fn run_ok(command: &mut Command) {
     );
 }
 
-fn labyrinth() -> Command {
-    common::command()
-}
-
 /// The board's estimator model, identified once through its camera and servos by `sysid`, as
 /// a real board's is; what sysid printed with it.
 fn model() -> &'static (PathBuf, String) {
@@ -60,7 +56,7 @@ fn model() -> &'static (PathBuf, String) {
             let path = dir.path().join("board.ron");
             let _one = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
             let board = BoardSim::start(LEVEL, "maestro", &[]);
-            let out = labyrinth()
+            let out = common::command()
                 .args(["sysid", "--level", LEVEL, "--seconds", "60"])
                 .args(["--camera", &board.camera, "--servo", &board.servo])
                 .args([
@@ -104,7 +100,7 @@ impl BoardSim {
         // machine), and a fault scheduled at 5 s must not fire before hardware has opened the
         // port (CI, once: the cut came first and hardware found no servo port).
         calibration();
-        let mut child = labyrinth()
+        let mut child = common::command()
             .args(["board-sim", "--level", level, "--protocol", protocol])
             // Longer than any test plays (killed when dropped).
             .args(["--seconds", "240"])
@@ -171,12 +167,12 @@ fn calibration() -> &'static PathBuf {
         let views = dir.join("views");
         let path = dir.join("camera.ron");
         run_ok(
-            labyrinth()
+            common::command()
                 .args(["vision", "render", "--checkerboard", "--out"])
                 .arg(&views),
         );
         run_ok(
-            labyrinth()
+            common::command()
                 .args(["calibrate", "camera", "--frames"])
                 .arg(&views)
                 .arg("--out")
@@ -196,7 +192,7 @@ fn play(
 ) -> (Vec<(bool, f64)>, String, String) {
     let tmp = tempfile::tempdir().unwrap();
     let config = config_in(tmp.path());
-    let out = labyrinth()
+    let out = common::command()
         .args([
             "hardware",
             "--headless",

@@ -1,17 +1,12 @@
 //! `labyrinth levels` and `labyrinth levels check` as a user runs them.
 
 use std::ffi::OsStr;
-use std::process::Command;
 
 mod common;
 
-fn labyrinth() -> Command {
-    common::command()
-}
-
 #[test]
 fn lists_every_level_with_a_summary() {
-    let out = labyrinth().arg("levels").output().unwrap();
+    let out = common::command().arg("levels").output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     for name in [
@@ -31,7 +26,10 @@ fn lists_every_level_with_a_summary() {
 
 #[test]
 fn check_accepts_the_shipped_levels() {
-    let out = labyrinth().args(["levels", "check"]).output().unwrap();
+    let out = common::command()
+        .args(["levels", "check"])
+        .output()
+        .unwrap();
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -51,7 +49,7 @@ fn check_rejects_a_broken_copy_and_names_the_problem() {
     let path = dir.path().join("broken.ron");
     std::fs::write(&path, broken).unwrap();
     let good = concat!(env!("CARGO_MANIFEST_DIR"), "/levels/flat-sine.ron");
-    let out = labyrinth()
+    let out = common::command()
         .args(["levels", "check", good])
         .arg(&path)
         .output()
@@ -76,7 +74,7 @@ fn levels_dir_is_where_every_command_finds_levels_by_name() {
     .unwrap();
     let renamed = source.replace("name: \"flat-sine\"", "name: \"my-board\"");
     std::fs::write(dir.join("my-board.ron"), renamed).unwrap();
-    let run = |args: &[&str]| labyrinth().args(args).output().unwrap();
+    let run = |args: &[&str]| common::command().args(args).output().unwrap();
     let bench = ["sim", "bench", "--level", "my-board", "--seconds", "0.2"];
     let found = run(&[&["--levels-dir", dir.to_str().unwrap()][..], &bench[..]].concat());
     assert!(

@@ -2,13 +2,7 @@
 
 mod common;
 
-use std::process::Command;
-
 use labyrinth::learning::lwpr::tasks::{self, SplitMix64};
-
-fn labyrinth() -> Command {
-    common::command()
-}
 
 fn write_cross_csv(path: &std::path::Path, n: usize, seed: u64) {
     let mut rng = SplitMix64::new(seed);
@@ -48,7 +42,7 @@ fn train_then_predict_gives_the_reference_model() {
     write_reference_sequence(&data);
     // The reference's task through the command line: one pass over its update sequence, with
     // its parameters, must end in its model.
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "train", "--inputs", "2", "--epochs", "1"])
         .args([
             "--set",
@@ -98,7 +92,7 @@ fn train_then_predict_gives_the_reference_model() {
         .map(|r| format!("{},{},{}", r[0], r[1], r[2]))
         .collect();
     std::fs::write(&grid, rows.join("\n")).unwrap();
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "predict", "--model"])
         .arg(&model)
         .arg("--data")
@@ -135,7 +129,7 @@ fn train_then_predict_gives_the_reference_model() {
     );
 
     // The model is not overwritten silently.
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "train", "--inputs", "2"])
         .arg("--data")
         .arg(&data)
@@ -153,7 +147,7 @@ fn shuffled_epochs_train_a_usable_model() {
     let data = dir.path().join("cross.csv");
     let model = dir.path().join("cross.lwpr");
     write_cross_csv(&data, 500, 1);
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "train", "--inputs", "2", "--epochs", "20"])
         .args([
             "--shuffle-seed",
@@ -172,7 +166,7 @@ fn shuffled_epochs_train_a_usable_model() {
     assert!(out.status.success());
     let query = dir.path().join("query.csv");
     std::fs::write(&query, "0,0\n").unwrap();
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "predict", "--conf", "--model"])
         .arg(&model)
         .arg("--data")
@@ -191,7 +185,7 @@ fn bad_rows_are_reported_by_line() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("bad.csv");
     std::fs::write(&data, "x,y\n0.1,0.2\n0.3,oops\n").unwrap();
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "train", "--inputs", "1"])
         .arg("--data")
         .arg(&data)
@@ -202,7 +196,7 @@ fn bad_rows_are_reported_by_line() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.csv:3: column 2: \"oops\""), "{err}");
-    let out = labyrinth()
+    let out = common::command()
         .args(["lwpr", "train", "--inputs", "1", "--set", "w_gen=7"])
         .arg("--data")
         .arg(dir.path().join("none.csv"))

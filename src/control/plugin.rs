@@ -7,7 +7,9 @@ use super::decide::{ControlSetup, Controllers, Tick};
 use crate::learning::Learning;
 use crate::level::ActiveLevel;
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{BallState, ControlSignal, RunsEnded, Target, WhoPlays};
+use crate::signals::{
+    BallState, ControlSignal, LearnerPart, RunBegun, RunsEnded, Target, WhoPlays,
+};
 
 /// The controller's choice in the Control stage; a real board may override it after this (to
 /// hold the board level).
@@ -26,10 +28,13 @@ impl Plugin for ControlPlugin {
             .expect("ControlPlugin needs the ActiveLevel first");
         app.insert_resource(Controllers::new(&self.0, &level))
             .init_resource::<RunsEnded>()
+            .init_resource::<LearnerPart>()
+            .add_message::<RunBegun>()
             .add_systems(
                 FixedUpdate,
                 control.in_set(LoopSystems::Control).in_set(ChooseControl),
-            );
+            )
+            .add_systems(FixedUpdate, new_run.in_set(LoopSystems::Record));
     }
 }
 
@@ -44,10 +49,18 @@ struct Inputs<'w> {
     who: Option<Res<'w, WhoPlays>>,
 }
 
+/// A new run: the PIDs' integrators and the run's tally start from zero.
+fn new_run(mut begun: MessageReader<RunBegun>, mut controllers: ResMut<Controllers>) {
+    if begun.read().count() > 0 {
+        controllers.new_run();
+    }
+}
+
 fn control(
     inputs: Inputs,
     mut controllers: ResMut<Controllers>,
     mut signal: ResMut<ControlSignal>,
+    mut part: ResMut<LearnerPart>,
 ) {
     *signal = controllers.decide(&Tick {
         learner: inputs.learning.learner.as_ref(),
@@ -57,4 +70,5 @@ fn control(
         dt: inputs.config.period_s(),
         who: inputs.who.map(|w| (w.mode, w.human_u)),
     });
+    part.share = controllers.learner_share();
 }

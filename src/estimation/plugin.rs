@@ -13,7 +13,7 @@ use super::sign_map::SignMap;
 use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
 use crate::ron_file::FileError;
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
-use crate::signals::{BallMeasurement, BallState, ControlSignal};
+use crate::signals::{BallMeasurement, BallPlaced, BallState, ControlSignal};
 
 /// The estimator's model of both axes, as `labyrinth sysid` writes it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -170,7 +170,20 @@ impl Plugin for EstimatePlugin {
             .init_resource::<BallMeasurement>()
             .init_resource::<ControlSignal>()
             .init_resource::<BallState>()
-            .add_systems(FixedUpdate, estimate.in_set(LoopSystems::Estimate));
+            .add_message::<BallPlaced>()
+            .add_systems(
+                FixedUpdate,
+                (forget_placed_ball, estimate)
+                    .chain()
+                    .in_set(LoopSystems::Estimate),
+            );
+    }
+}
+
+/// A ball put somewhere by hand: the estimate starts again where it is next seen.
+fn forget_placed_ball(mut placed: MessageReader<BallPlaced>, mut estimator: ResMut<Estimator>) {
+    if placed.read().count() > 0 {
+        estimator.reset();
     }
 }
 

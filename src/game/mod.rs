@@ -74,6 +74,8 @@ pub enum GameError {
     Build(#[from] crate::app::BuildError),
     #[error("the board: {0}")]
     Emulator(String),
+    #[error("{0} panicked")]
+    Panicked(&'static str),
     #[error("{0}")]
     Screenshot(String),
     #[error("the {what} ended with error {code}")]

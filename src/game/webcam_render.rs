@@ -375,11 +375,9 @@ pub fn stream_emulator(
         }),
     });
     over.store(true, Ordering::SeqCst);
-    let looped = looping.join().map_err(|_| {
-        GameError::Board(crate::sim::SimError::Config(
-            "the board loop panicked".into(),
-        ))
-    })?;
+    let looped = looping
+        .join()
+        .map_err(|_| GameError::Panicked("the board loop"))?;
     rendered?;
     looped.map_err(|e| GameError::Emulator(e.to_string()))
 }

@@ -18,9 +18,9 @@ use crate::camera::{Capture, CaptureStatus};
 use crate::control::ChooseControl;
 use crate::estimation::identify::Excite;
 use crate::estimation::plugin::{Estimator, MAX_LAG_TICKS};
-use crate::runs::{BallPresence, RunProtocol};
+use crate::runs::RunProtocol;
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{Actor, BallMeasurement, ControlSignal};
+use crate::signals::{Actor, BallMeasurement, BallWhereabouts, ControlSignal};
 use crate::vision::{FrameLatency, LatestFrame};
 
 /// The webcam's capture thread.
@@ -157,7 +157,10 @@ impl Plugin for HardwarePlugin {
                 // Not seen yet: no run starts before the ball is.
                 unseen_s: f64::INFINITY,
             })
-            .insert_resource(BallPresence { lost: true })
+            .insert_resource(BallWhereabouts {
+                truth: None,
+                lost: true,
+            })
             .init_resource::<Paused>()
             .insert_resource(HardwareStatus {
                 frame_age_s: f64::INFINITY,
@@ -227,7 +230,7 @@ fn watch_ball(
     measurement: Res<BallMeasurement>,
     config: Res<LoopConfig>,
     mut watch: ResMut<Watch>,
-    mut presence: ResMut<BallPresence>,
+    mut presence: ResMut<BallWhereabouts>,
     mut estimator: ResMut<Estimator>,
 ) {
     if measurement.position.is_some() {
@@ -245,7 +248,7 @@ fn watch_ball(
 fn hold_level(
     watch: Res<Watch>,
     config: Res<LoopConfig>,
-    presence: Res<BallPresence>,
+    presence: Res<BallWhereabouts>,
     paused: Res<Paused>,
     mut status: ResMut<HardwareStatus>,
     mut signal: ResMut<ControlSignal>,

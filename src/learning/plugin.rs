@@ -12,7 +12,7 @@ use bevy::prelude::*;
 use crate::control::Learner;
 use crate::control::learner::HORIZON_TICKS;
 use crate::schedule::LoopSystems;
-use crate::signals::{BallState, ControlSignal};
+use crate::signals::{BallState, ControlSignal, LearnerPart, RunBegun};
 
 #[derive(Debug, Clone, Copy)]
 struct Tick {
@@ -100,10 +100,29 @@ pub struct LearningPlugin {
 impl Plugin for LearningPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(Learning::new(self.learner.clone()))
-            .add_systems(FixedUpdate, learn.in_set(LoopSystems::Learn));
+            .init_resource::<LearnerPart>()
+            .add_message::<RunBegun>()
+            .add_systems(FixedUpdate, learn.in_set(LoopSystems::Learn))
+            .add_systems(FixedUpdate, new_run.in_set(LoopSystems::Record));
     }
 }
 
-fn learn(mut learning: ResMut<Learning>, state: Res<BallState>, signal: Res<ControlSignal>) {
+fn learn(
+    mut learning: ResMut<Learning>,
+    state: Res<BallState>,
+    signal: Res<ControlSignal>,
+    mut part: ResMut<LearnerPart>,
+) {
     learning.learn(&state, &signal);
+    part.receptive_fields = learning
+        .learner
+        .as_ref()
+        .map_or(0, |l| l.receptive_fields());
+}
+
+/// A new run: no transition spans the jump to its start.
+fn new_run(mut begun: MessageReader<RunBegun>, mut learning: ResMut<Learning>) {
+    if begun.read().count() > 0 {
+        learning.new_run();
+    }
 }

@@ -7,5 +7,5 @@ pub mod plugin;
 pub mod rules;
 
 pub use app::{RunSetup, SensingMode, runs_app, switch_level};
-pub use plugin::{BallPresence, RUN_COLUMNS, RunLog, RunProtocol, RunRecord, RunsPlugin};
+pub use plugin::{RUN_COLUMNS, RunLog, RunProtocol, RunRecord, RunsPlugin};
 pub use rules::{Directions, Outcome, RunRules, RunScore, RunTracker};

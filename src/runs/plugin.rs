@@ -1,28 +1,20 @@
 //! The run protocol in the loop: after each tick the run is scored; a run that ended is logged
 //! and the next starts. Runs alternate forward and reverse along the path. On the simulated
 //! board a finished or failed run places the ball at the start of the next; on a real board the
-//! ball is where it is (at the end of a finished run that is the next run's start), and a lost
-//! ball is reported by the hardware's `BallPresence`.
+//! ball is where it is (at the end of a finished run that is the next run's start). It scores
+//! from what the loop publishes (`BallWhereabouts`, `LearnerPart`, the measurement and the
+//! estimate) and says a new run began with `RunBegun`, which each room answers.
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 
 use super::rules::{Directions, RunRules, RunScore, RunTracker};
-use crate::control::Controllers;
-use crate::estimation::plugin::Estimator;
-use crate::learning::Learning;
 use crate::level::ActiveLevel;
 use crate::planning::{Direction, PathTracker, Planner};
 use crate::schedule::{LoopConfig, LoopSystems};
-use crate::signals::{BallMeasurement, BallState, RunsEnded};
-use crate::sim::{RunStatus, SimBoard};
-
-/// On a real board: whether the ball has been out of sight for longer than a moment (there is no
-/// simulator to ask). The hardware's Sense writes it.
-#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
-pub struct BallPresence {
-    pub lost: bool,
-}
+use crate::signals::{
+    BallMeasurement, BallState, BallWhereabouts, LearnerPart, RunBegun, RunsEnded,
+};
 
 /// One run that ended.
 #[derive(Debug, Clone)]
@@ -148,7 +140,9 @@ impl Plugin for RunsPlugin {
         })
         .init_resource::<RunLog>()
         .init_resource::<RunsEnded>()
-        .add_systems(Startup, start_first_run)
+        .init_resource::<BallWhereabouts>()
+        .init_resource::<LearnerPart>()
+        .add_message::<RunBegun>()
         .add_systems(
             FixedUpdate,
             (
@@ -165,51 +159,44 @@ fn publish_runs_ended(log: Res<RunLog>, mut ended: ResMut<RunsEnded>) {
     ended.0 = log.runs.len();
 }
 
-fn start_first_run(board: Option<ResMut<SimBoard>>, planner: Res<Planner>) {
-    if let Some(mut board) = board {
-        board.0.reset();
-        board.0.place_ball(planner.start(), [0.0, 0.0]);
-    }
-}
-
-/// What a new run resets in the other stages.
+/// What the run protocol reads of the tick.
 #[derive(SystemParam)]
-struct Stages<'w> {
-    planner: ResMut<'w, Planner>,
-    controllers: ResMut<'w, Controllers>,
-    learning: ResMut<'w, Learning>,
-    estimator: ResMut<'w, Estimator>,
-    board: Option<ResMut<'w, SimBoard>>,
+struct Tick<'w> {
+    whereabouts: Res<'w, BallWhereabouts>,
+    learner: Res<'w, LearnerPart>,
+    state: Res<'w, BallState>,
+    measurement: Res<'w, BallMeasurement>,
+    config: Res<'w, LoopConfig>,
 }
 
 fn score(
     mut protocol: ResMut<RunProtocol>,
-    mut stages: Stages,
-    presence: Option<Res<BallPresence>>,
-    state: Res<BallState>,
-    measurement: Res<BallMeasurement>,
-    config: Res<LoopConfig>,
+    mut planner: ResMut<Planner>,
+    tick: Tick,
     mut log: ResMut<RunLog>,
+    mut begun: MessageWriter<RunBegun>,
 ) {
     let protocol = &mut *protocol;
-    // The true position where there is a simulator; on a real board the best there is, the
-    // estimate.
-    let truth = stages
-        .board
-        .as_ref()
-        .map_or(state.position, |b| b.0.ball().position);
-    let lost = match &stages.board {
-        Some(b) => b.0.status() == RunStatus::Lost,
-        None => presence.is_some_and(|p| p.lost),
-    };
+    let Tick {
+        whereabouts,
+        learner,
+        state,
+        measurement,
+        config,
+    } = tick;
+    // The true position where the board knows it (a simulator); on a real board the best there
+    // is, the estimate.
+    let simulated = whereabouts.truth.is_some();
+    let truth = whereabouts.truth.unwrap_or(state.position);
+    let lost = whereabouts.lost;
     if protocol.held {
         if protocol.tracker.elapsed_s() == 0.0 {
             return;
         }
         protocol.restart = true;
     }
-    let planner = &mut *stages.planner;
-    if stages.board.is_none()
+    let planner = &mut *planner;
+    if !simulated
         && protocol.tracker.elapsed_s() == 0.0
         && !start_on_real_board(protocol, planner, truth, lost)
     {
@@ -231,7 +218,7 @@ fn score(
             .locate(&planner.follower, p, planner.direction)
             .deviation
     });
-    if stages.board.is_some() {
+    if simulated {
         protocol.truth.push([truth[0] as f32, truth[1] as f32]);
     }
     let restart = std::mem::take(&mut protocol.restart);
@@ -243,12 +230,8 @@ fn score(
         log.runs.push(RunRecord {
             direction: planner.direction,
             score,
-            learner_share: stages.controllers.learner_share(),
-            receptive_fields: stages
-                .learning
-                .learner
-                .as_ref()
-                .map_or(0, |l| l.receptive_fields()),
+            learner_share: learner.share,
+            receptive_fields: learner.receptive_fields,
             trajectory: std::mem::take(&mut protocol.trajectory),
             truth: std::mem::take(&mut protocol.truth),
         });
@@ -259,7 +242,10 @@ fn score(
             };
         }
     }
-    begin_next_run(protocol, &mut stages);
+    begin_next_run(protocol, planner);
+    begun.write(RunBegun {
+        start: planner.start(),
+    });
 }
 
 /// A run on a real board starts only once the ball is back (at the start, on a maze); then
@@ -297,10 +283,8 @@ fn start_on_real_board(
     true
 }
 
-/// After a run ended (or was restarted): the protocol's trackers and the other stages start
-/// afresh, and on the simulated board the ball is put at the start.
-fn begin_next_run(protocol: &mut RunProtocol, stages: &mut Stages) {
-    let planner = &mut *stages.planner;
+/// After a run ended (or was restarted): the protocol's trackers and the planner start afresh.
+fn begin_next_run(protocol: &mut RunProtocol, planner: &mut Planner) {
     protocol.trajectory.clear();
     protocol.truth.clear();
     protocol.progress.reset();
@@ -311,11 +295,4 @@ fn begin_next_run(protocol: &mut RunProtocol, stages: &mut Stages) {
         planner.follower.length(),
         planner.follower.nominal_duration_s(planner.direction),
     );
-    stages.learning.new_run();
-    stages.controllers.new_run();
-    if let Some(board) = stages.board.as_mut() {
-        board.0.reset();
-        board.0.place_ball(planner.start(), [0.0, 0.0]);
-        stages.estimator.reset();
-    }
 }

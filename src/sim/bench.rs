@@ -44,8 +44,7 @@ pub fn bench(
             app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))));
         }
         SensingMode::Vision => {
-            let camera = VisionPlugin::calibrated(&sensing)
-                .map_err(|e| SimError::Config(format!("calibrating the synthetic camera: {e}")))?;
+            let camera = VisionPlugin::calibrated(&sensing)?;
             app.add_plugins(SimPlugin::new(board, None))
                 .add_plugins(camera);
         }

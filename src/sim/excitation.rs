@@ -191,11 +191,13 @@ pub fn identification_report(
         "{:<22} {:>10.4} {:>10.4} {:>10.4}   (5/7·g, fixed by physics)",
         "c (m/s² per rad)", o.c, o.c, i.c
     ));
-    lines.push(
-        "(d is viscous damping; the simulated board has none, only Coulomb rolling resistance, \
-         which d absorbs)"
-            .into(),
-    );
+    if truth.is_some() {
+        lines.push(
+            "(d is viscous damping; the simulated board has none, only Coulomb rolling \
+             resistance, which d absorbs)"
+                .into(),
+        );
+    }
     lines.push(format!(
         "RMS one-step prediction error: outer {:.3} mm, inner {:.3} mm",
         outer.rms_prediction_error * 1e3,

@@ -5,8 +5,9 @@ use bevy::prelude::*;
 
 use super::board::{BoardSim, RunStatus};
 use super::sensing::SimSensor;
+use crate::planning::Planner;
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
-use crate::signals::{BallMeasurement, ControlSignal};
+use crate::signals::{BallMeasurement, BallPlaced, BallWhereabouts, ControlSignal, RunBegun};
 
 /// The simulated board the loop plays on.
 #[derive(Resource)]
@@ -63,14 +64,41 @@ impl Plugin for SimPlugin {
             .add_message::<BallLost>()
             .add_message::<GoalReached>()
             .add_message::<ResetRun>()
+            .add_message::<RunBegun>()
+            .add_message::<BallPlaced>()
+            .init_resource::<BallWhereabouts>()
+            .add_systems(Startup, start_first_run)
             .add_systems(
                 FixedUpdate,
-                (reset_runs, sense).chain().in_set(LoopSystems::Sense),
+                (reset_runs, begin_run, sense)
+                    .chain()
+                    .in_set(LoopSystems::Sense),
             )
             .add_systems(FixedUpdate, actuate.in_set(LoopSystems::Actuate));
         if let Some(sensor) = &self.sensor {
             app.insert_resource(SimSensing(sensor.clone()));
         }
+    }
+}
+
+/// The first run starts with the ball at the planner's start (where there is a planner).
+fn start_first_run(mut board: ResMut<SimBoard>, planner: Option<Res<Planner>>) {
+    if let Some(planner) = planner {
+        board.0.reset();
+        board.0.place_ball(planner.start(), [0.0, 0.0]);
+    }
+}
+
+/// A new run: the person at the board puts the ball at its start.
+fn begin_run(
+    mut begun: MessageReader<RunBegun>,
+    mut board: ResMut<SimBoard>,
+    mut placed: MessageWriter<BallPlaced>,
+) {
+    if let Some(run) = begun.read().last() {
+        board.0.reset();
+        board.0.place_ball(run.start, [0.0, 0.0]);
+        placed.write(BallPlaced);
     }
 }
 
@@ -101,13 +129,17 @@ fn actuate(
     control: Res<ControlSignal>,
     config: Res<LoopConfig>,
     tick: Res<LoopTick>,
-    mut lost: MessageWriter<BallLost>,
-    mut goal: MessageWriter<GoalReached>,
+    (mut lost, mut goal): (MessageWriter<BallLost>, MessageWriter<GoalReached>),
+    mut whereabouts: ResMut<BallWhereabouts>,
 ) {
     let before = board.0.status();
     let u = control.u.map(|v| if v.is_finite() { v } else { 0.0 });
     board.0.advance(u, config.period_s());
     let (after, time_s) = (board.0.status(), board.0.time());
+    *whereabouts = BallWhereabouts {
+        truth: Some(board.0.ball().position),
+        lost: after == RunStatus::Lost,
+    };
     if before == RunStatus::Rolling {
         match after {
             RunStatus::Lost => {
