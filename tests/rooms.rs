@@ -100,3 +100,25 @@ fn perceive_estimate_plan_control_learn_and_level_import_no_board() {
         breaches.join("\n")
     );
 }
+
+/// The run protocol (its rules and its stage) scores from what the loop publishes: it names
+/// neither a board nor the rooms whose runs it starts (they answer its `RunBegun`). The stepped
+/// app on the simulated board (`runs/app.rs`) is built beside it, from the loop builder.
+#[test]
+fn the_run_protocol_reaches_into_no_board_and_no_other_room() {
+    let runs = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/runs");
+    let mut breaches = Vec::new();
+    for name in ["plugin.rs", "rules.rs"] {
+        let text = std::fs::read_to_string(runs.join(name)).expect("readable");
+        for module in crate_modules(&text) {
+            if ["sim", "hardware", "control", "learning", "estimation"].contains(&module.as_str()) {
+                breaches.push(format!("runs/{name} uses crate::{module}"));
+            }
+        }
+    }
+    assert!(
+        breaches.is_empty(),
+        "the run protocol reaching out:\n{}",
+        breaches.join("\n")
+    );
+}

@@ -70,10 +70,10 @@ impl Plugin for SimPlugin {
             .add_systems(Startup, start_first_run)
             .add_systems(
                 FixedUpdate,
-                (reset_runs, begin_run, sense)
-                    .chain()
-                    .in_set(LoopSystems::Sense),
+                (reset_runs, sense).chain().in_set(LoopSystems::Sense),
             )
+            // At the end of the tick the run ended in, as a person puts the ball back.
+            .add_systems(FixedUpdate, begin_run.in_set(LoopSystems::Record))
             .add_systems(FixedUpdate, actuate.in_set(LoopSystems::Actuate));
         if let Some(sensor) = &self.sensor {
             app.insert_resource(SimSensing(sensor.clone()));
