@@ -206,7 +206,6 @@ fn identification_through_the_camera_takes_the_pipelines_noise() {
         loop_hz: 50.0,
         seconds,
         seed: 7,
-        latency_ticks: sensing.latency_ticks,
     };
     let through_camera = identify_board_through(&level, sim, &mut camera, excitation).unwrap();
     let sigma = |m: &EstimatorModel| m.tuning.measurement_sigma;

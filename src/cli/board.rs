@@ -76,7 +76,6 @@ impl ModelArgs {
             loop_hz: 50.0,
             seconds: IDENTIFY_SECONDS,
             seed: id_seed,
-            latency_ticks: sensing_config.latency_ticks,
         };
         let model = identify_board_through(level, sim, sensor.as_mut(), excitation)?;
         let line = describe(&model);

@@ -131,7 +131,6 @@ fn excitation(args: &SysidArgs, level: &Level) -> (ExcitePlugin, SharedLog) {
         loop_hz,
         seconds: args.seconds,
         seed: args.seed,
-        latency_ticks: 0,
     };
     let out = SharedLog::default();
     let plugin = ExcitePlugin {

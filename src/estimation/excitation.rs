@@ -35,13 +35,12 @@ const WANDER_PERIODS_S: [f64; 2] = [37.0, 23.0];
 /// Frequencies (Hz) of the multisine: from the ball's slow drift to past the servo's corner.
 const FREQUENCIES: [f64; 7] = [0.3, 0.7, 1.3, 2.1, 3.4, 5.5, 8.0];
 
-/// How long and how an excitation run plays, and the sensor's latency it is logged with.
+/// How long and how an excitation run plays (the measurements' lag is the sensor's to tell).
 #[derive(Debug, Clone, Copy)]
 pub struct Excitation {
     pub loop_hz: f64,
     pub seconds: f64,
     pub seed: u64,
-    pub latency_ticks: usize,
 }
 
 /// The excitation's commands, tick by tick, from the measurements of the ball.

@@ -160,7 +160,6 @@ mod tests {
             loop_hz: 50.0,
             seconds: 10.0,
             seed: 3,
-            latency_ticks: 0,
         };
         let mut log = ExcitationLog::new(&level, &excitation);
         for k in 0..100 {

@@ -107,6 +107,10 @@ pub fn calibrated_camera(
 }
 
 impl BoardSensor for CameraSensor {
+    fn lag_ticks(&self) -> usize {
+        self.feed.latency_ticks
+    }
+
     fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
         let frame = self.feed.next(board)?;
         let position = self.vision.process(&frame).position?;

@@ -15,9 +15,16 @@ use super::{BoardSim, RunStatus, SensingConfig, SimConfig, SimError, SimSensor};
 pub trait BoardSensor {
     /// This tick's measurement of the ball on `board`, if any.
     fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]>;
+    /// Ticks between the ball it sees and its report of it, as it stamps its measurements (a
+    /// camera its frames); the identification's log is kept with it, nobody else's.
+    fn lag_ticks(&self) -> usize;
 }
 
 impl BoardSensor for SimSensor {
+    fn lag_ticks(&self) -> usize {
+        self.config().latency_ticks
+    }
+
     fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
         if board.status() == RunStatus::Rolling {
             self.observe(board)
@@ -52,7 +59,6 @@ pub fn excitation_run(
         loop_hz,
         seconds,
         seed,
-        latency_ticks: sensing.latency_ticks,
     };
     excitation_run_through(level, sim_config, &mut sensor, excitation)
 }
@@ -69,8 +75,8 @@ pub fn excitation_run_through(
         loop_hz,
         seconds,
         seed,
-        latency_ticks,
     } = excitation;
+    let latency_ticks = sensor.lag_ticks();
     let plate = plate_of(level);
     let mut sim = BoardSim::new(&plate, sim_config)?;
     let mut signal = ExcitationSignal::new(level, seed, loop_hz);
