@@ -150,3 +150,66 @@ fn calibrating_a_folder_without_a_checkerboard_says_so() {
     assert!(err.contains("usable views"), "{err}");
     assert!(!dir.path().join("c.ron").exists());
 }
+
+/// A photo of a board marked in the builder's own colours: `vision locate` finds its four
+/// markers (and prints the homography) once the configuration names their hues, and says it
+/// found fewer without.
+#[cfg(feature = "servo")]
+#[test]
+fn locate_finds_markers_of_the_colours_the_configuration_names() {
+    use labyrinth::camera::{BoardView, SyntheticCamera, SyntheticConfig};
+    use labyrinth::hardware::HardwareConfig;
+    use labyrinth::vision::MarkerColours;
+
+    let dir = tempfile::tempdir().unwrap();
+    let level = labyrinth::level::find_level("brio-easy").unwrap();
+    let camera = SyntheticConfig {
+        marker_colours: [
+            [210, 40, 200],
+            [40, 200, 210],
+            [235, 130, 30],
+            [120, 60, 220],
+        ],
+        ..SyntheticConfig::default()
+    };
+    let view = BoardView {
+        tilt: [0.0, 0.0],
+        ball: None,
+        ball_exposure_start: None,
+        ball_radius: 0.006,
+        time_s: 0.0,
+    };
+    let photo = dir.path().join("photo.png");
+    SyntheticCamera::new(&level, camera)
+        .render(&view)
+        .save_png(&photo)
+        .unwrap();
+    let locate = |config: &std::path::Path| {
+        common::command()
+            .args(["vision", "locate", "--level", "brio-easy", "--image"])
+            .arg(&photo)
+            .arg("--config")
+            .arg(config)
+            .output()
+            .unwrap()
+    };
+    let standard = locate(&dir.path().join("none.ron"));
+    assert!(!standard.status.success());
+    let mut config = HardwareConfig::default();
+    config.vision.markers = MarkerColours::Hues {
+        hues_deg: [303.0, 183.0, 27.0, 263.0],
+        tolerance_deg: 20.0,
+        min_saturation: 0.5,
+        min_value: 100.0,
+    };
+    let path = dir.path().join("hardware.ron");
+    config.save(&path).unwrap();
+    let out = locate(&path);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert_eq!(text.matches(": Seen at (").count(), 4, "{text}");
+    assert!(
+        text.contains("homography, board metres to image pixels:"),
+        "{text}"
+    );
+}

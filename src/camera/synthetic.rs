@@ -26,6 +26,13 @@ pub struct SyntheticConfig {
     /// Strength of the light's fall-off across the image (0: even).
     pub vignette: f64,
     pub seed: u64,
+    /// The printed markers' colours, in the level's order (default: red, green, blue, yellow).
+    #[serde(default = "standard_marker_colours")]
+    pub marker_colours: [[u8; 3]; 4],
+}
+
+fn standard_marker_colours() -> [[u8; 3]; 4] {
+    MARKER_COLOURS
 }
 
 impl Default for SyntheticConfig {
@@ -38,6 +45,7 @@ impl Default for SyntheticConfig {
             shake: 0.0005,
             vignette: 0.25,
             seed: 1,
+            marker_colours: MARKER_COLOURS,
         }
     }
 }
@@ -169,7 +177,7 @@ impl SyntheticCamera {
             offset: plate.offset,
         };
         let r = MARKER_RADIUS as f32;
-        for (m, colour) in self.markers.iter().zip(MARKER_COLOURS) {
+        for (m, colour) in self.markers.iter().zip(self.config.marker_colours) {
             let (mx, my) = (m[0] as f32, m[1] as f32);
             // The marker's image box: where the plane's rays hit within reach of it.
             let Some((centre, depth)) = self.pixel_of(plate, [m[0], m[1], MARKER_HEIGHT]) else {

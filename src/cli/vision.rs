@@ -47,6 +47,21 @@ pub enum VisionAction {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Find the four markers in one photo of a board: where each is, and the homography they
+    /// give (check a photo of your own board, its marker colours, before wiring anything).
+    Locate {
+        /// The photo (PNG or JPEG).
+        #[arg(long, value_name = "FILE")]
+        image: PathBuf,
+        /// The level on the board (its markers' places).
+        #[arg(long, default_value = "brio-easy")]
+        level: String,
+        /// The real board's configuration, whose `vision` holds the marker colours (default:
+        /// the one `labyrinth calibrate` saves; the camera's calibration beside it is used too).
+        #[cfg(feature = "servo")]
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+    },
     /// Run the pipeline over the frames of DIR; prints a CSV of detections, then a summary.
     Run {
         #[arg(long, value_name = "DIR")]
@@ -70,8 +85,10 @@ pub enum Renderer {
     Bevy,
 }
 
+mod locate;
 mod render;
 
+use locate::locate_markers;
 use render::{render, render_bevy, render_checkerboard};
 
 pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
@@ -101,6 +118,18 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
             out,
             ..
         } => render(&level, frames.unwrap_or(1000), seed, &board, &out),
+        VisionAction::Locate {
+            image,
+            level,
+            #[cfg(feature = "servo")]
+            config,
+        } => {
+            #[cfg(feature = "servo")]
+            let vision = super::hardware::load_config(config)?.0.vision;
+            #[cfg(not(feature = "servo"))]
+            let vision = VisionConfig::default();
+            locate_markers(&image, &level, vision)
+        }
         VisionAction::Run {
             frames,
             truth,

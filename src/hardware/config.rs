@@ -84,6 +84,10 @@ impl HardwareConfig {
         if let Some(k) = &self.vision.intrinsics {
             k.check().map_err(|e| format!("vision.intrinsics: {e}"))?;
         }
+        self.vision
+            .markers
+            .check()
+            .map_err(|e| format!("vision.markers: {e}"))?;
         for (name, a) in [
             ("outer", self.calibration.outer),
             ("inner", self.calibration.inner),

@@ -1,7 +1,97 @@
 //! The four coloured markers: colour classification, search near the last positions (the whole
 //! image when lost), sub-pixel centroids.
 
+use serde::{Deserialize, Serialize};
+
 use crate::camera::Frame;
+
+/// The four markers' colours, in the order of the level's markers.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum MarkerColours {
+    /// Red, green, blue and yellow, as the level files mark the boards ([`classify`]).
+    #[default]
+    Standard,
+    /// Whatever the builder had: each marker's hue, degrees (0 red, 120 green, 240 blue), within
+    /// `tolerance_deg`, at least `min_saturation` (0–1) and `min_value` (0–255) bright.
+    Hues {
+        hues_deg: [f64; 4],
+        tolerance_deg: f64,
+        min_saturation: f64,
+        min_value: f64,
+    },
+}
+
+impl MarkerColours {
+    /// The marker a pixel's colour belongs to, if any.
+    #[inline]
+    pub fn classify(&self, p: [u8; 3]) -> Option<usize> {
+        match self {
+            MarkerColours::Standard => classify(p),
+            MarkerColours::Hues {
+                hues_deg,
+                tolerance_deg,
+                min_saturation,
+                min_value,
+            } => {
+                let (hue, saturation, value) = hsv(p);
+                if saturation < *min_saturation || value < *min_value {
+                    return None;
+                }
+                let off = |h: f64| {
+                    let d = (hue - h).rem_euclid(360.0);
+                    d.min(360.0 - d)
+                };
+                (0..4)
+                    .filter(|&k| off(hues_deg[k]) <= *tolerance_deg)
+                    .min_by(|&a, &b| off(hues_deg[a]).total_cmp(&off(hues_deg[b])))
+            }
+        }
+    }
+
+    /// The hue ranges are usable: finite, a tolerance within (0, 90] degrees.
+    pub fn check(&self) -> Result<(), String> {
+        match self {
+            MarkerColours::Standard => Ok(()),
+            MarkerColours::Hues {
+                hues_deg,
+                tolerance_deg,
+                min_saturation,
+                min_value,
+            } => {
+                let finite = hues_deg
+                    .iter()
+                    .chain([tolerance_deg, min_saturation, min_value])
+                    .all(|v| v.is_finite());
+                if !(finite && *tolerance_deg > 0.0 && *tolerance_deg <= 90.0) {
+                    return Err(format!(
+                        "marker hues need finite numbers and a tolerance within (0, 90] degrees, \
+                         got {hues_deg:?} ± {tolerance_deg}"
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Hue (degrees), saturation (0–1) and value (0–255) of an RGB pixel.
+fn hsv(p: [u8; 3]) -> (f64, f64, f64) {
+    let [r, g, b] = p.map(f64::from);
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    let chroma = max - min;
+    let saturation = if max > 0.0 { chroma / max } else { 0.0 };
+    let hue = if chroma == 0.0 {
+        0.0
+    } else if max == r {
+        60.0 * ((g - b) / chroma).rem_euclid(6.0)
+    } else if max == g {
+        60.0 * ((b - r) / chroma + 2.0)
+    } else {
+        60.0 * ((r - g) / chroma + 4.0)
+    };
+    (hue, saturation, max)
+}
 
 /// What became of a marker in the latest frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -42,6 +132,7 @@ pub struct MarkerTracker {
     /// Half-size of the search window around a marker's last position, pixels.
     pub window: i64,
     pub min_pixels: usize,
+    pub colours: MarkerColours,
 }
 
 impl MarkerTracker {
@@ -50,6 +141,7 @@ impl MarkerTracker {
             last: [None; 4],
             window: 28,
             min_pixels: 12,
+            colours: MarkerColours::Standard,
         }
     }
 
@@ -90,7 +182,7 @@ impl MarkerTracker {
         let mut cells = vec![[(0usize, 0.0f64, 0.0f64); 4]; cols * rows];
         for y in (0..frame.height).step_by(2) {
             for x in (0..frame.width).step_by(2) {
-                if let Some(k) = classify(frame.pixel(x, y)) {
+                if let Some(k) = self.colours.classify(frame.pixel(x, y)) {
                     let c = &mut cells[(y / CELL) as usize * cols + (x / CELL) as usize][k];
                     c.0 += 1;
                     c.1 += x as f64;
@@ -127,7 +219,7 @@ impl MarkerTracker {
         let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
         for y in y0..=y1 {
             for x in x0..=x1 {
-                if classify(frame.pixel(x as u32, y as u32)) == Some(k) {
+                if self.colours.classify(frame.pixel(x as u32, y as u32)) == Some(k) {
                     sx += x as f64 + 0.5;
                     sy += y as f64 + 0.5;
                     n += 1;

@@ -7,6 +7,7 @@ pub mod calibration;
 pub mod camera_error;
 pub mod corners;
 pub mod homography;
+pub mod locate;
 pub mod markers;
 pub mod pipeline;
 pub mod plugin;
@@ -15,7 +16,7 @@ pub mod score;
 
 pub use camera_error::{CameraErrorLog, CameraErrorSummary};
 pub use homography::Homography;
-pub use markers::MarkerState;
+pub use markers::{MarkerColours, MarkerState};
 pub use pipeline::{Detection, Vision, VisionConfig};
 pub use plugin::{
     CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline,

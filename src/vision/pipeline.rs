@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::background::{Background, FAST_START_FRAMES};
 use super::ball::{BallSearch, Blob, Foreground, median, paint_out};
 use super::homography::Homography;
-use super::markers::{MarkerState, MarkerTracker};
+use super::markers::{MarkerColours, MarkerState, MarkerTracker};
 use super::rectify::{RectGrid, Region, rectify};
 use crate::camera::{Frame, Intrinsics};
 
@@ -35,6 +35,9 @@ pub struct VisionConfig {
     pub edge_contrast: i32,
     /// Frames a homography may be reused while markers are missing.
     pub max_homography_age: u32,
+    /// The markers' colours (default: red, green, blue, yellow).
+    #[serde(default)]
+    pub markers: MarkerColours,
 }
 
 impl Default for VisionConfig {
@@ -47,6 +50,7 @@ impl Default for VisionConfig {
             threshold: 22,
             edge_contrast: 30,
             max_homography_age: 50,
+            markers: MarkerColours::Standard,
         }
     }
 }
@@ -115,7 +119,10 @@ impl Vision {
             config,
             markers_board: markers.to_vec(),
             surface,
-            tracker: MarkerTracker::new(),
+            tracker: MarkerTracker {
+                colours: config.markers,
+                ..MarkerTracker::new()
+            },
             homography: None,
             homography_age: 0,
             background: Background::new(grid.width, grid.height),
@@ -406,6 +413,11 @@ impl Vision {
 
     pub fn surface(&self) -> [f64; 2] {
         self.surface
+    }
+
+    /// The homography from the board to the image the markers last gave, if any.
+    pub fn homography(&self) -> Option<&Homography> {
+        self.homography.as_ref()
     }
 
     /// The markers' last image positions, pixels (red, green, blue, yellow), for display.

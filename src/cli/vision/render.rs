@@ -60,6 +60,7 @@ pub(super) fn render_bevy(
         shake: 0.0,
         vignette: 0.0,
         seed,
+        ..SyntheticConfig::default()
     };
     run(WebcamRenderOptions {
         level: level.clone(),
