@@ -172,13 +172,7 @@ fn locate_finds_markers_of_the_colours_the_configuration_names() {
         ],
         ..SyntheticConfig::default()
     };
-    let view = BoardView {
-        tilt: [0.0, 0.0],
-        ball: None,
-        ball_exposure_start: None,
-        ball_radius: 0.006,
-        time_s: 0.0,
-    };
+    let view = BoardView::empty();
     let photo = dir.path().join("photo.png");
     SyntheticCamera::new(&level, camera)
         .render(&view)

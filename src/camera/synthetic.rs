@@ -64,6 +64,17 @@ pub struct BoardView {
 }
 
 impl BoardView {
+    /// The level board without a ball, at time 0 (a photo of the board alone).
+    pub fn empty() -> BoardView {
+        BoardView {
+            tilt: [0.0, 0.0],
+            ball: None,
+            ball_exposure_start: None,
+            ball_radius: 0.006,
+            time_s: 0.0,
+        }
+    }
+
     /// Where the frame shows the ball on average (board frame x, y; `None`: not shown): the
     /// mean of [`exposure_samples`], which spread evenly from the exposure's start to its end.
     pub fn drawn_ball(&self) -> Option<[f64; 2]> {

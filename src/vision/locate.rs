@@ -55,13 +55,7 @@ mod tests {
             shake: 0.0,
             ..SyntheticConfig::default()
         };
-        let view = BoardView {
-            tilt: [0.0, 0.0],
-            ball: None,
-            ball_exposure_start: None,
-            ball_radius: 0.006,
-            time_s: 0.0,
-        };
+        let view = BoardView::empty();
         let frame = SyntheticCamera::new(&level, camera).render(&view);
         let standard = locate(&frame, VisionConfig::default(), &level);
         let seen = |l: &Located| {
