@@ -104,9 +104,7 @@ pub fn build_loop(
     model: EstimatorModel,
     play: PlayConfig,
 ) -> Result<App, BuildError> {
-    let mut app = shell_app(shell);
-    app.insert_resource(ActiveLevel(level.clone()));
-    add_board(&mut app, level, board)?;
+    let mut app = board_app(shell, level, board)?;
     let period_s = app.world().resource::<LoopConfig>().period_s();
     let lqr = play
         .traditional
@@ -139,10 +137,8 @@ pub fn build_excitation(
     board: BoardSetup,
     excite: ExcitePlugin,
 ) -> Result<App, BuildError> {
-    let mut app = shell_app(shell);
-    app.insert_resource(ActiveLevel(level.clone()));
     let simulated = matches!(board, BoardSetup::Simulated { .. });
-    add_board(&mut app, level, board)?;
+    let mut app = board_app(shell, level, board)?;
     app.add_plugins(EstimatePlugin {
         model: EstimatorModel::nominal_hobby_servo(),
     })
@@ -153,6 +149,15 @@ pub fn build_excitation(
             crate::sim::put_back_at_centre.in_set(LoopSystems::Score),
         );
     }
+    Ok(app)
+}
+
+/// The loop's stages in `shell` on `level`, with only `board`'s Sense and Actuate on them:
+/// what every app of the loop starts from.
+pub fn board_app(shell: Shell, level: &Level, board: BoardSetup) -> Result<App, BuildError> {
+    let mut app = shell_app(shell);
+    app.insert_resource(ActiveLevel(level.clone()));
+    add_board(&mut app, level, board)?;
     Ok(app)
 }
 

@@ -272,7 +272,10 @@ impl Learner {
     }
 
     pub fn receptive_fields(&self) -> usize {
-        self.models.iter().map(|m| m.num_rfs()[0]).sum()
+        self.models
+            .iter()
+            .map(|m| m.receptive_fields(0).len())
+            .sum()
     }
 
     pub fn models(&self) -> &[Lwpr; 2] {

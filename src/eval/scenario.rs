@@ -1,6 +1,8 @@
 //! The paper's evaluation: a scenario (level + perturbation), a controller, N alternating runs,
 //! scored by RMSOE over the last 30 runs (171–200 for N = 200).
 
+use std::fmt::Write as _;
+
 use crate::StepTicks;
 use crate::app::PlayConfig;
 use crate::control::exploration::LEARNER_EXPLORATION;
@@ -9,7 +11,7 @@ use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
 use crate::level::{Level, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
-use crate::runs::{Outcome, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
+use crate::runs::{Outcome, RUN_COLUMNS, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
 use crate::sim::BoardKind;
 use crate::vision::{CameraErrorLog, CameraErrorRecord};
 
@@ -149,6 +151,27 @@ impl Evaluation {
     /// Over the finished runs among the last 30 (over all of them when none finished).
     pub fn summary(&self) -> Summary {
         pooled(&[self])
+    }
+}
+
+impl Evaluation {
+    /// The runs as CSV: a line per run, with the learner's receptive fields when it ended.
+    pub fn runs_csv(&self) -> String {
+        let mut text = format!("{RUN_COLUMNS},receptive_fields\n");
+        for (k, r) in self.runs.iter().enumerate() {
+            let _ = writeln!(
+                text,
+                "{},{:?},{:.4},{},{:.3},{:.4},{}",
+                k + 1,
+                r.direction,
+                r.score.rmsoe_mm,
+                r.score.outcome == Outcome::Finished,
+                r.score.duration_s,
+                r.learner_share,
+                r.receptive_fields
+            );
+        }
+        text
     }
 }
 

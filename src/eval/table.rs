@@ -10,7 +10,6 @@ use crate::control::{ControllerKind, PolicyError, Signs};
 use crate::estimation::EstimatorModel;
 use crate::level::{Level, LevelError, find_level};
 use crate::ron_file::{FileError, write_atomic};
-use crate::runs::{Outcome, RUN_COLUMNS};
 use crate::vision::CameraErrorLog;
 
 /// The table's columns.
@@ -310,27 +309,6 @@ pub fn cell(s: &Summary) -> String {
         format!("DNF {}/{}", s.finished, s.of)
     } else {
         format!("{:.1} ({:.1}) {}/{}", s.mean_mm, s.sd_mm, s.finished, s.of)
-    }
-}
-
-impl Evaluation {
-    /// The runs as CSV: a line per run, with the learner's receptive fields when it ended.
-    pub fn runs_csv(&self) -> String {
-        let mut text = format!("{RUN_COLUMNS},receptive_fields\n");
-        for (k, r) in self.runs.iter().enumerate() {
-            let _ = writeln!(
-                text,
-                "{},{:?},{:.4},{},{:.3},{:.4},{}",
-                k + 1,
-                r.direction,
-                r.score.rmsoe_mm,
-                r.score.outcome == Outcome::Finished,
-                r.score.duration_s,
-                r.learner_share,
-                r.receptive_fields
-            );
-        }
-        text
     }
 }
 

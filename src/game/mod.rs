@@ -72,8 +72,9 @@ pub enum GameError {
     Board(#[from] crate::sim::SimError),
     #[error(transparent)]
     Build(#[from] crate::app::BuildError),
+    #[cfg(feature = "servo")]
     #[error("the board: {0}")]
-    Emulator(String),
+    Emulator(#[from] crate::hardware::emulator::EmulatorError),
     #[error("{0} panicked")]
     Panicked(&'static str),
     #[error("{0}")]

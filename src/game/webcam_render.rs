@@ -379,5 +379,5 @@ pub fn stream_emulator(
         .join()
         .map_err(|_| GameError::Panicked("the board loop"))?;
     rendered?;
-    looped.map_err(|e| GameError::Emulator(e.to_string()))
+    Ok(looped?)
 }

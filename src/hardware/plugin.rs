@@ -252,9 +252,8 @@ fn hold_level(
     paused: Res<Paused>,
     mut status: ResMut<HardwareStatus>,
     mut signal: ResMut<ControlSignal>,
-    protocol: Option<ResMut<RunProtocol>>,
+    mut protocol: Option<ResMut<RunProtocol>>,
 ) {
-    let mut protocol = protocol;
     let awaiting_start = protocol.as_ref().is_some_and(|p| p.awaiting_start);
     let hold = if paused.0 {
         Some(Hold::Paused)

@@ -5,11 +5,8 @@ use std::time::Instant;
 
 use bevy::prelude::*;
 
-use super::{
-    BallLost, BoardSim, GoalReached, ResetRun, SensingConfig, SimConfig, SimError, SimPlugin,
-    SimSensor, VisionPlugin,
-};
-use crate::app::{StepTicks, headless_app};
+use super::{BallLost, GoalReached, ResetRun, SensingConfig, SimConfig};
+use crate::app::{BoardSetup, BuildError, Shell, StepTicks, board_app};
 use crate::level::Level;
 use crate::runs::SensingMode;
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
@@ -36,19 +33,17 @@ pub fn bench(
     (config, sensing, mode): (SimConfig, SensingConfig, SensingMode),
     loop_hz: f64,
     seconds: f64,
-) -> Result<BenchReport, SimError> {
-    let board = BoardSim::new(level, config)?;
-    let mut app = headless_app(LoopConfig { rate_hz: loop_hz });
-    match mode {
-        SensingMode::Sim => {
-            app.add_plugins(SimPlugin::new(board, Some(SimSensor::new(sensing))));
-        }
-        SensingMode::Vision => {
-            let camera = VisionPlugin::calibrated(&sensing)?;
-            app.add_plugins(SimPlugin::new(board, None))
-                .add_plugins(camera);
-        }
+) -> Result<BenchReport, BuildError> {
+    let board = BoardSetup::Simulated {
+        sim: config,
+        sensing,
+        mode,
     };
+    let mut app = board_app(
+        Shell::Stepped(LoopConfig { rate_hz: loop_hz }),
+        level,
+        board,
+    )?;
     app.init_resource::<Tally>()
         .add_systems(FixedUpdate, tilt_pattern.in_set(LoopSystems::Control))
         .add_systems(FixedUpdate, restart_after_a_run.in_set(LoopSystems::Learn));

@@ -130,8 +130,6 @@ pub enum SimError {
     Mesh(String),
     #[error("invalid simulation setting: {0}")]
     Config(String),
-    #[error("calibrating the synthetic camera: {0}")]
-    Camera(#[from] crate::vision::calibration::CalibrationError),
 }
 
 /// The simulated board. Same level, config and commands give the same trajectory, bit for bit.
