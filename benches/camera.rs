@@ -15,6 +15,7 @@ fn decoding(c: &mut Criterion) {
         ball_exposure_start: None,
         ball_radius: 0.006,
         time_s: 0.0,
+        ball_path: None,
     });
     let mut jpeg = Vec::new();
     JpegEncoder::new_with_quality(&mut jpeg, 80)

@@ -16,6 +16,7 @@ fn view(k: usize, ball: bool) -> BoardView {
         ball_exposure_start: ball.then(|| at(k.saturating_sub(1))),
         ball_radius: 0.006,
         time_s: 0.0,
+        ball_path: None,
     }
 }
 

@@ -229,19 +229,20 @@ fn play(
 }
 
 /// `sysid` excites the board behind board-sim through its servo line and camera, as it would a
-/// real board: the measurements' lag is measured (the webcam's two ticks and what encoding,
-/// HTTP and decoding add), and the model predicts the ball a tick ahead to within the camera's
-/// noise.
+/// real board: the measurements' lag comes from the frames' stamps (the webcam's two ticks and
+/// what encoding, HTTP and decoding add), little is left to identify, and the model predicts the
+/// ball a tick ahead to within the camera's noise.
 #[test]
 fn sysid_identifies_the_board_through_its_camera_and_servos() {
     let (path, stdout) = model();
+    // The frames' stamps give the webcam's latency; what is left for identification is small.
     let latency: usize = stdout
-        .split("latency ")
+        .split("identified latency ")
         .nth(1)
         .and_then(|rest| rest.split(' ').next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("{stdout}"));
-    assert!((2..=6).contains(&latency), "{stdout}");
+    assert!(latency <= 2, "{stdout}");
     let rms: Vec<f64> = stdout
         .split("RMS one-step prediction error: ")
         .nth(1)

@@ -305,13 +305,13 @@ fn a_level_sets_its_own_imperfections_and_bad_ones_are_rejected() {
     // The new item before the level's closing parenthesis.
     let end = source.rfind(')').unwrap();
     let source = format!(
-        "{}    imperfections: Some((backlash_rad: 0.02, rolling_spread: 0.2)),\n{}",
+        "{}    imperfections: Some((backlash_rad: (0.01, 0.02), rolling_spread: 0.2)),\n{}",
         &source[..end],
         &source[end..]
     );
     let level = parse_level(&source, "own.ron").unwrap();
     let own = level.imperfections.clone().unwrap();
-    assert_eq!(own.backlash_rad, 0.02);
+    assert_eq!(own.backlash_rad, [0.01, 0.02]);
     assert_eq!(own.rolling_spread, 0.2);
     assert_eq!(own.deadband_rad, Imperfections::default().deadband_rad);
     // The realistic board takes them; the ideal board stays ideal.
@@ -322,7 +322,7 @@ fn a_level_sets_its_own_imperfections_and_bad_ones_are_rejected() {
     );
     let mut bad = base();
     bad.imperfections = Some(Imperfections {
-        backlash_rad: -0.01,
+        backlash_rad: [-0.01, 0.01],
         ..Imperfections::default()
     });
     assert_rejected(&bad, "imperfections", "backlash_rad");

@@ -3,7 +3,9 @@
 
 use std::process::Command;
 
-/// Peak RSS in kB of `train --controller lwpr4 --runs N` on the realistic board.
+/// Peak RSS in kB of `train --controller lwpr4 --runs N` on the ideal board, whose model the
+/// default estimator is (on the realistic board an unidentified estimator makes the learner
+/// grow by what it must make up for, which is not what this measures).
 fn peak_rss_kb(runs: usize, model: &std::path::Path) -> f64 {
     let out = Command::new("/usr/bin/time")
         .args(["-f", "%M"])
@@ -12,6 +14,8 @@ fn peak_rss_kb(runs: usize, model: &std::path::Path) -> f64 {
             "train",
             "--level",
             "flat-sine",
+            "--board",
+            "ideal",
             "--controller",
             "lwpr4",
             "--runs",

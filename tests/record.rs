@@ -454,11 +454,13 @@ fn a_recorded_session_identifies_the_servo() {
             "K₂ {}",
             axis.k2
         );
-        // A PID's commands cannot tell a slower servo from a delay: their sum is what shows.
-        let tau = axis.a / axis.bk + axis.input_delay_s;
+        // A PID's commands cannot tell a slower servo from a delay: their sum is what shows,
+        // the ideal camera's tick of latency in it.
+        let camera = 0.02;
+        let tau = axis.a / axis.bk + axis.input_delay_s + identified.latency_ticks as f64 * 0.02;
         assert!(
-            (tau - lag).abs() < 0.25 * lag,
-            "lag and delay {tau} s, true lag {lag} s (no delay)"
+            (tau - lag - camera).abs() < 0.25 * (lag + camera),
+            "lag and delay {tau} s, true lag {lag} s and the camera's {camera} s"
         );
     }
 }

@@ -201,6 +201,7 @@ impl Grab for Rendered {
             ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: self.n as f64 * 0.02,
+            ball_path: None,
         });
         Ok(RawFrame {
             width: f.width,

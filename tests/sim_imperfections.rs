@@ -1,6 +1,6 @@
 //! The realistic board's imperfections, each measured alone against its definition: backlash by
 //! reversing, the pulse frame by when a command first acts, the tilt offset at rest, the
-//! camera's latency by the measurement's timestamp and its exposure as a mean; and one seed is
+//! camera's latency and its exposure as a mean, the identified latency in the estimator; and one seed is
 //! one board.
 
 use labyrinth::level::find_level;
@@ -24,7 +24,7 @@ fn board(config: SimConfig) -> BoardSim {
 #[test]
 fn the_plate_lags_the_horn_by_the_play_and_waits_it_out_when_reversing() {
     let play = 0.5f64.to_radians();
-    let mut sim = board(only(|i| i.backlash_rad = play));
+    let mut sim = board(only(|i| i.backlash_rad = [play; 2]));
     sim.place_ball([0.138, 0.1155], [0.0, 0.0]);
     // A slow ramp up: the horn pushes the plate, the play behind it.
     for k in 0..500 {
@@ -137,13 +137,15 @@ fn the_camera_reports_the_mean_over_its_exposure_two_ticks_late() {
         (now - mean - v * (n - 1.0) / 2.0 * dt).abs() < 2e-6,
         "now {now}, mean {mean}, v {v}"
     );
+    // A camera a frame a tick, two ticks late, exposing 10 ms (the realistic board's webcam
+    // runs at its own rate: tests/vision.rs).
     let mut sensor = SimSensor::new(SensingConfig {
         noise_sigma: 0.0,
-        correlated_sigma: 0.0,
-        offset: [0.0; 2],
-        ..SensingConfig::realistic(3)
+        latency_ticks: 2,
+        exposure_s: 0.01,
+        seed: 3,
+        ..SensingConfig::default()
     });
-    assert_eq!(sensor.config().latency_ticks, 2);
     let mut seen = Vec::new();
     let mut exposed = Vec::new();
     for _ in 0..6 {
@@ -158,7 +160,7 @@ fn the_camera_reports_the_mean_over_its_exposure_two_ticks_late() {
 }
 
 #[test]
-fn the_estimator_places_each_measurement_at_its_own_tick() {
+fn the_estimator_takes_the_identified_latency() {
     use bevy::prelude::*;
     use labyrinth::estimation::{EstimatePlugin, EstimatorModel};
     use labyrinth::signals::{BallState, ControlSignal};
@@ -168,33 +170,41 @@ fn the_estimator_places_each_measurement_at_its_own_tick() {
     #[derive(Resource, Default)]
     struct Truth(Option<BallTruth>);
 
-    let level = find_level("flat-sine").unwrap();
-    let mut app = headless_app(LoopConfig::default());
-    // The camera is two ticks late; the model file says one: the measurements' own ticks win.
-    app.add_plugins(SimPlugin::new(
-        BoardSim::new(&level, SimConfig::ideal()).unwrap(),
-        Some(SimSensor::new(SensingConfig {
-            latency_ticks: 2,
-            ..SensingConfig::default()
-        })),
-    ))
-    .add_plugins(EstimatePlugin {
-        model: EstimatorModel {
-            latency_ticks: 1,
-            ..EstimatorModel::default()
-        },
-    })
-    .init_resource::<Truth>()
-    .add_systems(
-        FixedUpdate,
-        (|board: Res<SimBoard>, mut t: ResMut<Truth>| t.0 = Some(board.0.ball()))
-            .in_set(LoopSystems::Plan),
+    // The sensor is two ticks late and stamps nothing; the model says `latency` ticks.
+    let error_with = |latency: usize| {
+        let level = find_level("flat-sine").unwrap();
+        let mut app = headless_app(LoopConfig::default());
+        app.add_plugins(SimPlugin::new(
+            BoardSim::new(&level, SimConfig::ideal()).unwrap(),
+            Some(SimSensor::new(SensingConfig {
+                latency_ticks: 2,
+                ..SensingConfig::default()
+            })),
+        ))
+        .add_plugins(EstimatePlugin {
+            model: EstimatorModel {
+                latency_ticks: latency,
+                ..EstimatorModel::default()
+            },
+        })
+        .init_resource::<Truth>()
+        .add_systems(
+            FixedUpdate,
+            (|board: Res<SimBoard>, mut t: ResMut<Truth>| t.0 = Some(board.0.ball()))
+                .in_set(LoopSystems::Plan),
+        );
+        app.world_mut().resource_mut::<ControlSignal>().u = [0.03, 0.0];
+        app.step_ticks(40);
+        let state = *app.world().resource::<BallState>();
+        let truth = app.world().resource::<Truth>().0.unwrap();
+        (state.position[0] - truth.position[0]).abs()
+    };
+    // A tick's error in the measurements' timing puts it about 3 mm off at this speed.
+    let (right, wrong) = (error_with(2), error_with(1));
+    assert!(
+        right < 0.0005,
+        "{:.2} mm off with the right latency",
+        right * 1e3
     );
-    app.world_mut().resource_mut::<ControlSignal>().u = [0.03, 0.0];
-    app.step_ticks(40);
-    let state = *app.world().resource::<BallState>();
-    let truth = app.world().resource::<Truth>().0.unwrap();
-    let error = (state.position[0] - truth.position[0]).abs();
-    // A tick's error in the measurements' timing would put it 3 mm off at this speed.
-    assert!(error < 0.0005, "{:.2} mm off", error * 1e3);
+    assert!(wrong > 0.0015, "{:.2} mm off a tick wrong", wrong * 1e3);
 }

@@ -34,7 +34,7 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
         let id = identify_axis(
             axis,
             log.period_s,
-            log.latency_ticks,
+            log.stamped_lag_ticks,
             &FilterTuning::default(),
             &initial,
         )
@@ -63,12 +63,12 @@ fn identification_recovers_the_servo_parameters_within_ten_percent() {
     }
 }
 
-/// On the realistic board (deadband, backlash, pulse frame, tilt offset, dents, dust, a webcam's
-/// latency, exposure and error), three boards, each excited for `sysid`'s default 180 s: the
-/// servo's K₂, its lag a/bK and its backlash within 10 % on both axes, a and bK alone within
-/// 15 %. (They are weakly determined apart, along the valley of equal lag: with the camera's
-/// slowly varying error they come out up to 13 % off on these seeds, 15 % on seed 5; see the
-/// README.)
+/// On the realistic board (each axis its own servo, linkage, deadband and play; pulse frame,
+/// tilt offset, plywood, dents, dust; a 30 fps webcam with the pipeline's error), three boards,
+/// each excited for `sysid`'s default 180 s, the latency not told: the latency within a tick,
+/// each axis's K₂ within 10 %, its servo lag a/bK within 25 % and its play within 40 %. (a and bK
+/// apart are weakly determined, along the valley of equal lag, and are not asserted; the
+/// measured spread is in docs/results.md#identification.)
 #[test]
 fn identification_on_the_realistic_board_recovers_servo_and_play() {
     let level = find_level("flat-sine").unwrap();
@@ -83,22 +83,28 @@ fn identification_on_the_realistic_board_recovers_servo_and_play() {
             seed,
         )
         .unwrap();
-        let (outer, inner) = identify_both(&log).unwrap();
-        let bk = truth.servo.b * truth.servo.k;
-        for id in [outer, inner] {
+        let board = identify_both(&log).unwrap();
+        let (outer, inner) = (board.outer, board.inner);
+        // Nobody told it the webcam's delay (3.75 ticks on average): the simulated sensor
+        // stamps nothing.
+        assert_eq!(log.stamped_lag_ticks, 0);
+        let camera = SensingConfig::realistic(seed).mean_delay_s(0.02) / 0.02;
+        assert!(
+            (board.latency_ticks as f64 - camera).abs() <= 1.0,
+            "seed {seed}: latency {} ticks identified, {camera} true",
+            board.latency_ticks
+        );
+        let drawn = truth.drawn(&level);
+        assert_ne!(drawn.servos[0], drawn.servos[1], "one servo on both axes");
+        for (axis, id) in [outer, inner].into_iter().enumerate() {
             let m = id.model;
-            eprintln!("seed {seed}: {m:?}");
+            let servo = drawn.servos[axis];
+            let bk = servo.b * servo.k;
+            eprintln!("seed {seed} axis {axis}: {m:?} against {servo:?}");
             for (name, found, true_value, tolerance) in [
-                ("a", m.a, truth.servo.a, 0.15),
-                ("bK", m.bk, bk, 0.15),
-                ("K₂", m.k2, truth.servo.k2, 0.1),
-                ("lag a/bK", m.a / m.bk, truth.servo.a / bk, 0.1),
-                (
-                    "backlash",
-                    m.backlash_rad,
-                    truth.imperfections.backlash_rad,
-                    0.1,
-                ),
+                ("K₂", m.k2, servo.k2, 0.1),
+                ("lag a/bK", m.a / m.bk, servo.a / bk, 0.25),
+                ("backlash", m.backlash_rad, drawn.backlash_rad[axis], 0.4),
             ] {
                 assert!(
                     (found - true_value).abs() < tolerance * true_value,
@@ -107,6 +113,39 @@ fn identification_on_the_realistic_board_recovers_servo_and_play() {
             }
         }
     }
+}
+
+/// A camera four ticks late, the estimator not told: the identification finds the latency
+/// within a tick from the commands and positions alone, and the estimator takes it.
+#[test]
+fn a_latency_nobody_stamped_is_identified_within_a_tick() {
+    let level = find_level("flat-sine").unwrap();
+    let seed = 104;
+    let sensing = SensingConfig {
+        latency_ticks: 4,
+        ..SensingConfig::realistic(seed)
+    };
+    let log = excitation_run(
+        &level,
+        SimConfig::realistic(seed).for_level(&level),
+        sensing,
+        50.0,
+        120.0,
+        seed,
+    )
+    .unwrap();
+    assert_eq!(
+        log.stamped_lag_ticks, 0,
+        "the simulated sensor stamps nothing"
+    );
+    let board = identify_both(&log).unwrap();
+    assert!(
+        board.latency_ticks.abs_diff(4) <= 1,
+        "identified {} ticks, 4 true",
+        board.latency_ticks
+    );
+    let model = labyrinth::estimation::estimator_from(&board);
+    assert_eq!(model.latency_ticks, board.latency_ticks);
 }
 
 #[derive(Resource, Default)]
@@ -190,7 +229,9 @@ fn identification_through_the_camera_takes_the_pipelines_noise() {
     use labyrinth::sim::CameraSensor;
     use labyrinth::sim::excitation::{identify_board, identify_board_through};
     let level = find_level("flat-sine").unwrap();
-    let sim = SimConfig::realistic(4).for_level(&level);
+    // Without the plywood, whose pull the model cannot predict and which would hide the noise.
+    let mut sim = SimConfig::realistic(4).for_level(&level);
+    sim.imperfections.plywood_pp_m = [0.0; 2];
     let sensing = SensingConfig::realistic(7);
     let seconds = 30.0;
     let through_sensor = identify_board(&level, sim.clone(), sensing, seconds, 7).unwrap();

@@ -238,6 +238,7 @@ fn a_ball_still_from_the_first_frame_is_found_and_never_swallowed() {
             ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: 0.0,
+            ball_path: None,
         }));
         let p = d
             .position
@@ -261,6 +262,7 @@ fn an_empty_board_gives_no_ball_at_the_start() {
             ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: 0.0,
+            ball_path: None,
         }));
         assert_eq!(d.position, None, "frame {k}");
     }

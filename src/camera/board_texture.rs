@@ -1,6 +1,7 @@
-//! The board as the synthetic camera's texture: the light plate with a faint grain, dark wall
-//! footprints, black holes and the wooden frame around the plate, painted once per level (the
-//! markers stand higher, on the frame's top, and are drawn apart).
+//! The board as the synthetic camera's texture: the light plate with its grain, the printed
+//! route and hole numbers, dark wall footprints, black holes and the wooden frame around the
+//! plate, painted once per level (the markers stand higher, on the frame's top, and are drawn
+//! apart).
 
 use crate::level::Level;
 
@@ -25,6 +26,45 @@ pub const FLOOR: [u8; 3] = [40, 40, 44];
 /// Width of the wooden frame around the surface, metres.
 const FRAME: f64 = crate::level::validate::FRAME_WIDTH;
 
+/// The printed route's and numbers' ink, and the line's width, metres.
+const INK: [u8; 3] = [54, 44, 40];
+const ROUTE_WIDTH: f64 = 0.0012;
+/// A printed digit's dot, metres: digits 5 dots (4 mm) tall.
+const DIGIT_DOT: f64 = 0.0008;
+/// Digits 0–9 in 3 × 5 dots, a row a byte (high bit left).
+const DIGITS: [[u8; 5]; 10] = [
+    [0b111, 0b101, 0b101, 0b101, 0b111],
+    [0b010, 0b110, 0b010, 0b010, 0b111],
+    [0b111, 0b001, 0b111, 0b100, 0b111],
+    [0b111, 0b001, 0b111, 0b001, 0b111],
+    [0b101, 0b101, 0b111, 0b001, 0b001],
+    [0b111, 0b100, 0b111, 0b001, 0b111],
+    [0b111, 0b100, 0b111, 0b101, 0b111],
+    [0b111, 0b001, 0b010, 0b010, 0b010],
+    [0b111, 0b101, 0b111, 0b101, 0b111],
+    [0b111, 0b101, 0b111, 0b001, 0b111],
+];
+
+/// The level's holes in the order the route passes them (by the route's nearest point).
+fn holes_along(level: &Level) -> Vec<&crate::level::Hole> {
+    let along = |c: [f64; 2]| {
+        let (mut best, mut at, mut run) = (f64::MAX, 0.0, 0.0);
+        for seg in level.path.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let d = crate::level::geometry::point_segment_distance(c, a, b);
+            if d < best {
+                (best, at) = (d, run);
+            }
+            run += ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        }
+        at
+    };
+    let mut holes: Vec<(f64, &crate::level::Hole)> =
+        level.holes.iter().map(|h| (along(h.centre), h)).collect();
+    holes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    holes.into_iter().map(|(_, h)| h).collect()
+}
+
 /// The painted board, covering the frame around the surface too (the markers sit there).
 pub struct BoardTexture {
     texels: Vec<[u8; 3]>,
@@ -41,9 +81,11 @@ impl BoardTexture {
         );
         let mut texels = vec![PLATE; width * height];
         for ty in 0..height {
-            // Wood grain: faint stripes along x.
-            let grain = (8.0 * ((ty as f64 * 0.05).sin() + (ty as f64 * 0.013).sin())) as i32;
             for tx in 0..width {
+                // Wood grain: stripes along x that wander as the wood's rings do.
+                let (fx, fy) = (tx as f64, ty as f64);
+                let wave = 3.0 * (fx * 0.004 + fy * 0.001).sin() + 1.5 * (fx * 0.011).sin();
+                let grain = (8.0 * ((fy * 0.05 + wave).sin() + (fy * 0.013).sin())) as i32;
                 let (x, y) = (tx as f64 * TEXEL - FRAME, ty as f64 * TEXEL - FRAME);
                 let on_surface = x >= 0.0 && y >= 0.0 && x < w && y < d;
                 texels[ty * width + tx] = if on_surface {
@@ -66,13 +108,58 @@ impl BoardTexture {
                 crate::level::geometry::point_segment_distance(p, a, b) <= half
             });
         }
+        texture.print_route(&level.path);
         for hole in &level.holes {
             let (c, r) = (hole.centre, hole.radius);
             texture.fill(c, r, HOLE, |p| {
                 (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) <= r * r
             });
         }
+        for (number, hole) in holes_along(level).into_iter().enumerate() {
+            let at = [hole.centre[0] + hole.radius + 0.002, hole.centre[1] - 0.002];
+            texture.print_number(number + 1, at);
+        }
         texture
+    }
+
+    /// The route's printed line along `path`.
+    fn print_route(&mut self, path: &[[f64; 2]]) {
+        let half = ROUTE_WIDTH / 2.0;
+        for seg in path.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let centre = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            self.fill(centre, len / 2.0 + half, INK, |p| {
+                crate::level::geometry::point_segment_distance(p, a, b) <= half
+            });
+        }
+    }
+
+    /// `number` printed with its lower-left corner at `at` (board metres), as the boards number
+    /// their holes.
+    fn print_number(&mut self, number: usize, at: [f64; 2]) {
+        let digits: Vec<usize> = number
+            .to_string()
+            .bytes()
+            .map(|b| (b - b'0') as usize)
+            .collect();
+        for (k, &d) in digits.iter().enumerate() {
+            for (row, bits) in DIGITS[d].iter().enumerate() {
+                for col in 0..3 {
+                    if bits & (0b100 >> col) == 0 {
+                        continue;
+                    }
+                    // Rows from the top; the board's y runs away from the player.
+                    let x = at[0] + (4 * k + col) as f64 * DIGIT_DOT;
+                    let y = at[1] + (4 - row) as f64 * DIGIT_DOT;
+                    let c = [x + DIGIT_DOT / 2.0, y + DIGIT_DOT / 2.0];
+                    self.fill(c, DIGIT_DOT, INK, |p| {
+                        (p[0] - c[0]).abs() <= DIGIT_DOT / 2.0
+                            && (p[1] - c[1]).abs() <= DIGIT_DOT / 2.0
+                    });
+                }
+            }
+        }
     }
 
     /// Paints `colour` where `inside` holds, within `radius` of `centre` (board metres).

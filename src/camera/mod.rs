@@ -15,6 +15,7 @@ pub mod scene;
 pub mod synthetic;
 #[cfg(feature = "webcam")]
 pub mod webcam;
+pub mod webcam_model;
 
 pub use capture::{Capture, CaptureStatus, Captured, Grab, GrabError};
 pub use folder::{FolderCamera, ImageFolder};
@@ -22,7 +23,8 @@ pub use http::HttpCamera;
 pub use mjpeg_server::MjpegServer;
 pub use pinhole::{CameraPose, Intrinsics};
 pub use raw::{PixelFormat, RawFrame};
-pub use synthetic::{BoardView, SyntheticCamera, SyntheticConfig};
+pub use synthetic::{BallPath, BoardView, SyntheticCamera, SyntheticConfig};
+pub use webcam_model::{WebcamModel, WebcamPreset};
 
 /// An RGB8 frame, row-major, with the time it was taken.
 #[derive(Debug, Clone, PartialEq)]

@@ -12,6 +12,7 @@ use super::board_texture::BoardTexture;
 pub use super::board_texture::{MARKER_COLOURS, MARKER_HEIGHT, MARKER_RADIUS};
 use super::pinhole::{CameraPose, Intrinsics};
 use super::rays::{PlaneView, Rays};
+use super::webcam_model::{ImageFormation, WebcamModel, WebcamPreset};
 use crate::level::Level;
 use crate::rng::SplitMix64;
 
@@ -29,6 +30,10 @@ pub struct SyntheticConfig {
     /// The printed markers' colours, in the level's order (default: red, green, blue, yellow).
     #[serde(default = "standard_marker_colours")]
     pub marker_colours: [[u8; 3]; 4],
+    /// How a webcam forms the image (rolling shutter, flicker, drift, light-dependent noise,
+    /// MJPEG); `None`: a global shutter and `noise` grey levels of fixed noise.
+    #[serde(default)]
+    pub webcam: Option<WebcamModel>,
 }
 
 fn standard_marker_colours() -> [[u8; 3]; 4] {
@@ -46,7 +51,48 @@ impl Default for SyntheticConfig {
             vignette: 0.25,
             seed: 1,
             marker_colours: MARKER_COLOURS,
+            webcam: None,
         }
+    }
+}
+
+impl SyntheticConfig {
+    /// The default camera forming its image as `preset` does.
+    pub fn webcam(preset: WebcamPreset, seed: u64) -> SyntheticConfig {
+        SyntheticConfig {
+            seed,
+            webcam: Some(preset.model()),
+            ..SyntheticConfig::default()
+        }
+    }
+}
+
+/// Points of a [`BallPath`]: 64 ms at 1 kHz, enough for a 30 fps webcam's exposure and readout
+/// and a frame's offset within a tick.
+pub const PATH_LEN: usize = 64;
+
+/// The ball's recent path (board frame), oldest first, a point every `dt_s`, the last at the end
+/// of the frame's last row's exposure: what a rolling shutter draws from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallPath {
+    pub points: [[f64; 2]; PATH_LEN],
+    /// The ball centre's height above the surface, metres.
+    pub height: f64,
+    pub dt_s: f64,
+}
+
+impl BallPath {
+    /// The ball `ago_s` before the path's end (linear between points, held beyond its start).
+    pub fn at(&self, ago_s: f64) -> [f64; 3] {
+        let k = (ago_s / self.dt_s).clamp(0.0, (PATH_LEN - 1) as f64);
+        let (i, f) = (k.floor() as usize, k.fract());
+        let newer = self.points[PATH_LEN - 1 - i];
+        let older = self.points[PATH_LEN - 1 - (i + 1).min(PATH_LEN - 1)];
+        [
+            newer[0] + f * (older[0] - newer[0]),
+            newer[1] + f * (older[1] - newer[1]),
+            self.height,
+        ]
     }
 }
 
@@ -61,6 +107,8 @@ pub struct BoardView {
     pub ball_exposure_start: Option<[f64; 3]>,
     pub ball_radius: f64,
     pub time_s: f64,
+    /// The ball's recent path, for a rolling shutter (`None`: the ball's start and end).
+    pub ball_path: Option<BallPath>,
 }
 
 impl BoardView {
@@ -72,6 +120,7 @@ impl BoardView {
             ball_exposure_start: None,
             ball_radius: 0.006,
             time_s: 0.0,
+            ball_path: None,
         }
     }
 
@@ -97,6 +146,7 @@ pub struct SyntheticCamera {
     markers: Vec<[f64; 2]>,
     rays: Rays,
     rng: SplitMix64,
+    formation: Option<ImageFormation>,
 }
 
 impl SyntheticCamera {
@@ -109,10 +159,16 @@ impl SyntheticCamera {
             rays: Rays::new(
                 &config.intrinsics,
                 config.vignette,
-                config.noise,
+                // A webcam's noise depends on the light: its image formation adds it.
+                if config.webcam.is_some() {
+                    0.0
+                } else {
+                    config.noise
+                },
                 config.seed,
             ),
             rng: SplitMix64::new(config.seed),
+            formation: config.webcam.map(|m| ImageFormation::new(m, config.seed)),
         }
     }
 
@@ -140,9 +196,14 @@ impl SyntheticCamera {
             .fill_plane(&mut frame, noise_offset, &plate_view, texture);
         self.draw_markers(&mut frame, &plate_view, noise_offset);
         if let Some(end) = view.ball {
+            let rows: Vec<[Vector3<f64>; BLUR_SAMPLES]> = (0..k.height as usize)
+                .map(|row| {
+                    self.row_samples(view, row, end)
+                        .map(|b| plate * (Vector3::from(b) - pivot))
+                })
+                .collect();
             let ball = BallDraw {
-                samples: exposure_samples(view.ball_exposure_start.unwrap_or(end), end)
-                    .map(|b| plate * (Vector3::from(b) - pivot)),
+                rows,
                 radius: view.ball_radius,
                 board_end: end,
                 eye,
@@ -151,7 +212,45 @@ impl SyntheticCamera {
             };
             self.draw_ball(&mut frame, &ball, &plate_view, noise_offset);
         }
+        if let Some(formation) = &mut self.formation {
+            formation.form(&mut frame, view.time_s);
+        }
         frame
+    }
+
+    /// The ball's centres over row `row`'s exposure (board frame): with a rolling shutter and a
+    /// path, the row's own window; otherwise the exposure's start to `end`.
+    fn row_samples(&self, view: &BoardView, row: usize, end: [f64; 3]) -> [[f64; 3]; BLUR_SAMPLES] {
+        match (&self.config.webcam, &view.ball_path) {
+            (Some(m), Some(path)) => {
+                let rows = self.config.intrinsics.height as usize;
+                // The row's exposure ends this long before the last row's.
+                let end_ago = m.readout_s - m.row_start_s(row, rows);
+                std::array::from_fn(|i| {
+                    let s = (i as f64 + 0.5) / BLUR_SAMPLES as f64;
+                    path.at(end_ago + m.exposure_s * (1.0 - s))
+                })
+            }
+            _ => exposure_samples(view.ball_exposure_start.unwrap_or(end), end),
+        }
+    }
+
+    /// Where the frame shows the ball on average (board frame; `None`: not shown): with a
+    /// rolling shutter, the mean over the exposure of the row the ball's centre is imaged on.
+    pub fn drawn_ball(&self, view: &BoardView) -> Option<[f64; 2]> {
+        let end = view.ball?;
+        if self.config.webcam.is_none() || view.ball_path.is_none() {
+            return view.drawn_ball();
+        }
+        let room_from_camera = self.config.pose.room_from_camera();
+        let (_, plane) = self.plate_view(view.tilt, &room_from_camera);
+        let rows = self.config.intrinsics.height as usize;
+        let row = self.pixel_of(&plane, end).map_or(rows / 2, |(p, _)| {
+            p[1].clamp(0.0, (rows - 1) as f64) as usize
+        });
+        let samples = self.row_samples(view, row, end);
+        let n = samples.len() as f64;
+        Some([0, 1].map(|i| samples.iter().map(|s| s[i]).sum::<f64>() / n))
     }
 
     /// The plate's pivot, board frame: the surface's centre.
@@ -242,9 +341,11 @@ impl SyntheticCamera {
     ) {
         let k = self.config.intrinsics;
         let camera_from_room = ball.room_from_camera.transpose();
-        // The image box the ball and its shadow can cover.
+        // The image box the ball and its shadow can cover (over every row's samples).
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-        for c in &ball.samples {
+        let n_rows = ball.rows.len();
+        let corners = [0, n_rows / 2, n_rows.saturating_sub(1)];
+        for c in corners.iter().flat_map(|&r| ball.rows[r].iter()) {
             let p = camera_from_room * (c - ball.eye);
             if p.z <= ball.radius {
                 return;
@@ -265,16 +366,16 @@ impl SyntheticCamera {
             (ball.board_end[1] - ball.light.y / lz * ball.board_end[2]) as f32,
         ];
         let shadow_r = (1.1 * ball.radius) as f32;
-        // A ray farther than this from the samples' middle misses every sample's sphere.
-        let middle = ball.samples.iter().sum::<Vector3<f64>>() / ball.samples.len() as f64;
-        let spread = ball
-            .samples
-            .iter()
-            .map(|c| (c - middle).norm())
-            .fold(0.0, f64::max);
-        let reach2 = (ball.radius + spread).powi(2);
-        let om = ball.eye - middle;
         for py in y0..y1 {
+            let samples = &ball.rows[py];
+            // A ray farther than this from the samples' middle misses every sample's sphere.
+            let middle = samples.iter().sum::<Vector3<f64>>() / samples.len() as f64;
+            let spread = samples
+                .iter()
+                .map(|c| (c - middle).norm())
+                .fold(0.0, f64::max);
+            let reach2 = (ball.radius + spread).powi(2);
+            let om = ball.eye - middle;
             for px in x0..x1 {
                 let [x, y] = self.rays.normalised(px, py);
                 let surface = match plate.board_point(x, y) {
@@ -294,7 +395,7 @@ impl SyntheticCamera {
                     continue;
                 }
                 let mut sum = [0.0f64; 3];
-                for c in &ball.samples {
+                for c in samples {
                     let oc = ball.eye - c;
                     let b = oc.dot(&dir);
                     let disc = b * b - (oc.norm_squared() - r2);
@@ -314,7 +415,7 @@ impl SyntheticCamera {
                         *s += v;
                     }
                 }
-                let n = ball.samples.len() as f64;
+                let n = samples.len() as f64;
                 let colour = sum.map(|s| (s / n) as u8);
                 self.rays.put(frame, px, py, colour, noise_offset);
             }
@@ -323,8 +424,8 @@ impl SyntheticCamera {
 }
 
 struct BallDraw {
-    /// Ball centres over the exposure, room frame.
-    samples: [Vector3<f64>; BLUR_SAMPLES],
+    /// Ball centres over each image row's exposure, room frame.
+    rows: Vec<[Vector3<f64>; BLUR_SAMPLES]>,
     radius: f64,
     /// The ball's centre at the exposure's end, board frame (for its shadow).
     board_end: [f64; 3],
@@ -346,6 +447,68 @@ mod tests {
     use super::*;
     use crate::camera::rays::SPAN;
     use crate::level::find_level;
+
+    /// A ball rolling fast along x: with a rolling shutter its lower rows, exposed later, show
+    /// it farther on (a skew of about v · readout · rows/height); a global shutter shows none.
+    #[test]
+    fn a_rolling_shutter_skews_a_moving_ball() {
+        let level = find_level("flat-sine").unwrap();
+        let speed = 3.0;
+        let dt = 0.001;
+        let points: [[f64; 2]; PATH_LEN] =
+            std::array::from_fn(|j| [0.02 + speed * dt * j as f64, 0.12]);
+        let end = points[PATH_LEN - 1];
+        let view = BoardView {
+            tilt: [0.0; 2],
+            ball: Some([end[0], end[1], 0.006]),
+            ball_exposure_start: Some([end[0] - speed * 0.001, end[1], 0.006]),
+            ball_radius: 0.006,
+            time_s: 0.0,
+            ball_path: Some(BallPath {
+                points,
+                height: 0.006,
+                dt_s: dt,
+            }),
+        };
+        let webcam = WebcamModel {
+            exposure_s: 0.001,
+            ..WebcamPreset::Vga30.model()
+        };
+        let skew = |webcam: Option<WebcamModel>| {
+            let config = SyntheticConfig {
+                webcam,
+                noise: 0.0,
+                shake: 0.0,
+                ..SyntheticConfig::default()
+            };
+            let frame = SyntheticCamera::new(&level, config).render(&view);
+            // The ball's grey pixels (the plate is tan, the ink dark): per row, their mean x.
+            let rows: Vec<(f64, f64)> = (0..frame.height)
+                .filter_map(|y| {
+                    let xs: Vec<f64> = (0..frame.width)
+                        .filter(|&x| {
+                            let [r, g, b] = frame.pixel(x, y);
+                            let (r, g, b) = (r as i32, g as i32, b as i32);
+                            (r - b).abs() < 25 && (g - b).abs() < 25 && r > 90
+                        })
+                        .map(f64::from)
+                        .collect();
+                    (xs.len() >= 4).then(|| (y as f64, xs.iter().sum::<f64>() / xs.len() as f64))
+                })
+                .collect();
+            assert!(rows.len() >= 10, "the ball spans {} rows", rows.len());
+            let (top, bottom) = (&rows[..4], &rows[rows.len() - 4..]);
+            let mean = |r: &[(f64, f64)]| r.iter().map(|p| p.1).sum::<f64>() / r.len() as f64;
+            mean(bottom) - mean(top)
+        };
+        // The sphere's perspective and blur make its ends differ even at an instant: the rolling
+        // shutter adds about v · readout · (rows apart) / height, 3 px here.
+        let (rolling, global) = (skew(Some(webcam)), skew(None));
+        assert!(
+            (rolling - global).abs() > 1.5,
+            "rolling shutter skew {rolling} px, global {global} px"
+        );
+    }
 
     #[test]
     fn interpolated_texels_match_the_exact_rays() {

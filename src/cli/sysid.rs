@@ -27,6 +27,10 @@ pub struct SysidArgs {
     /// Seed of the board (its drawn imperfections) and of the excitation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Identify the simulated boards of several seeds (`101-110`, `1,2,3`) and print a
+    /// Markdown table of each one's latency and servos against the truth (writes no model).
+    #[arg(long, value_name = "SEEDS", conflicts_with_all = ["csv", "recording"])]
+    table: Option<String>,
     #[command(flatten)]
     board: super::board::BoardArgs,
     /// Identify from a recording instead: CSV with columns t,u_outer,u_inner,y_outer,y_inner
@@ -38,8 +42,9 @@ pub struct SysidArgs {
     /// controller's.
     #[arg(long, value_name = "FILE")]
     recording: Option<PathBuf>,
-    /// Ticks between a position and its measurement in the data (default: 1 for files;
-    /// measured in an excitation run). With the simulated board: its camera's latency.
+    /// Ticks the data's measurements are known to lag their positions (default 0: the latency
+    /// is identified; give it only if the data's stamps say it). With the simulated board:
+    /// its camera's true latency, which the identification is not told.
     #[arg(long)]
     latency: Option<usize>,
     #[cfg(feature = "servo")]
@@ -72,6 +77,9 @@ struct RealBoardArgs {
 }
 
 pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
+    if let Some(seeds) = &args.table {
+        return table(&args, seeds);
+    }
     if args.out.exists() && !args.force {
         bail!(
             "{} exists; pass --force to overwrite it",
@@ -83,7 +91,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
     }
     let level = find_level(&args.level)?;
     let truth = args.board.sim(args.seed, &level);
-    let file_latency = args.latency.unwrap_or(1);
+    let file_latency = args.latency.unwrap_or(0);
     #[cfg(feature = "servo")]
     let real = args.real.camera.is_some();
     #[cfg(not(feature = "servo"))]
@@ -112,12 +120,17 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
             (take(&out)?, true)
         }
     };
-    let (outer, inner) = identify_both(&log)?;
-    let truth = from_sim.then_some(&truth);
-    for line in identification_report(&log, [&outer, &inner], truth) {
+    let identified = identify_both(&log)?;
+    if from_sim {
+        let sensing = args.board.sensing(args.seed);
+        let latency = args.latency.unwrap_or(sensing.latency_ticks);
+        println!("true latency {latency} ticks (not told to the identification)");
+    }
+    let truth = from_sim.then(|| truth.drawn(&level));
+    for line in identification_report(&log, &identified, truth.as_ref()) {
         println!("{line}");
     }
-    let model = estimator_from(&outer, &inner, log.latency_ticks);
+    let model = estimator_from(&identified);
     labyrinth::ron_file::write_atomic(&args.out, model.to_ron().as_bytes())
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!("wrote {}", args.out.display());
@@ -197,4 +210,35 @@ fn read_session(path: &std::path::Path, latency: usize) -> anyhow::Result<SysidL
     }
     rec.sysid_log(latency)
         .with_context(|| format!("{}: too few ticks to identify from", path.display()))
+}
+
+/// `--table SEEDS`: the simulated boards of the seeds identified, against their truth.
+fn table(args: &SysidArgs, seeds: &str) -> anyhow::Result<ExitCode> {
+    let seeds = labyrinth::eval::parse_seeds(seeds).map_err(anyhow::Error::msg)?;
+    let level = find_level(&args.level)?;
+    let kind = args.board.board;
+    let latency = args.latency;
+    let board = |seed: u64| {
+        let mut sensing = kind.sensing(seed);
+        if let Some(l) = latency {
+            sensing.latency_ticks = l;
+        }
+        (kind.sim(seed, &level), sensing)
+    };
+    let rows =
+        labyrinth::sim::excitation::identification_table(&level, &board, &seeds, args.seconds)?;
+    println!(
+        "`labyrinth sysid --table {} --board {} --seconds {}`: identified value (error)",
+        args.table.as_deref().unwrap_or_default(),
+        match kind {
+            labyrinth::sim::BoardKind::Realistic => "realistic",
+            labyrinth::sim::BoardKind::Ideal => "ideal",
+        },
+        args.seconds
+    );
+    println!();
+    for line in labyrinth::sim::excitation::identification_markdown(&rows) {
+        println!("{line}");
+    }
+    Ok(ExitCode::SUCCESS)
 }

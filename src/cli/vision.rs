@@ -40,6 +40,11 @@ pub enum VisionAction {
         /// screenshots, so run it under Xvfb without a display; a pinhole camera).
         #[arg(long, value_enum, default_value_t = Renderer::Synthetic)]
         renderer: Renderer,
+        /// The webcam the synthetic camera forms its image as (rolling shutter, flicker, drift,
+        /// light-dependent noise, MJPEG; its frame rate and exposure): default the board's
+        /// (`vga30` on the realistic board; the ideal board's camera has none of it).
+        #[arg(long, value_enum)]
+        camera: Option<labyrinth::camera::WebcamPreset>,
         #[arg(long, default_value_t = 1)]
         seed: u64,
         #[command(flatten)]
@@ -77,6 +82,25 @@ pub enum VisionAction {
         #[arg(long, value_name = "FILE")]
         camera: Option<PathBuf>,
     },
+    /// Measure the pipeline's error on a webcam's rendered frames (wandering runs on realistic
+    /// boards, each seed's camera calibrated from checkerboards) and write the error model the
+    /// realistic board's simulated sensor loads.
+    ErrorModel {
+        #[arg(long, value_enum, default_value_t = labyrinth::camera::WebcamPreset::Vga30)]
+        camera: labyrinth::camera::WebcamPreset,
+        /// Levels to wander on, comma-separated.
+        #[arg(long, default_value = "flat-sine,brio-medium")]
+        levels: String,
+        /// Boards (and cameras) to measure on: `101-104`, `1,2,3`.
+        #[arg(long, default_value = "101-104")]
+        seeds: String,
+        /// Frames per level and seed.
+        #[arg(long, default_value_t = 1500)]
+        frames: usize,
+        /// Where to write the model (the committed one is assets/camera/CAMERA-error.ron).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,6 +117,13 @@ use render::{render, render_bevy, render_checkerboard};
 
 pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
     match args.action {
+        VisionAction::ErrorModel {
+            camera,
+            levels,
+            seeds,
+            frames,
+            out,
+        } => error_model(camera, &levels, &seeds, frames, &out),
         VisionAction::Render {
             level,
             frames,
@@ -116,8 +147,12 @@ pub fn run(args: VisionArgs) -> anyhow::Result<ExitCode> {
             seed,
             board,
             out,
+            camera,
             ..
-        } => render(&level, frames.unwrap_or(1000), seed, &board, &out),
+        } => {
+            let webcam = camera.or(board.board.webcam());
+            render(&level, (frames.unwrap_or(1000), seed), &board, webcam, &out)
+        }
         VisionAction::Locate {
             image,
             level,
@@ -221,5 +256,51 @@ fn run_pipeline(
         println!("# focal length estimated from the markers: {f:.1} px");
     }
     println!("# pipeline: {:.3} ms per frame", 1e3 * seconds / k as f64);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `vision error-model`: measure, print and write the model.
+fn error_model(
+    camera: labyrinth::camera::WebcamPreset,
+    levels: &str,
+    seeds: &str,
+    frames: usize,
+    out: &Path,
+) -> anyhow::Result<ExitCode> {
+    let levels = levels
+        .split(',')
+        .map(|l| find_level(l.trim()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let seed_list = labyrinth::eval::parse_seeds(seeds).map_err(anyhow::Error::msg)?;
+    let command = format!(
+        "labyrinth vision error-model --camera {} --levels {} --seeds {seeds} --frames {frames}",
+        camera.name(),
+        levels
+            .iter()
+            .map(|l| l.name.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let model =
+        labyrinth::sim::error_model::measure(&levels, camera, &seed_list, frames, &command)?;
+    let mm = |m: f64| m * 1e3;
+    println!("{command}");
+    println!(
+        "{} frames showing the ball: bias ({:+.3}, {:+.3}) mm, white {:.3} mm, slow {:.3} mm over {:.2} s, \
+         missed {:.2} %, false {:.2} % of frames, beside walls {:+.3} mm away and {:.3} mm more",
+        model.frames,
+        mm(model.bias_m[0]),
+        mm(model.bias_m[1]),
+        mm(model.white_sigma_m),
+        mm(model.correlated_sigma_m),
+        model.correlation_s,
+        100.0 * model.miss_rate,
+        100.0 * model.false_rate,
+        mm(model.near_wall_bias_m),
+        mm(model.near_wall_sigma_m)
+    );
+    labyrinth::ron_file::write_atomic(out, model.to_ron().as_bytes())
+        .with_context(|| format!("writing {}", out.display()))?;
+    println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

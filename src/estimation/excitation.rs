@@ -129,15 +129,14 @@ fn amplitude(f: f64) -> f64 {
 /// a start far from any servo, and the measurement noise taken as the identified model's
 /// one-step prediction error (an upper bound: it holds the process noise too).
 pub fn identified_model(log: &SysidLog) -> Result<EstimatorModel, SysidError> {
-    let (outer, inner) = identify_both(log)?;
-    Ok(estimator_from(&outer, &inner, log.latency_ticks))
+    Ok(estimator_from(&identify_both(log)?))
 }
 
 /// One line on an identified model, as the commands print it before their runs.
 pub fn describe(model: &EstimatorModel) -> String {
     let (o, i) = (&model.outer, &model.inner);
     format!(
-        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms, play {:.1}/{:.1} mrad outer/inner, latency {} ticks, σ {:.2} mm)",
+        "estimator: identified (a={:.1}/{:.1} 1/s, bK={:.0}/{:.0} 1/s², K₂={:.3}/{:.3}, delay {:.1}/{:.1} ms, play {:.1}/{:.1} mrad outer/inner, latency {} ticks beyond the stamps, σ {:.2} mm)",
         o.a,
         i.a,
         o.bk,

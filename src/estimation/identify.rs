@@ -1,7 +1,7 @@
 //! Identification through the loop: the excitation plays whatever board the loop drives — its
 //! commands go out through Actuate, the ball comes back through Sense (and Perceive) — and the
-//! ticks are logged as a recording holds them, for `identified_model`. The measurements' lag
-//! is measured from their ticks, not assumed.
+//! ticks are logged as a recording holds them, for `identified_model`. Each measurement is
+//! logged at the tick its stamp gives; the rest of its latency is identified, not assumed.
 
 use bevy::prelude::*;
 
@@ -21,8 +21,6 @@ const TAKEN_OFF_TICKS: usize = 25;
 pub struct ExcitationLog {
     signal: ExcitationSignal,
     log: SysidLog,
-    /// Every measurement's lag, ticks.
-    lags: Vec<u64>,
     unseen: usize,
 }
 
@@ -33,27 +31,30 @@ impl ExcitationLog {
         ExcitationLog {
             log: SysidLog {
                 period_s: signal.period_s(),
-                latency_ticks: 0,
+                stamped_lag_ticks: 0,
                 outer: AxisLog::default(),
                 inner: AxisLog::default(),
             },
             signal,
-            lags: Vec::new(),
             unseen: 0,
         }
     }
 
-    /// This tick's command, given its measurement `z` and that measurement's lag in ticks.
+    /// This tick's command, given its measurement `z` and that measurement's lag in ticks as
+    /// its stamp gives it: the log holds the measurement at the tick it shows.
     pub fn tick(&mut self, z: Option<[f64; 2]>, lag: u64) -> [f64; 2] {
         let k = self.log.outer.u.len();
         let u = self.signal.command(k, z);
         self.log.outer.u.push(u[0]);
         self.log.inner.u.push(u[1]);
-        self.log.outer.y.push(z.map(|p| p[0]));
-        self.log.inner.y.push(z.map(|p| p[1]));
+        self.log.outer.y.push(None);
+        self.log.inner.y.push(None);
         match z {
-            Some(_) => {
-                self.lags.push(lag);
+            Some(p) => {
+                if let Some(at) = k.checked_sub(lag as usize) {
+                    self.log.outer.y[at] = Some(p[0]);
+                    self.log.inner.y[at] = Some(p[1]);
+                }
                 self.unseen = 0;
             }
             None => {
@@ -71,14 +72,9 @@ impl ExcitationLog {
         self.log.outer.u.len()
     }
 
-    /// The log, its latency the measurements' median lag.
+    /// The log, each measurement at the tick its stamp gives (so its stamped lag is 0).
     pub fn log(&self) -> SysidLog {
-        let mut lags = self.lags.clone();
-        lags.sort_unstable();
-        SysidLog {
-            latency_ticks: lags.get(lags.len() / 2).map_or(0, |&l| l as usize),
-            ..self.log.clone()
-        }
+        self.log.clone()
     }
 }
 
@@ -151,8 +147,7 @@ fn excite(
 mod tests {
     use super::*;
 
-    /// The log holds a tick per command, the measurements where there were any, and the median
-    /// of the measured lags as its latency.
+    /// The log holds a tick per command, and each measurement at the tick its stamp gives.
     #[test]
     fn the_log_keeps_every_tick_and_measures_the_lag() {
         let level = crate::level::find_level("flat-sine").unwrap();
@@ -163,15 +158,18 @@ mod tests {
         };
         let mut log = ExcitationLog::new(&level, &excitation);
         for k in 0..100 {
-            let z = (k % 10 != 0).then_some([0.1, 0.08]);
-            let u = log.tick(z, if k % 3 == 0 { 3 } else { 2 });
+            // Every tenth tick nothing; the rest show the ball of two ticks before, stamped so.
+            let z = (k % 10 != 0).then_some([k as f64, 0.08]);
+            let u = log.tick(z, 2);
             assert!(u.iter().all(|v| v.abs() <= 0.1));
         }
         let l = log.log();
         assert_eq!(log.ticks(), 100);
         assert_eq!(l.outer.u.len(), 100);
-        assert_eq!(l.inner.y.iter().filter(|y| y.is_none()).count(), 10);
-        assert_eq!(l.latency_ticks, 2);
+        assert_eq!(l.outer.y[5], Some(7.0), "tick 7's measurement shows tick 5");
+        assert_eq!(l.outer.y[98..], [None, None], "not yet arrived");
+        assert_eq!(l.inner.y.iter().filter(|y| y.is_none()).count(), 11);
+        assert_eq!(l.stamped_lag_ticks, 0);
         assert_eq!(l.period_s, 0.02);
     }
 }

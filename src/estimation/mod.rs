@@ -4,6 +4,7 @@
 //! identification data are recorded under); `plugin` is the Estimate stage; `identify` plays the excitation through the loop on whatever
 //! board it drives.
 
+pub mod delay;
 pub mod excitation;
 pub mod identify;
 pub mod kalman;
@@ -19,6 +20,6 @@ pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};
 pub use model::{AxisModel, DiscreteModel, Discretisation, ROLLING_GAIN, State};
 pub use plugin::{EstimatePlugin, EstimatorModel};
 pub use sysid::{
-    AxisLog, Identified, SysidError, SysidLog, estimator_from, identify_axis, identify_both,
-    prediction_cost,
+    AxisLog, Identified, IdentifiedBoard, SysidError, SysidLog, estimator_from, identify_axis,
+    identify_both, prediction_cost,
 };

@@ -24,7 +24,8 @@ pub struct EstimatorModel {
     pub outer: AxisModel,
     pub inner: AxisModel,
     pub tuning: FilterTuning,
-    /// Ticks between a position and its measurement.
+    /// Ticks between a position and its measurement beyond the lag the measurement's stamp gives
+    /// (identified: nobody tells the estimator the camera's latency).
     pub latency_ticks: usize,
     /// Run each axis as a sign-tolerant pair of filters (the command may act negated on part
     /// of the board, as in scenario 2b). On by default everywhere: one estimator for every
@@ -222,9 +223,9 @@ fn estimate(
             for (i, f) in axes.iter_mut().enumerate() {
                 f.predict(control.u[i]);
                 if let Some(p) = measurement.position {
-                    // The measurement belongs to its own tick (the camera's or the simulated
-                    // sensor's latency); the filter counts ticks from its start.
-                    let lag = tick.0.saturating_sub(measurement.tick);
+                    // The measurement belongs to the tick its stamp gives, less the latency
+                    // identified beyond it; the filter counts ticks from its start.
+                    let lag = tick.0.saturating_sub(measurement.tick) + model.latency_ticks as u64;
                     f.update(p[i], f.tick().saturating_sub(lag));
                 }
             }

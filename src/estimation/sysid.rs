@@ -26,7 +26,10 @@ pub struct AxisLog {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SysidLog {
     pub period_s: f64,
-    pub latency_ticks: usize,
+    /// The measurements' lag as their sensor stamps it (a camera's frame times; 0 for a sensor
+    /// that stamps nothing): the part of the latency that is known without identification.
+    #[serde(alias = "latency_ticks")]
+    pub stamped_lag_ticks: usize,
     pub outer: AxisLog,
     pub inner: AxisLog,
 }
@@ -135,13 +138,7 @@ pub fn identify_axis(
         input_delay_s: 0.01 * p[4] * p[4],
         backlash_rad: 0.01 * p[5] * p[5],
     };
-    // A filter that trusts its model: parameter errors then show as prediction errors instead
-    // of being absorbed by the process noise.
-    let tuning = FilterTuning {
-        ball_accel_sigma: 0.003,
-        servo_accel_sigma: 0.05,
-        ..*tuning
-    };
+    let tuning = fit_tuning(tuning);
     let mut evaluations = 0;
     let mut cost = |p: &[f64]| {
         evaluations += 1;
@@ -166,27 +163,111 @@ pub fn identify_axis(
     })
 }
 
+/// A filter that trusts its model: parameter errors then show as prediction errors instead of
+/// being absorbed by the process noise.
+fn fit_tuning(tuning: &FilterTuning) -> FilterTuning {
+    FilterTuning {
+        ball_accel_sigma: 0.003,
+        servo_accel_sigma: 0.05,
+        ..*tuning
+    }
+}
+
+/// The whole ticks of a delay beyond the stamps, which are the measurements' latency: the rest
+/// is less than a tick (the servo's wait for its next pulse, the exposure's mean) and stays on
+/// the input. A tenth of a tick of slack keeps a delay of exactly one tick from falling to none.
+fn whole_ticks(delay_s: f64, period_s: f64) -> usize {
+    (delay_s / period_s + 0.1).floor().max(0.0) as usize
+}
+
+/// A board identified from a log: both axes, and the measurements' latency beyond what their
+/// stamps say.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdentifiedBoard {
+    pub outer: Identified,
+    pub inner: Identified,
+    /// Whole ticks between the state a measurement shows and the tick its stamp gives.
+    pub latency_ticks: usize,
+}
+
 /// Both axes of a log identified from a start far from any servo (a = 30, bK = 600, K₂ = 0.7),
-/// as with an unknown board: (outer, inner).
-pub fn identify_both(log: &SysidLog) -> Result<(Identified, Identified), SysidError> {
+/// as with an unknown board, and from a typical hobby servo, the better fit kept; and the
+/// latency nobody stamped.
+///
+/// From commands and positions alone a delay on the way in and one on the way out look the same;
+/// the servo's own share (its wait for the next pulse) and the exposure's are less than a tick,
+/// so the whole ticks of the axes' delay are the measurements' ([`whole_ticks`]).
+pub fn identify_both(log: &SysidLog) -> Result<IdentifiedBoard, SysidError> {
     let tuning = FilterTuning::default();
+    let period = log.period_s;
+    // Where the search starts: the delay a least-squares scan finds, split by the same rule.
+    let scans: Vec<f64> = [&log.outer, &log.inner]
+        .iter()
+        .filter_map(|a| super::delay::total_delay(&a.u, &a.y, period, &AxisModel::default()))
+        .collect();
+    // Beyond what the stamps give: the scan sees positions as they arrived.
+    let scanned = scans.iter().sum::<f64>() / scans.len().max(1) as f64
+        - log.stamped_lag_ticks as f64 * period;
+    let start_extra = whole_ticks(scanned, period);
     let initial = AxisModel {
         a: 30.0,
         bk: 600.0,
         k2: 0.7,
+        input_delay_s: (scanned - start_extra as f64 * period).clamp(0.0, 0.2),
         ..AxisModel::default()
     };
-    let axis = |a: &AxisLog| identify_axis(a, log.period_s, log.latency_ticks, &tuning, &initial);
-    Ok((axis(&log.outer)?, axis(&log.inner)?))
+    let latency = log.stamped_lag_ticks + start_extra;
+    // Two starts, the far one and a typical hobby servo, the better fit kept: the cost has a
+    // second valley of slow, lightly damped servos that a search from far may fall into.
+    let typical = AxisModel {
+        a: 53.0,
+        bk: 1100.0,
+        k2: 1.0,
+        ..initial
+    };
+    let axis = |a: &AxisLog| -> Result<Identified, SysidError> {
+        let far = identify_axis(a, period, latency, &tuning, &initial)?;
+        let near = identify_axis(a, period, latency, &tuning, &typical)?;
+        Ok(if near.rms_prediction_error < far.rms_prediction_error {
+            Identified {
+                evaluations: far.evaluations + near.evaluations,
+                ..near
+            }
+        } else {
+            Identified {
+                evaluations: far.evaluations + near.evaluations,
+                ..far
+            }
+        })
+    };
+    let (mut outer, mut inner) = (axis(&log.outer)?, axis(&log.inner)?);
+    // The search may have moved the delay by a tick's worth or more: split again.
+    let delay = 0.5 * (outer.model.input_delay_s + inner.model.input_delay_s);
+    let more = whole_ticks(delay, period);
+    if more > 0 {
+        for (id, axis_log) in [(&mut outer, &log.outer), (&mut inner, &log.inner)] {
+            id.model.input_delay_s = (id.model.input_delay_s - more as f64 * period).max(0.0);
+            let fit = fit_tuning(&tuning);
+            let cost = prediction_cost(&id.model, axis_log, period, latency + more, &fit);
+            id.rms_prediction_error = cost.sqrt();
+        }
+    }
+    let extra = start_extra + more;
+    Ok(IdentifiedBoard {
+        outer,
+        inner,
+        latency_ticks: extra,
+    })
 }
 
 /// The estimator's model from both axes' identification: the measurement noise taken as their
 /// one-step prediction error (an upper bound: it holds the process noise too).
-pub fn estimator_from(
-    outer: &Identified,
-    inner: &Identified,
-    latency_ticks: usize,
-) -> super::EstimatorModel {
+pub fn estimator_from(board: &IdentifiedBoard) -> super::EstimatorModel {
+    let IdentifiedBoard {
+        outer,
+        inner,
+        latency_ticks,
+    } = *board;
     let sigma = 0.5 * (outer.rms_prediction_error + inner.rms_prediction_error);
     super::EstimatorModel {
         outer: outer.model,

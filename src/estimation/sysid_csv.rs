@@ -11,7 +11,7 @@ pub fn read_csv(path: &Path, latency: usize) -> Result<SysidLog, FileError> {
     let text = std::fs::read_to_string(path).map_err(|e| FileError::io(path, e))?;
     let mut log = SysidLog {
         period_s: 0.0,
-        latency_ticks: latency,
+        stamped_lag_ticks: latency,
         outer: AxisLog::default(),
         inner: AxisLog::default(),
     };
@@ -84,7 +84,7 @@ mod tests {
         assert_eq!(log.outer.y, vec![Some(0.2), None]);
         assert_eq!(log.inner.y, vec![None, Some(0.3)]);
         assert!((log.period_s - 0.02).abs() < 1e-12);
-        assert_eq!(log.latency_ticks, 2);
+        assert_eq!(log.stamped_lag_ticks, 2);
         std::fs::write(&path, "0,0.1,0,0.2,0\n0.02,x,0,0.2,0\n").unwrap();
         let e = read_csv(&path, 1).unwrap_err().to_string();
         assert!(

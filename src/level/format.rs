@@ -70,6 +70,33 @@ pub struct Unevenness {
     pub warp: f64,
     #[serde(default)]
     pub bumps: Vec<Bump>,
+    /// Plane waves of height over the whole plate (a plywood panel's uneven thickness).
+    #[serde(default)]
+    pub waves: Vec<Wave>,
+}
+
+/// A plane wave of the plate's height: h = amplitude · cos(2π·(p·n)/wavelength + phase), n the
+/// unit vector at `direction_rad` from x.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wave {
+    pub direction_rad: f64,
+    /// Metres.
+    pub wavelength: f64,
+    /// Metres.
+    pub amplitude: f64,
+    pub phase: f64,
+}
+
+impl Wave {
+    /// The wave's height and gradient at p.
+    pub fn at(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        let (s, c) = self.direction_rad.sin_cos();
+        let k = std::f64::consts::TAU / self.wavelength;
+        let arg = k * (p[0] * c + p[1] * s) + self.phase;
+        let d = -self.amplitude * k * arg.sin();
+        (self.amplitude * arg.cos(), [d * c, d * s])
+    }
 }
 
 /// A Gaussian bump (positive height) or dent (negative height) of the plate.

@@ -10,7 +10,7 @@ pub mod validate;
 pub mod walls;
 
 pub use format::{
-    Bump, Effect, Goal, Hole, Level, Perturbation, Region, ServoAxis, Unevenness, Vec2, Wall,
+    Bump, Effect, Goal, Hole, Level, Perturbation, Region, ServoAxis, Unevenness, Vec2, Wall, Wave,
     perturbed,
 };
 pub use imperfections::Imperfections;

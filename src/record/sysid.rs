@@ -12,7 +12,7 @@ impl Recording {
         }
         let mut log = SysidLog {
             period_s: 1.0 / self.header.loop_hz,
-            latency_ticks: latency,
+            stamped_lag_ticks: latency,
             outer: AxisLog::default(),
             inner: AxisLog::default(),
         };

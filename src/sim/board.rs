@@ -94,6 +94,17 @@ impl SimConfig {
         }
     }
 
+    /// The board these settings draw for `level` (its servos, play, surface and offsets).
+    pub fn drawn(&self, level: &Level) -> DrawnBoard {
+        DrawnBoard::draw(
+            &self.imperfections,
+            self.board_seed,
+            level.surface,
+            &level.unevenness,
+            &self.servo,
+        )
+    }
+
     /// These settings with a level's own imperfections (a flat board and a maze board are
     /// different wood), where the level gives them and the board is not the ideal one.
     pub fn for_level(mut self, level: &Level) -> SimConfig {
@@ -185,12 +196,7 @@ impl BoardSim {
             .perturbations
             .clone()
             .unwrap_or_else(|| level.perturbations.clone());
-        let drawn = DrawnBoard::draw(
-            &config.imperfections,
-            config.board_seed,
-            level.surface,
-            &level.unevenness,
-        );
+        let drawn = config.drawn(level);
         let mut sim = BoardSim {
             level: level.clone(),
             config,
@@ -373,12 +379,12 @@ impl BoardSim {
         }
         let u = self.perturbed(self.latched, ball.position);
         if self.held_tilt.is_none() {
-            let imp = &self.config.imperfections;
+            let d = &self.drawn;
             for (axis, command) in u.iter().enumerate() {
                 let servo = &mut self.servos[axis];
-                servo.step_with_deadband(&self.config.servo, *command, dt, imp.deadband_rad);
+                servo.step_with_deadband(&d.servos[axis], *command, dt, d.deadband_rad[axis]);
                 self.plate_angle[axis] =
-                    take_up_play(self.plate_angle[axis], servo.angle, imp.backlash_rad);
+                    take_up_play(self.plate_angle[axis], servo.angle, d.backlash_rad[axis]);
             }
         }
         self.place_plate();

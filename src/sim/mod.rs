@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod board;
 pub mod camera;
+pub mod error_model;
 pub mod excitation;
 pub mod imperfections;
 pub mod plate;
@@ -43,6 +44,14 @@ impl BoardKind {
         match self {
             BoardKind::Realistic => SimConfig::realistic(seed).for_level(level),
             BoardKind::Ideal => SimConfig::ideal(),
+        }
+    }
+
+    /// The webcam its synthetic camera forms its image as (`None`: the plain synthetic camera).
+    pub fn webcam(self) -> Option<crate::camera::WebcamPreset> {
+        match self {
+            BoardKind::Realistic => Some(crate::camera::WebcamPreset::Vga30),
+            BoardKind::Ideal => None,
         }
     }
 

@@ -176,6 +176,11 @@ pub fn slope(uneven: &Unevenness, surface: [f64; 2], p: [f64; 2]) -> [f64; 2] {
         g[0] -= h * dx / s2;
         g[1] -= h * dy / s2;
     }
+    for w in &uneven.waves {
+        let (_, d) = w.at(p);
+        g[0] += d[0];
+        g[1] += d[1];
+    }
     g
 }
 
@@ -237,6 +242,7 @@ mod tests {
             &Unevenness {
                 warp: 0.0,
                 bumps: vec![bump.clone()],
+                waves: Vec::new(),
             },
             level.surface,
             east,

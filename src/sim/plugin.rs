@@ -116,10 +116,10 @@ fn sense(
 ) {
     let Some(mut sensing) = sensing else { return };
     let position = sensing.0.observe(&board.0);
-    let latency = sensing.0.config().latency_ticks as u64;
+    // The simulated sensor stamps nothing: its latency is for the estimator to identify.
     *measurement = BallMeasurement {
         position,
-        tick: tick.0.saturating_sub(latency),
+        tick: tick.0,
         confidence: if position.is_some() { 1.0 } else { 0.0 },
     };
 }

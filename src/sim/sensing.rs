@@ -1,11 +1,15 @@
 //! Simulated sensing for runs without vision: the true ball position with Gaussian noise (white,
-//! plus on the realistic board a constant and a part correlated over about a second, as the
-//! vision pipeline's error is), a latency of whole ticks and random dropouts, deterministic per
-//! seed.
+//! plus on the realistic board a constant and a part correlated in time, as the vision
+//! pipeline's error is), misses and false detections, deterministic per seed. One measurement a
+//! tick a latency of whole ticks late, or (the realistic board) a webcam's frames at its own
+//! rate and latency with the error the pipeline makes on them (`error_model`).
 
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
+use super::error_model::{CameraErrorModel, NEAR_WALL_M};
+use crate::camera::WebcamPreset;
+use crate::level::{BALL_RADIUS_M, WallMap};
 use crate::rng::SplitMix64;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -36,6 +40,20 @@ pub struct SensingConfig {
     /// ball's shading, the lens model), the same wherever the ball is.
     #[serde(default)]
     pub offset: [f64; 2],
+    /// The webcam the sensor stands in for: its frames come at its own rate, exposure,
+    /// readout and latency, not one a tick (`None`: one a tick, `latency_ticks` late). The
+    /// synthetic camera of `--sensing vision` is this webcam too.
+    #[serde(default)]
+    pub camera: Option<WebcamPreset>,
+    /// Probability that a frame's detection is a false one (somewhere else on the board).
+    #[serde(default)]
+    pub false_rate: f64,
+    /// Beside a wall (within `error_model::NEAR_WALL_M`): the mean error away from it and the
+    /// extra SD, metres.
+    #[serde(default)]
+    pub near_wall_bias: f64,
+    #[serde(default)]
+    pub near_wall_sigma: f64,
 }
 
 fn default_correlation_s() -> f64 {
@@ -60,25 +78,61 @@ impl Default for SensingConfig {
             correlation_s: default_correlation_s(),
             frame_s: default_frame_s(),
             offset: [0.0; 2],
+            camera: None,
+            false_rate: 0.0,
+            near_wall_bias: 0.0,
+            near_wall_sigma: 0.0,
         }
     }
 }
 
 impl SensingConfig {
-    /// A USB webcam at 50 fps: 40 ms from exposure to the application (two ticks at 50 Hz; USB
-    /// webcams measure 36–128 ms), a 10 ms exposure over which the ball's position is averaged, and
-    /// the error of this project's vision pipeline measured in the loop it stands in for
-    /// (docs/simulation.md; docs/tuning.md#sensingconfigrealistic).
+    /// The realistic board's camera: a `vga30` USB webcam (30 fps MJPEG, its exposure, rolling
+    /// shutter and latency: docs/vision.md), with the error this project's vision pipeline makes
+    /// on its frames as `labyrinth vision error-model` measured it
+    /// (assets/camera/vga30-error.ron).
     pub fn realistic(seed: u64) -> SensingConfig {
+        SensingConfig::webcam(
+            WebcamPreset::Vga30,
+            &CameraErrorModel::builtin(WebcamPreset::Vga30),
+            seed,
+        )
+    }
+
+    /// The webcam `camera` with the pipeline's error `model` on its frames.
+    pub fn webcam(camera: WebcamPreset, model: &CameraErrorModel, seed: u64) -> SensingConfig {
+        let m = camera.model();
         SensingConfig {
-            noise_sigma: 0.000057,
-            correlated_sigma: 0.000036,
-            correlation_s: 1.2,
-            offset: [-0.000017, 0.000057],
-            latency_ticks: 2,
-            exposure_s: 0.01,
+            noise_sigma: model.white_sigma_m,
+            correlated_sigma: model.correlated_sigma_m,
+            correlation_s: model.correlation_s,
+            offset: model.bias_m,
+            dropout: model.miss_rate,
+            false_rate: model.false_rate,
+            near_wall_bias: model.near_wall_bias_m,
+            near_wall_sigma: model.near_wall_sigma_m,
+            // What the loop waits for a frame, in whole ticks (for reports; the frames' own
+            // timing is the webcam's).
+            latency_ticks: ((m.latency_s + m.readout_s / 2.0 + m.exposure_s / 2.0)
+                / default_frame_s())
+            .round() as usize,
+            exposure_s: m.exposure_s,
+            camera: Some(camera),
             seed,
             ..SensingConfig::default()
+        }
+    }
+
+    /// The mean time, seconds, from the ball's state a measurement shows to the tick (of
+    /// `tick_s`) it is used in: the truth that identification's latency is checked against.
+    pub fn mean_delay_s(&self, tick_s: f64) -> f64 {
+        match self.camera {
+            // The middle row's exposure's middle, the latency, then the wait for the next tick.
+            Some(c) => {
+                let m = c.model();
+                m.readout_s / 2.0 + m.exposure_s / 2.0 + m.latency_s + tick_s / 2.0
+            }
+            None => self.latency_ticks as f64 * tick_s + self.exposure_s / 2.0,
         }
     }
 }
@@ -93,6 +147,20 @@ pub struct SimSensor {
     correlated: [f64; 2],
     /// The board's ball placement the measurements in flight belong to.
     placement: u64,
+    /// With a webcam: its clock, its next frame's end, and the frames in flight with when
+    /// each arrives.
+    webcam: Option<WebcamClock>,
+    walls: Option<WallMap>,
+}
+
+/// The board's surface size and the nearest wall's room and direction away from it.
+type Surroundings = ([f64; 2], (f64, [f64; 2]));
+
+#[derive(Debug, Clone)]
+struct WebcamClock {
+    clock_s: f64,
+    next_end_s: f64,
+    in_flight: VecDeque<(Option<[f64; 2]>, f64)>,
 }
 
 impl SimSensor {
@@ -104,11 +172,18 @@ impl SimSensor {
         } else {
             [0.0; 2]
         };
+        let webcam = config.camera.map(|c| WebcamClock {
+            clock_s: -config.frame_s,
+            next_end_s: rng.u01() / c.model().fps,
+            in_flight: VecDeque::new(),
+        });
         SimSensor {
             rng,
             pipeline: VecDeque::new(),
             correlated,
             placement: 0,
+            webcam,
+            walls: None,
             config,
         }
     }
@@ -119,22 +194,7 @@ impl SimSensor {
 
     /// Feeds this tick's truth (`None`: no ball to see) and returns this tick's measurement.
     pub fn measure(&mut self, truth: Option<[f64; 2]>) -> Option<[f64; 2]> {
-        // Draw every tick's random numbers whatever happens, so runs stay comparable.
-        let (nx, ny, drop) = (self.rng.gauss(), self.rng.gauss(), self.rng.u01());
-        let sigma = self.config.noise_sigma;
-        if self.config.correlated_sigma > 0.0 {
-            // First order, stationary at correlated_sigma.
-            let phi = (-self.config.frame_s / self.config.correlation_s.max(1e-9)).exp();
-            let drive = self.config.correlated_sigma * (1.0 - phi * phi).sqrt();
-            for c in &mut self.correlated {
-                *c = phi * *c + drive * self.rng.gauss();
-            }
-        }
-        let [cx, cy] = self.correlated;
-        let [ox, oy] = self.config.offset;
-        let seen = truth
-            .filter(|_| drop >= self.config.dropout)
-            .map(|p| [p[0] + ox + sigma * nx + cx, p[1] + oy + sigma * ny + cy]);
+        let seen = self.corrupt(truth, self.config.frame_s, None);
         self.pipeline.push_back(seen);
         if self.pipeline.len() > self.config.latency_ticks {
             self.pipeline.pop_front().flatten()
@@ -143,23 +203,106 @@ impl SimSensor {
         }
     }
 
+    /// One frame's measurement of `truth`, `frame_s` after the last: the noise, its slow part,
+    /// the constant, a miss or a false detection (anywhere on `board`, a surface's size) and
+    /// the bias beside a wall (`wall`: the room to it and the direction away).
+    fn corrupt(
+        &mut self,
+        truth: Option<[f64; 2]>,
+        frame_s: f64,
+        board: Option<Surroundings>,
+    ) -> Option<[f64; 2]> {
+        // Draw every tick's random numbers whatever happens, so runs stay comparable.
+        let (nx, ny, drop) = (self.rng.gauss(), self.rng.gauss(), self.rng.u01());
+        let mut sigma = self.config.noise_sigma;
+        if self.config.correlated_sigma > 0.0 {
+            // First order, stationary at correlated_sigma.
+            let phi = (-frame_s / self.config.correlation_s.max(1e-9)).exp();
+            let drive = self.config.correlated_sigma * (1.0 - phi * phi).sqrt();
+            for c in &mut self.correlated {
+                *c = phi * *c + drive * self.rng.gauss();
+            }
+        }
+        let [cx, cy] = self.correlated;
+        let [mut ox, mut oy] = self.config.offset;
+        let truth = truth.filter(|_| drop >= self.config.dropout)?;
+        if let Some((surface, (room, away))) = board {
+            if self.config.false_rate > 0.0 && self.rng.u01() < self.config.false_rate {
+                return Some([surface[0] * self.rng.u01(), surface[1] * self.rng.u01()]);
+            }
+            if room < NEAR_WALL_M {
+                ox += self.config.near_wall_bias * away[0];
+                oy += self.config.near_wall_bias * away[1];
+                sigma = sigma.hypot(self.config.near_wall_sigma);
+            }
+        }
+        Some([
+            truth[0] + ox + sigma * nx + cx,
+            truth[1] + oy + sigma * ny + cy,
+        ])
+    }
+
     /// Looks at `board` this tick: the ball (its mean over the exposure) unless it fell, and
     /// returns this tick's measurement. Measurements in flight from before the ball was last
     /// put somewhere are dropped ([`BoardSim::placement`](crate::sim::BoardSim::placement)).
+    /// With a webcam, its frames come at its own rate, each showing the ball over the middle
+    /// row's exposure, and this tick's measurement is the newest that has arrived.
     pub fn observe(&mut self, board: &crate::sim::BoardSim) -> Option<[f64; 2]> {
         if board.placement() != self.placement {
             self.placement = board.placement();
             self.pipeline.clear();
-        }
-        let exposure = self.config.exposure_s;
-        let truth = (board.status() != crate::sim::RunStatus::Lost).then(|| {
-            if exposure > 0.0 {
-                board.mean_position(exposure)
-            } else {
-                board.ball().position
+            if let Some(w) = &mut self.webcam {
+                w.in_flight.clear();
             }
-        });
-        self.measure(truth)
+        }
+        let seen = board.status() != crate::sim::RunStatus::Lost;
+        let Some(camera) = self.config.camera else {
+            let exposure = self.config.exposure_s;
+            let truth = seen.then(|| {
+                if exposure > 0.0 {
+                    board.mean_position(exposure)
+                } else {
+                    board.ball().position
+                }
+            });
+            return self.measure(truth);
+        };
+        let m = camera.model();
+        let surface = board.level().surface;
+        if self.walls.is_none() {
+            self.walls = Some(WallMap::for_level(board.level(), BALL_RADIUS_M));
+        }
+        let mut webcam = self.webcam.take()?;
+        webcam.clock_s += self.config.frame_s;
+        while webcam.next_end_s <= webcam.clock_s + 1e-9 {
+            let path = board.ball_path(webcam.clock_s - webcam.next_end_s);
+            let end_ago = m.readout_s / 2.0;
+            let n = 6;
+            let truth = seen.then(|| {
+                let sum = (0..n).fold([0.0; 2], |s, i| {
+                    let p = path.at(end_ago + m.exposure_s * (i as f64 + 0.5) / n as f64);
+                    [s[0] + p[0], s[1] + p[1]]
+                });
+                [sum[0] / n as f64, sum[1] / n as f64]
+            });
+            let wall = truth
+                .zip(self.walls.as_ref())
+                .map_or((f64::INFINITY, [0.0; 2]), |(p, w)| w.room(p));
+            let measured = self.corrupt(truth, 1.0 / m.fps, Some((surface, wall)));
+            webcam
+                .in_flight
+                .push_back((measured, webcam.next_end_s + m.latency_s));
+            webcam.next_end_s += 1.0 / m.fps;
+        }
+        let mut latest = None;
+        while let Some((_, arrives)) = webcam.in_flight.front() {
+            if *arrives > webcam.clock_s + 1e-9 {
+                break;
+            }
+            latest = webcam.in_flight.pop_front().map(|(z, _)| z);
+        }
+        self.webcam = Some(webcam);
+        latest.flatten()
     }
 }
 

@@ -113,14 +113,16 @@ pub enum RenderError {
         path: std::path::PathBuf,
         source: image::ImageError,
     },
+    #[error("calibrating the synthetic camera: {0}")]
+    Calibration(#[from] crate::vision::calibration::CalibrationError),
 }
 
 /// Renders `frames` frames of a wandering run on `level` (a board of `config`, the camera's
-/// `exposure_s`) with the synthetic camera of `seed` into `out`: `frame_NNNNN.png`,
-/// `truth.csv` and `camera.ron`.
+/// `exposure_s`; or a webcam's, which sets its own rate, exposure and image formation) with the
+/// synthetic camera of `seed` into `out`: `frame_NNNNN.png`, `truth.csv` and `camera.ron`.
 pub fn render_folder(
     level: &crate::level::Level,
-    (config, exposure_s): (super::SimConfig, f64),
+    (config, exposure_s, webcam): (super::SimConfig, f64, Option<crate::camera::WebcamPreset>),
     seed: u64,
     frames: usize,
     out: &std::path::Path,
@@ -129,17 +131,27 @@ pub fn render_folder(
     use crate::camera::{SyntheticCamera, SyntheticConfig};
     use crate::ron_file::FileError;
     std::fs::create_dir_all(out).map_err(|e| FileError::io(out, e))?;
-    let camera_config = SyntheticConfig {
-        seed,
-        ..SyntheticConfig::default()
+    let camera_config = match webcam {
+        Some(preset) => SyntheticConfig::webcam(preset, seed),
+        None => SyntheticConfig {
+            seed,
+            ..SyntheticConfig::default()
+        },
     };
+    let (fps, exposure_s) = camera_config
+        .webcam
+        .map_or((50.0, exposure_s), |m| (m.fps, m.exposure_s));
     let mut camera = SyntheticCamera::new(level, camera_config);
     let sim = BoardSim::new(level, config)?;
-    let fps = 50.0;
     let mut run = Wander::new(sim, seed, fps, exposure_s);
     let mut truth = format!("{}\n", FrameTruth::CSV_HEADER);
     for k in 0..frames {
-        let (view, row) = run.next_frame();
+        let (view, mut row) = run.next_frame();
+        if row.visible
+            && let Some(p) = camera.drawn_ball(&view)
+        {
+            row.position = p;
+        }
         let path = out.join(format!("frame_{k:05}.png"));
         camera
             .render(&view)

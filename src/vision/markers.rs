@@ -113,9 +113,10 @@ pub fn classify(p: [u8; 3]) -> Option<usize> {
         Some(1)
     } else if b > 110 && b > r + 65 && b > g + 45 {
         Some(2)
-    } else if r > 150 && g > 140 && r > b + 60 && g > b + 60 {
-        // Yellow: a strongly lit yellow marker washes out toward (240, 230, 160); the light
-        // wood of the plate has far less green over blue.
+    } else if r > 150 && g > 140 && r > b + 60 && g > b + 60 && (g > b + 85 || r < g + 18) {
+        // Yellow: far more green over blue than the light wood of the plate (50 grey levels,
+        // which a webcam's white balance drifts by up to 25), or, washed out by strong light
+        // toward (240, 230, 160), nearly as much green as red, where the wood has 30 less.
         Some(3)
     } else {
         None

@@ -13,22 +13,23 @@ use labyrinth::sim::wander::render_folder;
 
 pub(super) fn render(
     level_name: &str,
-    frames: usize,
-    seed: u64,
+    (frames, seed): (usize, u64),
     board: &super::super::board::BoardArgs,
+    webcam: Option<labyrinth::camera::WebcamPreset>,
     out: &Path,
 ) -> anyhow::Result<ExitCode> {
     let level = find_level(level_name)?;
     let exposure_s = board.sensing(seed).exposure_s;
     render_folder(
         &level,
-        (board.sim(seed, &level), exposure_s),
+        (board.sim(seed, &level), exposure_s, webcam),
         seed,
         frames,
         out,
     )?;
+    let camera = webcam.map_or("the plain synthetic camera", |w| w.name());
     println!(
-        "wrote {frames} frames, truth.csv and camera.ron to {}",
+        "wrote {frames} frames ({camera}), truth.csv and camera.ron to {}",
         out.display()
     );
     Ok(ExitCode::SUCCESS)
