@@ -3,6 +3,7 @@
 //! and a webcam (feature `webcam`) on a capture thread.
 
 pub mod board_texture;
+pub mod board_view;
 pub mod capture;
 pub mod checkerboard;
 pub mod folder;

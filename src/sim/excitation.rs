@@ -260,6 +260,8 @@ pub fn identification_table(
 ) -> Result<Vec<IdentifiedSeed>, IdentifyError> {
     let one = |seed: u64| -> Result<IdentifiedSeed, IdentifyError> {
         let (sim, sensing) = board(seed);
+        // The servo waits half a pulse frame on average for its next pulse.
+        let pulse_wait = 0.5 * sim.imperfections.pulse_period_s;
         let drawn = sim.drawn(level);
         let log = excitation_run(level, sim, sensing, 50.0, seconds, seed)?;
         let found = crate::estimation::identify_both(&log)?;
@@ -276,7 +278,6 @@ pub fn identification_table(
         };
         let period = log.period_s;
         let camera = sensing.mean_delay_s(period);
-        let pulse_wait = 0.5 * sim_pulse_period(level, seed, board);
         let latency = log.stamped_lag_ticks + found.latency_ticks;
         let input = 0.5 * (found.outer.model.input_delay_s + found.inner.model.input_delay_s);
         Ok(IdentifiedSeed {
@@ -297,15 +298,6 @@ pub fn identification_table(
             .collect()
     });
     results.into_iter().collect()
-}
-
-/// The servo pulse frame of `board(seed)` on `level`, seconds (0: a servo acting at once).
-fn sim_pulse_period(
-    level: &Level,
-    seed: u64,
-    board: &(dyn Fn(u64) -> (SimConfig, SensingConfig) + Sync),
-) -> f64 {
-    board(seed).0.for_level(level).imperfections.pulse_period_s
 }
 
 /// [`identification_table`]'s rows as a Markdown table: per seed the latency and each axis's
