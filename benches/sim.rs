@@ -22,5 +22,31 @@ fn physics_step(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, physics_step);
+/// One step on the open plate, by exact rolling and by rapier (the ball circling the middle of
+/// flat-sine under a held, turning tilt).
+fn open_plate_step(c: &mut Criterion) {
+    let level = find_level("flat-sine").unwrap();
+    for exact_rolling in [true, false] {
+        let config = SimConfig {
+            exact_rolling,
+            ..SimConfig::realistic(3).for_level(&level)
+        };
+        let mut sim = BoardSim::new(&level, config).unwrap();
+        let name = if exact_rolling { "exact" } else { "rapier" };
+        let mut k = 0u64;
+        c.bench_function(&format!("sim/open_plate_step/{name}"), |b| {
+            b.iter(|| {
+                if k.is_multiple_of(2000) {
+                    sim.place_ball([0.14, 0.115], [0.03, 0.0]);
+                }
+                k += 1;
+                let t = k as f64 * 1e-3;
+                sim.hold_tilt(Some([0.01 * (3.0 * t).sin(), 0.01 * (3.0 * t).cos()]));
+                sim.step([0.0, 0.0]);
+            })
+        });
+    }
+}
+
+criterion_group!(benches, physics_step, open_plate_step);
 criterion_main!(benches);

@@ -207,3 +207,65 @@ fn locate_finds_markers_of_the_colours_the_configuration_names() {
         "{text}"
     );
 }
+
+/// `calibrate markers` finds the builder's colours in a webcam's photo and saves them; then
+/// `vision locate` with that configuration finds all four markers. An existing config keeps its
+/// other settings.
+#[cfg(feature = "servo")]
+#[test]
+fn calibrate_markers_finds_the_colours_that_locate_then_uses() {
+    use labyrinth::camera::{BoardView, SyntheticCamera, SyntheticConfig, WebcamPreset};
+    use labyrinth::hardware::HardwareConfig;
+    use labyrinth::vision::MarkerColours;
+
+    let dir = tempfile::tempdir().unwrap();
+    let level = labyrinth::level::find_level("brio-medium").unwrap();
+    let camera = SyntheticConfig {
+        // Pink, teal, lime and lavender: paints a builder might have.
+        marker_colours: [
+            [210, 70, 150],
+            [50, 170, 160],
+            [150, 200, 40],
+            [140, 80, 210],
+        ],
+        ..SyntheticConfig::webcam(WebcamPreset::Vga60, 11)
+    };
+    let photo = dir.path().join("photo.png");
+    SyntheticCamera::new(&level, camera)
+        .render(&BoardView::empty())
+        .save_png(&photo)
+        .unwrap();
+    let path = dir.path().join("hardware.ron");
+    let before = HardwareConfig {
+        lost_ball_s: 0.7,
+        ..HardwareConfig::default()
+    };
+    before.save(&path).unwrap();
+    let out = common::command()
+        .args(["calibrate", "markers", "--level", "brio-medium", "--image"])
+        .arg(&photo)
+        .arg("--config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("finds all 4 markers"), "{text}");
+    let (after, _) = HardwareConfig::load(&path).unwrap();
+    assert!(matches!(after.vision.markers, MarkerColours::Hues { .. }));
+    assert_eq!(after.lost_ball_s, 0.7);
+    let out = common::command()
+        .args(["vision", "locate", "--level", "brio-medium", "--image"])
+        .arg(&photo)
+        .arg("--config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert_eq!(text.matches(": Seen at (").count(), 4, "{text}");
+}

@@ -53,6 +53,23 @@ pub enum CalibrateAction {
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
     },
+    /// The marker colours of your board from one photo of it (PNG or JPEG, taken from the
+    /// player's side as the camera sees it): finds four vivid spots of distinct colour, assigns
+    /// them to the level's markers by where they lie, checks that they find all four, and saves
+    /// their hues in the config (`vision.markers`).
+    Markers {
+        #[arg(long, value_name = "FILE")]
+        image: PathBuf,
+        /// The level on the board (where its markers are).
+        #[arg(long, default_value = "brio-easy")]
+        level: String,
+        /// Config to write the colours into (default: hardware.ron in your config folder).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Print what was found without saving it.
+        #[arg(long)]
+        dry_run: bool,
+    },
 }
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
@@ -63,6 +80,15 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<ExitCode> {
     }) = &args.action
     {
         return camera(frames, *square_mm, out.clone());
+    }
+    if let Some(CalibrateAction::Markers {
+        image,
+        level,
+        config,
+        dry_run,
+    }) = &args.action
+    {
+        return super::calibrate_markers::markers(image, level, config.clone(), *dry_run);
     }
     let (Some(camera_args), Some(servo_args)) = (&args.camera, &args.servo) else {
         anyhow::bail!("calibrate needs --camera and --servo (or the subcommand `camera`)");

@@ -5,6 +5,8 @@ mod board;
 mod board_sim;
 #[cfg(feature = "servo")]
 mod calibrate;
+#[cfg(feature = "servo")]
+mod calibrate_markers;
 mod cameras;
 #[cfg(feature = "servo")]
 mod devices;

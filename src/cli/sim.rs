@@ -37,6 +37,10 @@ pub enum SimAction {
         /// Seed of the board (its drawn imperfections) and of the sensor's noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Every physics step through rapier's contact solver, as before exact rolling on the
+        /// open plate (to compare).
+        #[arg(long)]
+        rapier_only: bool,
         #[command(flatten)]
         board: super::board::BoardArgs,
     },
@@ -50,11 +54,13 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         loop_hz,
         sensing,
         seed,
+        rapier_only,
         board: board_args,
     } = args.action;
     let level = find_level(&level)?;
     let config = SimConfig {
         physics_hz,
+        exact_rolling: !rapier_only,
         ..board_args.sim(seed, &level)
     };
     let board = (config, board_args.sensing(seed), sensing);
@@ -68,6 +74,10 @@ pub fn run(args: SimArgs) -> anyhow::Result<ExitCode> {
         "simulated: {:.3} s in {} loop ticks",
         report.loop_ticks as f64 / loop_hz,
         report.loop_ticks
+    );
+    println!(
+        "physics steps by exact rolling: {:.0} % (the rest near contacts, by rapier)",
+        100.0 * report.exact_share
     );
     println!("wall time: {:.3} s", report.wall_s);
     println!("realtime factor: {:.1}", seconds / report.wall_s);

@@ -113,27 +113,8 @@ impl AxisFilter {
         y0: f64,
         max_latency: usize,
     ) -> AxisFilter {
-        let t = model.period_s;
-        // Process noise: accelerations held over a tick enter position and velocity as T²/2, T.
-        let mut q = Matrix5::zeros();
-        let mut add = |i: usize, j: usize, s: f64| {
-            let g = [t * t / 2.0, t];
-            for (a, ga) in g.iter().enumerate() {
-                for (b, gb) in g.iter().enumerate() {
-                    q[(i + a, j + b)] += ga * gb * s * s;
-                }
-            }
-        };
-        add(0, 0, tuning.ball_accel_sigma);
-        add(2, 2, tuning.servo_accel_sigma);
-        q[(4, 4)] = tuning.offset_walk * tuning.offset_walk * t;
-        let p = Matrix5::from_diagonal(&State::from([
-            tuning.measurement_sigma.powi(2) * 4.0,
-            0.05f64.powi(2),
-            0.02f64.powi(2),
-            0.5f64.powi(2),
-            0.02f64.powi(2),
-        ]));
+        let q = process_noise(model.period_s, &tuning);
+        let p = initial_covariance(&tuning);
         AxisFilter {
             model,
             tuning,
@@ -348,6 +329,36 @@ impl AxisFilter {
     }
 }
 
-fn symmetric(p: Matrix5) -> Matrix5 {
+/// The process noise over a tick of `t` seconds: accelerations held over a tick enter position
+/// and velocity as T²/2, T; the offset walks.
+pub(super) fn process_noise(t: f64, tuning: &FilterTuning) -> Matrix5 {
+    let mut q = Matrix5::zeros();
+    let mut add = |i: usize, j: usize, s: f64| {
+        let g = [t * t / 2.0, t];
+        for (a, ga) in g.iter().enumerate() {
+            for (b, gb) in g.iter().enumerate() {
+                q[(i + a, j + b)] += ga * gb * s * s;
+            }
+        }
+    };
+    add(0, 0, tuning.ball_accel_sigma);
+    add(2, 2, tuning.servo_accel_sigma);
+    q[(4, 4)] = tuning.offset_walk * tuning.offset_walk * t;
+    q
+}
+
+/// The covariance a filter starts with: position from its first measurement, the rest unknown
+/// within a rolling ball's and a servo's range.
+pub(super) fn initial_covariance(tuning: &FilterTuning) -> Matrix5 {
+    Matrix5::from_diagonal(&State::from([
+        tuning.measurement_sigma.powi(2) * 4.0,
+        0.05f64.powi(2),
+        0.02f64.powi(2),
+        0.5f64.powi(2),
+        0.02f64.powi(2),
+    ]))
+}
+
+pub(super) fn symmetric(p: Matrix5) -> Matrix5 {
     (p + p.transpose()) * 0.5
 }

@@ -11,6 +11,7 @@ pub mod kalman;
 pub mod model;
 pub mod optimize;
 pub mod plugin;
+pub mod prediction;
 pub mod sign_bank;
 pub mod sign_map;
 pub mod sysid;

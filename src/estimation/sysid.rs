@@ -9,8 +9,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::kalman::{AxisFilter, FilterTuning};
-use super::model::{AxisModel, Discretisation, ROLLING_GAIN};
+use super::kalman::FilterTuning;
+use super::model::{AxisModel, ROLLING_GAIN};
 use super::optimize::nelder_mead;
 
 /// One axis of a recorded run, tick by tick.
@@ -53,58 +53,7 @@ pub enum SysidError {
     TooFewMeasurements,
 }
 
-/// Ticks at the start that the cost ignores while the filter settles.
-const SETTLE: usize = 50;
-
-/// Mean squared one-step prediction error of `model` on `log`.
-pub fn prediction_cost(
-    model: &AxisModel,
-    log: &AxisLog,
-    period_s: f64,
-    latency: usize,
-    tuning: &FilterTuning,
-) -> f64 {
-    if !model.is_valid() {
-        return f64::INFINITY;
-    }
-    let discrete = model.discretise(period_s, Discretisation::ZeroOrderHold);
-    let tuning = FilterTuning {
-        gate_sigmas: 1e6,
-        ..*tuning
-    };
-    let y0 = log.y.iter().flatten().next().copied().unwrap_or(0.0);
-    let mut filter = AxisFilter::new(discrete, tuning, y0, latency);
-    let (mut sum, mut n) = (0.0, 0usize);
-    // Ticks since the filter (re)started, and without a measurement.
-    let (mut since_start, mut unmeasured) = (0usize, 0usize);
-    for (k, (&u, z)) in log.u.iter().zip(&log.y).enumerate() {
-        match z {
-            Some(z) if k >= latency => {
-                // A gap longer than the latency is a lost or re-placed ball: start afresh.
-                if unmeasured > latency + 1 {
-                    filter = AxisFilter::new(discrete, tuning, *z, latency);
-                    since_start = 0;
-                }
-                unmeasured = 0;
-                filter.update(*z, filter.tick().saturating_sub(latency as u64));
-                if since_start >= SETTLE
-                    && let Some(e) = filter.last_innovation()
-                {
-                    sum += e * e;
-                    n += 1;
-                }
-            }
-            _ => unmeasured += 1,
-        }
-        filter.predict(u);
-        since_start += 1;
-    }
-    if n == 0 {
-        f64::INFINITY
-    } else {
-        sum / n as f64
-    }
-}
+pub use super::prediction::prediction_cost;
 
 /// Identifies a, bK, K₂, d, the input delay and the backlash of one axis, starting from
 /// `initial`.

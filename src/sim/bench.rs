@@ -19,6 +19,8 @@ pub struct BenchReport {
     pub goals: u32,
     pub loop_ticks: u64,
     pub wall_s: f64,
+    /// The share of physics steps exact rolling took (the rest: rapier's contact solver).
+    pub exact_share: f64,
 }
 
 #[derive(Resource, Default)]
@@ -62,6 +64,7 @@ pub fn bench(
         goals: tally.goals,
         loop_ticks: app.world().resource::<LoopTick>().0,
         wall_s,
+        exact_share: app.world().resource::<super::SimBoard>().0.exact_share(),
     })
 }
 

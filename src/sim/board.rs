@@ -5,117 +5,17 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use bevy_rapier3d::rapier::prelude::*;
-use serde::{Deserialize, Serialize};
 
+use super::clearance::Clearance;
+use super::config::SimConfig;
 use super::imperfections::{DrawnBoard, take_up_play};
 use super::plate::slope;
-use super::servo::{Servo, ServoParams};
+use super::rolling::{PlateStep, Rolling, V3, apply, apply_transposed, plate_matrix};
+use super::servo::Servo;
 use super::world::{Bodies, build_world};
-use crate::level::Imperfections;
 use crate::level::{Level, Perturbation};
 
 pub(super) const GRAVITY: f64 = 9.81;
-
-/// Physical settings of the simulation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SimConfig {
-    /// Physics steps per second (independent of the loop rate). 1000 Hz: the contact spring (200
-    /// Hz) is resolved by five steps a period; 500 Hz halves the cost but is another board
-    /// (docs/tuning.md#physics_hz).
-    pub physics_hz: f64,
-    pub servo: ServoParams,
-    /// Rolling resistance coefficient of steel on wood.
-    pub rolling_resistance: f64,
-    pub ball_radius: f64,
-    /// kg/m³ (steel: 7850).
-    pub ball_density: f64,
-    /// Friction of the ball on the plate.
-    pub friction: f64,
-    /// Restitution of the ball on walls and rim: 0.4 for steel on wood on the realistic board
-    /// (0.1 on the ideal one).
-    pub wall_restitution: f64,
-    /// Friction of the ball on walls and rim: 0.4 on the realistic board (μk ≈ 0.3, μs ≈ 0.5
-    /// for steel on wood); the plate's on the ideal one.
-    #[serde(default = "default_friction")]
-    pub wall_friction: f64,
-    /// Height of the frame's rim around the surface, metres.
-    pub rim_height: f64,
-    /// Rapier's velocity-solver iterations: a rolling ball against a plate needs few.
-    pub solver_iterations: usize,
-    /// Overrides the level's perturbations when set (`Some(vec![])`: none).
-    pub perturbations: Option<Vec<Perturbation>>,
-    /// How far the board is from the ideal one (none by default: `SimConfig::realistic` has them).
-    #[serde(default = "Imperfections::none")]
-    pub imperfections: Imperfections,
-    /// Draws the board's random parts (tilt offsets, dents, dust, the pulse phase).
-    #[serde(default)]
-    pub board_seed: u64,
-}
-
-fn default_friction() -> f64 {
-    0.6
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig {
-            physics_hz: 1000.0,
-            servo: ServoParams::default(),
-            rolling_resistance: 0.0012,
-            ball_radius: 0.006,
-            ball_density: 7850.0,
-            friction: 0.6,
-            wall_restitution: 0.1,
-            wall_friction: 0.6,
-            rim_height: 0.015,
-            solver_iterations: 1,
-            perturbations: None,
-            imperfections: Imperfections::none(),
-            board_seed: 0,
-        }
-    }
-}
-
-impl SimConfig {
-    /// The ideal board: the servo model exact, a flat even surface, sluggish walls.
-    pub fn ideal() -> SimConfig {
-        SimConfig::default()
-    }
-
-    /// The stand-in for a real board: every imperfection at its sourced default, the random
-    /// parts drawn from `board_seed` (one seed, one physical board), lively wooden walls.
-    pub fn realistic(board_seed: u64) -> SimConfig {
-        SimConfig {
-            wall_restitution: 0.4,
-            wall_friction: 0.4,
-            imperfections: Imperfections::default(),
-            board_seed,
-            ..SimConfig::default()
-        }
-    }
-
-    /// The board these settings draw for `level` (its servos, play, surface and offsets).
-    pub fn drawn(&self, level: &Level) -> DrawnBoard {
-        DrawnBoard::draw(
-            &self.imperfections,
-            self.board_seed,
-            level.surface,
-            &level.unevenness,
-            &self.servo,
-        )
-    }
-
-    /// These settings with a level's own imperfections (a flat board and a maze board are
-    /// different wood), where the level gives them and the board is not the ideal one.
-    pub fn for_level(mut self, level: &Level) -> SimConfig {
-        if self.imperfections != Imperfections::none()
-            && let Some(own) = &level.imperfections
-        {
-            self.imperfections = own.clone();
-        }
-        self
-    }
-}
 
 /// How the current run stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -168,7 +68,26 @@ pub struct BoardSim {
     steps: u64,
     /// The stamp of the ball's last placement (see `placement`).
     placement: u64,
+    /// Where the open plate is (exact rolling there).
+    clearance: Clearance,
+    /// The ball while exact rolling has it (rapier's ball body is then stale).
+    rolling: Option<Rolling>,
+    /// The tilt at the end of the last step, and the plate's angular velocity over it (its
+    /// frame): the plate moves from pose to pose at a constant rate, as rapier's kinematic body.
+    last_tilt: [f64; 2],
+    omega: V3,
+    /// Physics steps taken in all, and by exact rolling, since the board was made.
+    step_count: [u64; 2],
 }
+
+/// How near a contact exact rolling may take the ball (plus two steps of its travel), metres:
+/// rapier must see a contact coming, not start inside it.
+const BAND: f64 = 0.0005;
+/// Extra room before exact rolling takes the ball back from rapier, metres.
+const HYSTERESIS: f64 = 0.0005;
+/// How close to rolling a ball rapier has must be for exact rolling to take it: contact slip
+/// and normal speed (m/s), height error (m).
+const ROLLING_TOLERANCE: [f64; 3] = [0.002, 0.002, 5e-5];
 
 /// Stamps of ball placements, unique in the process (across boards too).
 static PLACEMENTS: AtomicU64 = AtomicU64::new(1);
@@ -197,6 +116,7 @@ impl BoardSim {
             .clone()
             .unwrap_or_else(|| level.perturbations.clone());
         let drawn = config.drawn(level);
+        let clearance = Clearance::new(level, config.ball_radius);
         let mut sim = BoardSim {
             level: level.clone(),
             config,
@@ -216,6 +136,11 @@ impl BoardSim {
             status: RunStatus::Rolling,
             steps: 0,
             placement: 0,
+            clearance,
+            rolling: None,
+            last_tilt: [0.0; 2],
+            omega: [0.0; 3],
+            step_count: [0; 2],
         };
         sim.reset();
         Ok(sim)
@@ -246,6 +171,16 @@ impl BoardSim {
         self.steps as f64 * self.physics_dt()
     }
 
+    /// Whether exact rolling has the ball now (the open plate), not rapier's contact solver.
+    pub fn rolls_exactly(&self) -> bool {
+        self.rolling.is_some()
+    }
+
+    /// The share of the physics steps since the board was made that exact rolling took.
+    pub fn exact_share(&self) -> f64 {
+        self.step_count[1] as f64 / self.step_count[0].max(1) as f64
+    }
+
     pub fn status(&self) -> RunStatus {
         self.status
     }
@@ -260,6 +195,8 @@ impl BoardSim {
         self.latched = [0.0; 2];
         self.plate_angle = [0.0; 2];
         self.steps = 0;
+        self.last_tilt = self.tilt();
+        self.omega = [0.0; 3];
         let start = self.level.start;
         self.place_plate();
         self.place_ball(start, [0.0, 0.0]);
@@ -281,6 +218,14 @@ impl BoardSim {
         body.set_angvel(omega, true);
         body.reset_forces(true);
         self.status = RunStatus::Rolling;
+        self.rolling = None;
+        if self.open(position, velocity, HYSTERESIS) {
+            let p = self.pivot_relative(position);
+            let v = [velocity[0], velocity[1], 0.0];
+            let w = [-velocity[1] / r, velocity[0] / r, 0.0];
+            let (rolling, _) = Rolling::from_free_body(p, v, w, self.omega, r);
+            self.rolling = Some(rolling);
+        }
         self.recent = [position; RECENT];
         self.placement = PLACEMENTS.fetch_add(1, Ordering::Relaxed);
     }
@@ -303,6 +248,9 @@ impl BoardSim {
                     rate: 0.0,
                 };
                 self.plate_angle[axis] = a;
+            }
+            if self.steps == 0 {
+                self.last_tilt = self.tilt();
             }
             self.place_plate();
         }
@@ -347,6 +295,16 @@ impl BoardSim {
 
     /// The ball in the board frame.
     pub fn ball(&self) -> BallTruth {
+        let r = self.config.ball_radius;
+        if let Some(rolling) = &self.rolling {
+            let [cx, cy] = self.pivot_xy();
+            let v = rolling.centre_velocity(self.omega, r);
+            return BallTruth {
+                position: [rolling.position[0] + cx, rolling.position[1] + cy],
+                height: r,
+                velocity: [v[0], v[1]],
+            };
+        }
         let body = &self.world.bodies[self.ball];
         let inv = self.plate_rotation().inverse();
         let p = self.world_to_board(body.translation());
@@ -387,15 +345,119 @@ impl BoardSim {
                     take_up_play(self.plate_angle[axis], servo.angle, d.backlash_rad[axis]);
             }
         }
+        let tilt = self.tilt();
+        let plate = PlateStep::between(self.last_tilt, tilt, dt, GRAVITY);
+        let before = (std::mem::replace(&mut self.last_tilt, tilt), self.omega);
+        self.omega = plate.omega;
+        let f = self.surface_accel(ball);
+        if let Some(rolling) = self.rolling {
+            if let Some(next) = self.roll(rolling, &plate, before.1, f) {
+                self.rolling = Some(next);
+                self.steps += 1;
+                self.step_count[0] += 1;
+                self.step_count[1] += 1;
+                self.end_step(self.ball());
+                return;
+            }
+            self.hand_to_rapier(rolling, before);
+        }
         self.place_plate();
-        self.apply_surface_forces(ball);
+        self.apply_surface_forces(f);
         self.world.step();
         self.steps += 1;
+        self.step_count[0] += 1;
+        if self.config.exact_rolling {
+            self.take_from_rapier();
+        }
         // One read of the ball after the step, for the status and the exposure ring.
-        let now = self.ball();
+        self.end_step(self.ball());
+    }
+
+    fn end_step(&mut self, now: BallTruth) {
         self.update_status(now);
         self.recent[self.recent_next] = now.position;
         self.recent_next = (self.recent_next + 1) % RECENT;
+    }
+
+    /// Whether exact rolling may have a ball at `position` rolling at `velocity`, `extra`
+    /// metres beyond the band.
+    fn open(&self, position: [f64; 2], velocity: [f64; 2], extra: f64) -> bool {
+        let travel = 2.0
+            * (velocity[0] * velocity[0] + velocity[1] * velocity[1]).sqrt()
+            * self.physics_dt();
+        self.config.exact_rolling && self.clearance.at(position) > BAND + extra + travel
+    }
+
+    /// One step of exact rolling from `rolling`, or `None` where rapier must take the ball: near
+    /// a contact, where the plate would drop away under it, or where rolling needs more
+    /// friction than there is.
+    fn roll(
+        &self,
+        mut rolling: Rolling,
+        plate: &PlateStep,
+        omega: V3,
+        f: [f64; 2],
+    ) -> Option<Rolling> {
+        let r = self.config.ball_radius;
+        let [cx, cy] = self.pivot_xy();
+        let position = [rolling.position[0] + cx, rolling.position[1] + cy];
+        if !self.open(position, rolling.velocity, 0.0) {
+            return None;
+        }
+        let dt = self.physics_dt();
+        let d_omega = std::array::from_fn(|i| plate.omega[i] - omega[i]);
+        let drop = rolling.kick(d_omega, r);
+        let load = rolling.load(plate, [f[0], f[1]], r);
+        if drop < -0.5 * GRAVITY * dt || load.tangential > 0.8 * self.config.friction * load.normal
+        {
+            return None;
+        }
+        rolling.step(plate, f, r, dt);
+        Some(rolling)
+    }
+
+    /// Gives rapier's bodies the ball and plate as they were at this step's start.
+    fn hand_to_rapier(&mut self, rolling: Rolling, (tilt, omega): ([f64; 2], V3)) {
+        let r = self.config.ball_radius;
+        let q = plate_matrix(tilt);
+        let world = |v: V3| {
+            let w = apply(&q, v);
+            Vector::new(w[0] as f32, w[1] as f32, w[2] as f32)
+        };
+        let p = [rolling.position[0], rolling.position[1], r];
+        let (v, w) = (
+            rolling.centre_velocity(omega, r),
+            rolling.angular_velocity(omega, r),
+        );
+        let pose = self.plate_pose_at(tilt);
+        self.world.bodies[self.plate].set_position(pose, false);
+        let body = &mut self.world.bodies[self.ball];
+        body.set_translation(world(p), false);
+        body.set_linvel(world(v), false);
+        body.set_angvel(world(w), true);
+        self.rolling = None;
+    }
+
+    /// Exact rolling takes the ball from rapier where it rolls on the open plate.
+    fn take_from_rapier(&mut self) {
+        let r = self.config.ball_radius;
+        let body = &self.world.bodies[self.ball];
+        let q = plate_matrix(self.tilt());
+        let local = |v: Vector| apply_transposed(&q, [v.x as f64, v.y as f64, v.z as f64]);
+        let (p, v, w) = (
+            local(body.translation()),
+            local(body.linvel()),
+            local(body.angvel()),
+        );
+        let (rolling, off) = Rolling::from_free_body(p, v, w, self.omega, r);
+        let [cx, cy] = self.pivot_xy();
+        let position = [rolling.position[0] + cx, rolling.position[1] + cy];
+        if off.iter().zip(ROLLING_TOLERANCE).all(|(e, tol)| *e < tol)
+            && self.open(position, rolling.velocity, HYSTERESIS)
+            && self.touching()
+        {
+            self.rolling = Some(rolling);
+        }
     }
 
     /// Whether a servo pulse starts within this physics step (every step without a frame).
@@ -413,34 +475,44 @@ impl BoardSim {
         crate::level::perturbed(&self.perturbations, u, ball)
     }
 
-    /// Rolling resistance and the pull of the uneven surface, while the ball touches the plate.
-    fn apply_surface_forces(&mut self, ball: BallTruth) {
+    /// Whether the ball touches the playing surface in rapier's world.
+    fn touching(&self) -> bool {
         let narrow = &self.world.narrow_phase;
-        let touching = self.surfaces.iter().any(|&s| {
+        self.surfaces.iter().any(|&s| {
             narrow
                 .contact_pairs_with(s)
                 .any(|pair| pair.has_any_active_contact())
-        });
-        let rot = self.plate_rotation();
-        let dt = self.physics_dt();
-        let body = &mut self.world.bodies[self.ball];
-        body.reset_forces(false);
-        if !touching {
-            return;
-        }
-        let m = self.ball_mass;
+        })
+    }
+
+    /// Rolling resistance and the pull of the uneven surface on a ball on the plate, per unit
+    /// of its mass, along the surface.
+    fn surface_accel(&self, ball: BallTruth) -> [f64; 2] {
         let g = slope(&self.drawn.unevenness, self.level.surface, ball.position);
-        let mut f = [-m * GRAVITY * g[0], -m * GRAVITY * g[1]];
+        let mut f = [-GRAVITY * g[0], -GRAVITY * g[1]];
         let speed = (ball.velocity[0].powi(2) + ball.velocity[1].powi(2)).sqrt();
         if speed > 0.0 {
             // Never more than stops the ball within this step (a rolling ball takes 5/7 of a
             // force at its centre), so it comes to rest instead of jittering.
             let mu = self.config.rolling_resistance * self.drawn.rolling_factor(ball.position);
-            let magnitude = (mu * m * GRAVITY).min(1.4 * m * speed / dt);
+            let magnitude = (mu * GRAVITY).min(1.4 * speed / self.physics_dt());
             f[0] -= magnitude * ball.velocity[0] / speed;
             f[1] -= magnitude * ball.velocity[1] / speed;
         }
-        body.add_force(rot * Vector::new(f[0] as f32, f[1] as f32, 0.0), true);
+        f
+    }
+
+    /// The surface's force `f` (per mass) on rapier's ball, while it touches the plate.
+    fn apply_surface_forces(&mut self, f: [f64; 2]) {
+        let touching = self.touching();
+        let rot = self.plate_rotation();
+        let m = self.ball_mass;
+        let body = &mut self.world.bodies[self.ball];
+        body.reset_forces(false);
+        if touching {
+            let f = Vector::new((m * f[0]) as f32, (m * f[1]) as f32, 0.0);
+            body.add_force(rot * f, true);
+        }
     }
 
     fn update_status(&mut self, ball: BallTruth) {
@@ -479,8 +551,23 @@ impl BoardSim {
     }
 
     fn plate_pose(&self) -> Pose {
-        let rot = self.plate_rotation();
+        self.plate_pose_at(self.tilt())
+    }
+
+    fn plate_pose_at(&self, [outer, inner]: [f64; 2]) -> Pose {
+        let rot =
+            Rotation::from_rotation_y(outer as f32) * Rotation::from_rotation_x(-inner as f32);
         Pose::from_parts(-(rot * self.pivot()), rot)
+    }
+
+    fn pivot_xy(&self) -> [f64; 2] {
+        [self.level.surface[0] / 2.0, self.level.surface[1] / 2.0]
+    }
+
+    /// A board-frame position on the plate as the rolling ball's centre (pivot-relative).
+    fn pivot_relative(&self, p: [f64; 2]) -> V3 {
+        let [cx, cy] = self.pivot_xy();
+        [p[0] - cx, p[1] - cy, self.config.ball_radius]
     }
 
     fn place_plate(&mut self) {

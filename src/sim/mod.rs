@@ -6,11 +6,14 @@
 pub mod bench;
 pub mod board;
 pub mod camera;
+mod clearance;
+pub mod config;
 pub mod error_model;
 pub mod excitation;
 pub mod imperfections;
 pub mod plate;
 pub mod plugin;
+pub mod rolling;
 pub mod sensing;
 pub mod servo;
 mod view;
@@ -18,8 +21,9 @@ pub mod wander;
 mod world;
 
 pub use crate::level::Imperfections;
-pub use board::{BallTruth, BoardSim, RunStatus, SimConfig, SimError};
+pub use board::{BallTruth, BoardSim, RunStatus, SimError};
 pub use camera::{CameraFeed, CameraSensor, VisionPlugin, calibrated_camera};
+pub use config::SimConfig;
 pub use imperfections::DrawnBoard;
 pub use plugin::{
     BallLost, GoalReached, ResetRun, SimBoard, SimPlugin, SimSensing, put_back_at_centre,

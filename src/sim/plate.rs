@@ -152,6 +152,11 @@ fn hole_polygon(centre: [f64; 2], radius: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// The radius of the opening the plate has for a hole of `radius` (its polygon's corners).
+pub fn hole_opening_radius(radius: f64) -> f64 {
+    radius * circumscribe()
+}
+
 fn circumscribe() -> f64 {
     1.0 / (std::f64::consts::PI / HOLE_SIDES as f64).cos()
 }

@@ -4,7 +4,8 @@
 
 use bevy_rapier3d::rapier::prelude::*;
 
-use super::board::{GRAVITY, SimConfig, SimError};
+use super::board::{GRAVITY, SimError};
+use super::config::SimConfig;
 use super::plate::surface_pieces;
 use crate::level::Level;
 

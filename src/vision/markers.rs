@@ -75,7 +75,7 @@ impl MarkerColours {
 }
 
 /// Hue (degrees), saturation (0–1) and value (0–255) of an RGB pixel.
-fn hsv(p: [u8; 3]) -> (f64, f64, f64) {
+pub(super) fn hsv(p: [u8; 3]) -> (f64, f64, f64) {
     let [r, g, b] = p.map(f64::from);
     let max = r.max(g).max(b);
     let min = r.min(g).min(b);

@@ -8,6 +8,7 @@ pub mod camera_error;
 pub mod corners;
 pub mod homography;
 pub mod locate;
+pub mod marker_hues;
 pub mod markers;
 pub mod pipeline;
 pub mod plugin;
