@@ -10,6 +10,7 @@ mod clearance;
 pub mod config;
 pub mod error_model;
 pub mod excitation;
+mod handover;
 pub mod imperfections;
 pub mod plate;
 pub mod plugin;
