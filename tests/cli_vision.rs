@@ -157,12 +157,11 @@ fn calibrating_a_folder_without_a_checkerboard_says_so() {
 #[cfg(feature = "servo")]
 #[test]
 fn locate_finds_markers_of_the_colours_the_configuration_names() {
-    use labyrinth::camera::{BoardView, SyntheticCamera, SyntheticConfig};
+    use labyrinth::camera::SyntheticConfig;
     use labyrinth::hardware::HardwareConfig;
     use labyrinth::vision::MarkerColours;
 
     let dir = tempfile::tempdir().unwrap();
-    let level = labyrinth::level::find_level("brio-easy").unwrap();
     let camera = SyntheticConfig {
         marker_colours: [
             [210, 40, 200],
@@ -172,22 +171,8 @@ fn locate_finds_markers_of_the_colours_the_configuration_names() {
         ],
         ..SyntheticConfig::default()
     };
-    let view = BoardView::empty();
-    let photo = dir.path().join("photo.png");
-    SyntheticCamera::new(&level, camera)
-        .render(&view)
-        .save_png(&photo)
-        .unwrap();
-    let locate = |config: &std::path::Path| {
-        common::command()
-            .args(["vision", "locate", "--level", "brio-easy", "--image"])
-            .arg(&photo)
-            .arg("--config")
-            .arg(config)
-            .output()
-            .unwrap()
-    };
-    let standard = locate(&dir.path().join("none.ron"));
+    let photo = photo(dir.path(), "brio-easy", camera);
+    let standard = locate("brio-easy", &photo, &dir.path().join("none.ron"));
     assert!(!standard.status.success());
     let mut config = HardwareConfig::default();
     config.vision.markers = MarkerColours::Hues {
@@ -198,7 +183,7 @@ fn locate_finds_markers_of_the_colours_the_configuration_names() {
     };
     let path = dir.path().join("hardware.ron");
     config.save(&path).unwrap();
-    let out = locate(&path);
+    let out = locate("brio-easy", &photo, &path);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert_eq!(text.matches(": Seen at (").count(), 4, "{text}");
@@ -214,12 +199,11 @@ fn locate_finds_markers_of_the_colours_the_configuration_names() {
 #[cfg(feature = "servo")]
 #[test]
 fn calibrate_markers_finds_the_colours_that_locate_then_uses() {
-    use labyrinth::camera::{BoardView, SyntheticCamera, SyntheticConfig, WebcamPreset};
+    use labyrinth::camera::{SyntheticConfig, WebcamPreset};
     use labyrinth::hardware::HardwareConfig;
     use labyrinth::vision::MarkerColours;
 
     let dir = tempfile::tempdir().unwrap();
-    let level = labyrinth::level::find_level("brio-medium").unwrap();
     let camera = SyntheticConfig {
         // Pink, teal, lime and lavender: paints a builder might have.
         marker_colours: [
@@ -230,11 +214,7 @@ fn calibrate_markers_finds_the_colours_that_locate_then_uses() {
         ],
         ..SyntheticConfig::webcam(WebcamPreset::Vga60, 11)
     };
-    let photo = dir.path().join("photo.png");
-    SyntheticCamera::new(&level, camera)
-        .render(&BoardView::empty())
-        .save_png(&photo)
-        .unwrap();
+    let photo = photo(dir.path(), "brio-medium", camera);
     let path = dir.path().join("hardware.ron");
     let before = HardwareConfig {
         lost_ball_s: 0.7,
@@ -258,14 +238,37 @@ fn calibrate_markers_finds_the_colours_that_locate_then_uses() {
     let (after, _) = HardwareConfig::load(&path).unwrap();
     assert!(matches!(after.vision.markers, MarkerColours::Hues { .. }));
     assert_eq!(after.lost_ball_s, 0.7);
-    let out = common::command()
-        .args(["vision", "locate", "--level", "brio-medium", "--image"])
-        .arg(&photo)
-        .arg("--config")
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out = locate("brio-medium", &photo, &path);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert_eq!(text.matches(": Seen at (").count(), 4, "{text}");
+}
+
+/// `level`'s board as `camera` photographs it, saved in `dir`.
+#[cfg(feature = "servo")]
+fn photo(
+    dir: &std::path::Path,
+    level: &str,
+    camera: labyrinth::camera::SyntheticConfig,
+) -> std::path::PathBuf {
+    use labyrinth::camera::{BoardView, SyntheticCamera};
+    let level = labyrinth::level::find_level(level).unwrap();
+    let path = dir.join("photo.png");
+    SyntheticCamera::new(&level, camera)
+        .render(&BoardView::empty())
+        .save_png(&path)
+        .unwrap();
+    path
+}
+
+/// `labyrinth vision locate` on `photo` of `level` with the configuration at `config`.
+#[cfg(feature = "servo")]
+fn locate(level: &str, photo: &std::path::Path, config: &std::path::Path) -> std::process::Output {
+    common::command()
+        .args(["vision", "locate", "--level", level, "--image"])
+        .arg(photo)
+        .arg("--config")
+        .arg(config)
+        .output()
+        .unwrap()
 }

@@ -52,6 +52,17 @@ impl Frame {
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
     }
 
+    /// A photo (PNG, JPEG, anything `image` reads) as a frame taken at time 0.
+    pub fn open(path: &std::path::Path) -> Result<Frame, image::ImageError> {
+        let rgb = image::open(path)?.to_rgb8();
+        Ok(Frame {
+            width: rgb.width(),
+            height: rgb.height(),
+            rgb: rgb.into_raw(),
+            time_s: 0.0,
+        })
+    }
+
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), image::ImageError> {
         image::save_buffer(
             path,

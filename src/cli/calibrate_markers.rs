@@ -18,15 +18,8 @@ pub(super) fn markers(
     dry_run: bool,
 ) -> anyhow::Result<ExitCode> {
     let level = find_level(level)?;
-    let rgb = image::open(image)
-        .with_context(|| format!("reading {}", image.display()))?
-        .to_rgb8();
-    let frame = labyrinth::camera::Frame {
-        width: rgb.width(),
-        height: rgb.height(),
-        rgb: rgb.into_raw(),
-        time_s: 0.0,
-    };
+    let frame = labyrinth::camera::Frame::open(image)
+        .with_context(|| format!("reading {}", image.display()))?;
     let found =
         find_marker_hues(&frame, &level).with_context(|| format!("in {}", image.display()))?;
     for (k, spot) in found.spots.iter().enumerate() {

@@ -14,15 +14,8 @@ pub(super) fn locate_markers(
     config: VisionConfig,
 ) -> anyhow::Result<ExitCode> {
     let level = find_level(level)?;
-    let rgb = image::open(image)
-        .with_context(|| format!("reading {}", image.display()))?
-        .to_rgb8();
-    let frame = labyrinth::camera::Frame {
-        width: rgb.width(),
-        height: rgb.height(),
-        rgb: rgb.into_raw(),
-        time_s: 0.0,
-    };
+    let frame = labyrinth::camera::Frame::open(image)
+        .with_context(|| format!("reading {}", image.display()))?;
     let found = locate(&frame, config, &level);
     for (k, (state, at)) in found.markers.iter().enumerate() {
         let [x, y] = level.markers.get(k).copied().unwrap_or([f64::NAN; 2]);
