@@ -107,7 +107,12 @@ impl BoardSim {
             .clone()
             .unwrap_or_else(|| level.perturbations.clone());
         let drawn = config.drawn(level);
-        let clearance = Clearance::new(level, config.ball_radius);
+        // Without exact rolling nothing asks where the open plate is.
+        let clearance = if config.exact_rolling {
+            Clearance::new(level, config.ball_radius)
+        } else {
+            Clearance::none()
+        };
         let mut sim = BoardSim {
             level: level.clone(),
             config,
@@ -288,10 +293,9 @@ impl BoardSim {
     pub fn ball(&self) -> BallTruth {
         let r = self.config.ball_radius;
         if let Some(rolling) = &self.rolling {
-            let [cx, cy] = self.pivot_xy();
             let v = rolling.centre_velocity(self.omega, r);
             return BallTruth {
-                position: [rolling.position[0] + cx, rolling.position[1] + cy],
+                position: self.on_board(rolling),
                 height: r,
                 velocity: [v[0], v[1]],
             };
@@ -432,6 +436,12 @@ impl BoardSim {
 
     pub(super) fn pivot_xy(&self) -> [f64; 2] {
         [self.level.surface[0] / 2.0, self.level.surface[1] / 2.0]
+    }
+
+    /// Where the rolling ball's centre is in the board frame.
+    pub(super) fn on_board(&self, rolling: &Rolling) -> [f64; 2] {
+        let [cx, cy] = self.pivot_xy();
+        [rolling.position[0] + cx, rolling.position[1] + cy]
     }
 
     /// A board-frame position on the plate as the rolling ball's centre (pivot-relative).

@@ -31,6 +31,15 @@ impl Clearance {
         Clearance { nx, ny, values }
     }
 
+    /// No open plate anywhere.
+    pub fn none() -> Clearance {
+        Clearance {
+            nx: 0,
+            ny: 0,
+            values: Vec::new(),
+        }
+    }
+
     /// A lower bound on the clearance at `p` (board frame), metres; negative off the grid.
     pub fn at(&self, p: [f64; 2]) -> f64 {
         let (i, j) = ((p[0] / CELL).floor(), (p[1] / CELL).floor());
@@ -51,6 +60,13 @@ pub fn exact(level: &Level, ball_radius: f64, p: [f64; 2]) -> f64 {
     let mut c = p[0].min(w - p[0]).min(p[1]).min(d - p[1]) - ball_radius;
     for wall in &level.walls {
         let (a, b) = (wall.from, wall.to);
+        let reach = wall.thickness / 2.0 + ball_radius;
+        // The segment is no nearer than its bounding box: skip a wall that cannot lower c.
+        let gap_x = (a[0].min(b[0]) - p[0]).max(p[0] - a[0].max(b[0]));
+        let gap_y = (a[1].min(b[1]) - p[1]).max(p[1] - a[1].max(b[1]));
+        if gap_x.max(gap_y) - reach >= c {
+            continue;
+        }
         let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
         let len2 = ex * ex + ey * ey;
         let t = if len2 > 0.0 {
@@ -63,7 +79,11 @@ pub fn exact(level: &Level, ball_radius: f64, p: [f64; 2]) -> f64 {
     }
     for hole in &level.holes {
         let (dx, dy) = (p[0] - hole.centre[0], p[1] - hole.centre[1]);
-        c = c.min(dx.hypot(dy) - hole_opening_radius(hole.radius));
+        let opening = hole_opening_radius(hole.radius);
+        if dx.abs().max(dy.abs()) - opening >= c {
+            continue;
+        }
+        c = c.min(dx.hypot(dy) - opening);
     }
     c
 }

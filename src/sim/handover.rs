@@ -38,21 +38,18 @@ impl BoardSim {
         f: [f64; 2],
     ) -> Option<Rolling> {
         let r = self.config.ball_radius;
-        let [cx, cy] = self.pivot_xy();
-        let position = [rolling.position[0] + cx, rolling.position[1] + cy];
-        if !self.open(position, rolling.velocity, 0.0) {
+        if !self.open(self.on_board(&rolling), rolling.velocity, 0.0) {
             return None;
         }
         let dt = self.physics_dt();
         let d_omega = std::array::from_fn(|i| plate.omega[i] - omega[i]);
         let drop = rolling.kick(d_omega, r);
-        let load = rolling.load(plate, [f[0], f[1]], r);
-        if drop < -0.5 * GRAVITY * dt || load.tangential > 0.8 * self.config.friction * load.normal
-        {
+        if drop < -0.5 * GRAVITY * dt {
             return None;
         }
-        rolling.step(plate, f, r, dt);
-        Some(rolling)
+        // The load is the step's start's: past the limit, the stepped copy is dropped.
+        let load = rolling.step(plate, f, r, dt);
+        (load.tangential <= 0.8 * self.config.friction * load.normal).then_some(rolling)
     }
 
     /// Gives rapier's bodies the ball and plate as they were at this step's start.
@@ -89,10 +86,8 @@ impl BoardSim {
             local(body.angvel()),
         );
         let (rolling, off) = Rolling::from_free_body(p, v, w, self.omega, r);
-        let [cx, cy] = self.pivot_xy();
-        let position = [rolling.position[0] + cx, rolling.position[1] + cy];
         if off.iter().zip(ROLLING_TOLERANCE).all(|(e, tol)| *e < tol)
-            && self.open(position, rolling.velocity, HYSTERESIS)
+            && self.open(self.on_board(&rolling), rolling.velocity, HYSTERESIS)
             && self.touching()
         {
             self.rolling = Some(rolling);

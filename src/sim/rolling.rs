@@ -123,8 +123,8 @@ impl Rolling {
 
     /// The ball of a free body (centre `p`, velocity `v`, angular velocity `w`, all in the
     /// plate's frame, pivot-relative) on a plate turning at `omega`, and how far it is from
-    /// rolling: the largest of its contact point's slip, its normal speed off the plate (m/s)
-    /// and its height error over `per_metre` (m/s per metre, to compare them).
+    /// rolling: its contact point's slip and its normal speed off the plate (m/s), and its
+    /// height error (m).
     pub fn from_free_body(p: V3, v: V3, w: V3, omega: V3, r: f64) -> (Rolling, [f64; 3]) {
         let rel = add(v, scale(cross(omega, p), -1.0));
         let rolling = Rolling {
@@ -184,32 +184,30 @@ impl Rolling {
         )
     }
 
-    /// The contact's load at the step's start (for the friction and lift-off limits).
-    pub fn load(&self, plate: &PlateStep, f: [f64; 2], r: f64) -> ContactLoad {
-        self.rates(plate.omega, plate.gravity[0], f, r).2
-    }
-
     /// One step of `dt` over which the plate turns as `plate` says and `f` (per mass, along
     /// the surface) acts at the centre: classic RK4, gravity interpolated across the step.
-    pub fn step(&mut self, plate: &PlateStep, f: [f64; 2], r: f64, dt: f64) {
+    /// Returns what the contact bore at the step's start (for the friction limit).
+    pub fn step(&mut self, plate: &PlateStep, f: [f64; 2], r: f64, dt: f64) -> ContactLoad {
         let [g0, g1] = plate.gravity;
         let mid = scale(add(g0, g1), 0.5);
         let at = |s: &Rolling, g: V3| {
             let (d, spin, _) = s.rates(plate.omega, g, f, r);
             (d, spin)
         };
+        let (d1, spin1, load) = self.rates(plate.omega, g0, f, r);
         let moved = |s: &Rolling, d: ([f64; 4], f64), h: f64| Rolling {
             position: [s.position[0] + h * d.0[0], s.position[1] + h * d.0[1]],
             velocity: [s.velocity[0] + h * d.0[2], s.velocity[1] + h * d.0[3]],
             spin: s.spin + h * d.1,
         };
-        let k1 = at(self, g0);
+        let k1 = (d1, spin1);
         let k2 = at(&moved(self, k1, dt / 2.0), mid);
         let k3 = at(&moved(self, k2, dt / 2.0), mid);
         let k4 = at(&moved(self, k3, dt), g1);
         let w = |i: usize| (k1.0[i] + 2.0 * k2.0[i] + 2.0 * k3.0[i] + k4.0[i]) / 6.0;
         let spin = (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1) / 6.0;
         *self = moved(self, ([w(0), w(1), w(2), w(3)], spin), dt);
+        load
     }
 }
 
