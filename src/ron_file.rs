@@ -10,11 +10,12 @@ use serde::de::DeserializeOwned;
 /// A file that could not be read, written or used; every message starts with the file.
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    /// Opening, reading or writing failed.
-    #[error("{}: {source}", path.display())]
+    /// Opening, reading or writing failed. (Not a `source`: the message says it already, and
+    /// a chain printed with `{:#}` would say it twice.)
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Not RON, or not the document's shape.
     #[error("{}:{line}:{col}: {message}", path.display())]
@@ -40,7 +41,7 @@ impl FileError {
     pub fn io(path: &Path, source: std::io::Error) -> FileError {
         FileError::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         }
     }
 

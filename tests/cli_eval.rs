@@ -375,3 +375,83 @@ fn one_scenario_over_seeds_writes_each_seed_and_pools_the_late_runs() {
         "{refused}"
     );
 }
+
+/// The files of a folder, by name.
+fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let path = e.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read(&path).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// A table's plan played cell by cell in two folders (as two machines would) and merged is the
+/// table `--table` writes, byte for byte; a folder alone is refused, its missing cells named.
+#[test]
+fn cells_played_apart_and_merged_are_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let setting = ["--runs", "1", "--seeds", "5,4", "--board", "ideal"];
+    let table = common::labyrinth_ok(
+        ["eval", "--table", "--out", &path("table")]
+            .iter()
+            .chain(&setting),
+    );
+    common::labyrinth_ok(
+        ["eval", "--table", "--plan", &path("plan.txt")]
+            .iter()
+            .chain(&setting),
+    );
+    let plan = std::fs::read_to_string(path("plan.txt")).unwrap();
+    let lines: Vec<&str> = plan.lines().collect();
+    assert_eq!(lines.len(), 4 * 4 * 2, "{plan}");
+    let halves = [path("machine_a"), path("machine_b")];
+    std::thread::scope(|scope| {
+        for (k, out) in halves.iter().enumerate() {
+            let lines = &lines;
+            scope.spawn(move || {
+                for line in lines.iter().skip(k).step_by(2) {
+                    common::labyrinth_ok(["eval", "--cell", line, "--out", out]);
+                }
+            });
+        }
+    });
+    let merged = common::labyrinth_ok([
+        "eval",
+        "--merge",
+        &halves[0],
+        &halves[1],
+        "--out",
+        &path("merged"),
+    ]);
+    let (a, b) = (
+        files(&dir.path().join("table")),
+        files(&dir.path().join("merged")),
+    );
+    assert_eq!(
+        a.len(),
+        1 + 32,
+        "{:?}",
+        a.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    for ((name_a, bytes_a), (name_b, bytes_b)) in a.iter().zip(&b) {
+        assert_eq!(name_a, name_b);
+        assert!(bytes_a == bytes_b, "{name_a} differs");
+    }
+    assert_eq!(a.len(), b.len());
+    // The same identification lines and Markdown, after the line that says what was merged.
+    assert!(merged.starts_with("merged 32 cells played with `--runs 1 --board ideal"));
+    assert_eq!(merged.split_once('\n').unwrap().1, table, "{merged}");
+    let alone = common::labyrinth_fails(["eval", "--merge", &halves[0], "--out", &path("x")]);
+    assert!(
+        alone.contains("16 of the table's 32 cells have no file")
+            && alone.contains("scenario 3 LWPR-4 seed 4")
+            && !alone.contains("seed 5"),
+        "{alone}"
+    );
+}

@@ -13,6 +13,7 @@ use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::{EvalOptions, Evaluation, Scenario, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
 
+mod cells;
 mod one;
 mod table;
 
@@ -22,19 +23,63 @@ use super::board::{BoardArgs, ModelArgs};
 use super::train::{Controller, SignMapArg};
 use labyrinth::estimation::EstimatorModel;
 
+/// What `eval --cell` and `--merge` refuse beside them: a cell's line says all of these.
+const CELL_SETS: [&str; 17] = [
+    "scenario",
+    "controller",
+    "follow_sign_map",
+    "table",
+    "plan",
+    "runs",
+    "seed",
+    "seeds",
+    "board",
+    "model",
+    "sensing",
+    "teacher",
+    "teacher_runs",
+    "explore",
+    "load_model",
+    "pretrain",
+    "record",
+];
+
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    #[arg(long, value_enum, required_unless_present = "table")]
+    #[arg(long, value_enum, required_unless_present_any = ["table", "plan", "cell", "merge"])]
     scenario: Option<Scenario>,
-    #[arg(long, value_enum, required_unless_present = "table")]
+    #[arg(long, value_enum, required_unless_present_any = ["table", "plan", "cell", "merge"])]
     controller: Option<Controller>,
     #[command(flatten)]
     sign_map: SignMapArg,
     /// Run every scenario with every controller (in parallel) and print the paper's table.
     #[arg(long)]
     table: bool,
-    #[arg(long, default_value_t = 200)]
-    runs: usize,
+    /// With `--table`: write its cells to FILE, one a line, instead of playing them; each line
+    /// is played by `eval --cell LINE` (anywhere, in any order) and pooled by `--merge`.
+    #[arg(long, value_name = "FILE", requires = "table")]
+    plan: Option<PathBuf>,
+    /// Play one line of a `--plan` file; its result goes to `--out` as `cell_*.ron`.
+    #[arg(
+        long,
+        value_name = "LINE",
+        allow_hyphen_values = true,
+        conflicts_with_all = CELL_SETS,
+        conflicts_with = "merge"
+    )]
+    cell: Option<String>,
+    /// Pool the cells played into these folders into the table, CSV and lines `--table` writes
+    /// (in `--out`); refused while a cell is missing, twice, or of another table.
+    #[arg(
+        long,
+        value_name = "DIR",
+        num_args = 1..,
+        conflicts_with_all = CELL_SETS,
+        conflicts_with = "save_model"
+    )]
+    merge: Vec<PathBuf>,
+    #[command(flatten)]
+    settings: Settings,
     /// Seed of the board (its drawn imperfections) and of the sensor's noise (and the
     /// camera's, with `--sensing vision`).
     #[arg(long, default_value_t = 1)]
@@ -44,25 +89,6 @@ pub struct EvalArgs {
     /// pools them per cell, and `table.csv` has a row per seed.
     #[arg(long, value_name = "LIST", conflicts_with = "seed")]
     seeds: Option<String>,
-    #[command(flatten)]
-    board: BoardArgs,
-    #[command(flatten)]
-    model: ModelArgs,
-    /// Ball positions from the simulator, or from rendered camera frames through the vision
-    /// pipeline (slower).
-    #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
-    sensing: SensingMode,
-    /// Who plays the first `--teacher-runs` runs instead of the PID and the learner (default:
-    /// the scenario's; in 2b the reversal-aware teacher, elsewhere none).
-    #[arg(long, value_enum)]
-    teacher: Option<TeacherArg>,
-    /// Runs the teacher plays.
-    #[arg(long, default_value_t = 40)]
-    teacher_runs: usize,
-    /// Random exploration added to the learner's commands, radians, held over the learner's
-    /// horizon (default: the learners' one setting, none).
-    #[arg(long)]
-    explore: Option<f64>,
     /// Start from a learner saved by `--save-model` (not with `--table`).
     #[arg(long, value_name = "FILE")]
     load_model: Option<PathBuf>,
@@ -82,10 +108,36 @@ pub struct EvalArgs {
     /// Replace an existing recording.
     #[arg(long)]
     force: bool,
-    /// Folder for runs.csv, learning_curve.png and trajectories.png (with `--table`: every
-    /// job's runs and table.csv).
+    /// Folder for runs.csv, learning_curve.png and trajectories.png (with `--table` or
+    /// `--merge`: every job's runs and table.csv; with `--cell`: the cell's result).
+    #[arg(long, required_unless_present = "plan")]
+    out: Option<PathBuf>,
+}
+
+/// How every cell of a table is played (a `--plan` line writes them all).
+#[derive(Args, Debug, Clone)]
+pub struct Settings {
+    #[arg(long, default_value_t = 200)]
+    runs: usize,
+    #[command(flatten)]
+    board: BoardArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Ball positions from the simulator, or from rendered camera frames through the vision
+    /// pipeline (slower).
+    #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
+    sensing: SensingMode,
+    /// Who plays the first `--teacher-runs` runs instead of the PID and the learner (default:
+    /// the scenario's; in 2b the reversal-aware teacher, elsewhere none).
+    #[arg(long, value_enum)]
+    teacher: Option<TeacherArg>,
+    /// Runs the teacher plays.
+    #[arg(long, default_value_t = 40)]
+    teacher_runs: usize,
+    /// Random exploration added to the learner's commands, radians, held over the learner's
+    /// horizon (default: the learners' one setting, none).
     #[arg(long)]
-    out: PathBuf,
+    explore: Option<f64>,
 }
 
 impl EvalArgs {
@@ -107,14 +159,36 @@ pub enum TeacherArg {
 }
 
 impl EvalArgs {
-    /// The protocol for `scenario`: its own, with what the flags change, and the estimator
-    /// `model` (identified on the scenario's board without its perturbation).
+    /// The folder `--out` (clap requires it unless only a plan is written).
+    fn out(&self) -> &Path {
+        self.out.as_deref().expect("clap requires --out")
+    }
+
+    /// The protocol for `scenario` (see [`Settings::options`]), without its teacher when the
+    /// learner is pretrained.
     fn options(
         &self,
         scenario: Scenario,
         controller: Controller,
         seed: u64,
         model: &EstimatorModel,
+    ) -> anyhow::Result<EvalOptions> {
+        self.settings
+            .options(scenario, controller, seed, model, !self.pretrain.is_empty())
+    }
+}
+
+impl Settings {
+    /// The protocol for `scenario`: its own, with what the flags change, and the estimator
+    /// `model` (identified on the scenario's board without its perturbation); recordings
+    /// (`pretrained`) take the place of the scenario's teacher.
+    fn options(
+        &self,
+        scenario: Scenario,
+        controller: Controller,
+        seed: u64,
+        model: &EstimatorModel,
+        pretrained: bool,
     ) -> anyhow::Result<EvalOptions> {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
@@ -124,8 +198,7 @@ impl EvalArgs {
         options.board = self.board.board;
         options.model = Some(model.clone());
         options.traditional = controller.traditional();
-        // Recordings take the place of the scenario's teacher.
-        if !self.pretrain.is_empty() {
+        if pretrained {
             options.teacher = None;
         }
         if let Some(t) = self.teacher {
@@ -164,8 +237,17 @@ fn bar(total: usize) -> ProgressBar {
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    if let Some(path) = &args.plan {
+        return cells::plan(&args, path);
+    }
+    let out = args.out();
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    if let Some(line) = &args.cell {
+        return cells::cell(&args, line);
+    }
+    if !args.merge.is_empty() {
+        return cells::merge(&args);
+    }
     if args.table {
         return table::table(&args);
     }
@@ -177,7 +259,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     args.sign_map.policy(controller, None)?;
     let seeds = args.seed_list()?;
     if let [seed] = seeds[..] {
-        one_seed(&args, scenario, controller, seed, &args.out)?;
+        one_seed(&args, scenario, controller, seed, out)?;
         return Ok(ExitCode::SUCCESS);
     }
     for (flag, given) in [
@@ -191,7 +273,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     // Each seed its own board, identification and folder; the late runs pooled as in the table.
     let mut evaluations = Vec::new();
     for &seed in &seeds {
-        let dir = args.out.join(format!("seed{seed}"));
+        let dir = out.join(format!("seed{seed}"));
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         println!("seed {seed}:");
         evaluations.push(one_seed(&args, scenario, controller, seed, &dir)?);

@@ -98,7 +98,10 @@ impl Policy {
 }
 
 /// The controllers a command names (`--controller`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum ControllerKind {
     /// The paper's dual PID.
     Pid,

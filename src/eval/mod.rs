@@ -1,6 +1,7 @@
 //! Evaluation: the paper's scenarios and protocol (`scenario`), the table, and the figures
 //! (`plots`). It plays runs with `runs` and adds nothing to the loop.
 
+pub mod cells;
 pub mod plots;
 pub mod race_plots;
 pub mod scenario;
@@ -8,4 +9,5 @@ pub mod table;
 
 pub use scenario::{
     EvalError, EvalOptions, Evaluation, Scenario, Summary, evaluate, parse_seeds, pooled,
+    seeds_text,
 };

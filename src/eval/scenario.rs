@@ -16,19 +16,25 @@ use crate::sim::BoardKind;
 use crate::vision::{CameraErrorLog, CameraErrorRecord};
 
 /// The paper's scenarios.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 pub enum Scenario {
     /// Flat board, sine path.
     #[value(name = "1")]
+    #[serde(rename = "1")]
     S1,
     /// Sine path, a servo offset in the bottom half.
     #[value(name = "2a")]
+    #[serde(rename = "2a")]
     S2a,
     /// Sine path, the outer servo reversed in the bottom half.
     #[value(name = "2b")]
+    #[serde(rename = "2b")]
     S2b,
     /// Flat board, the path of a real maze.
     #[value(name = "3")]
+    #[serde(rename = "3")]
     S3,
 }
 
@@ -240,6 +246,25 @@ pub fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
     Ok(seeds)
 }
 
+/// `seeds` as [`parse_seeds`] reads them, runs of consecutive seeds as ranges (`101-110,7`).
+pub fn seeds_text(seeds: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < seeds.len() {
+        let mut end = k;
+        while end + 1 < seeds.len() && seeds[end + 1] == seeds[end] + 1 && end + 1 - k < 999 {
+            end += 1;
+        }
+        parts.push(if end == k {
+            seeds[k].to_string()
+        } else {
+            format!("{}-{}", seeds[k], seeds[end])
+        });
+        k = end + 1;
+    }
+    parts.join(",")
+}
+
 /// Why an evaluation could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
@@ -331,6 +356,16 @@ mod tests {
         assert_eq!(parse_seeds("4,4").unwrap(), vec![4]);
         for bad in ["", "a", "5-1", "1-", "-3", "1,,2", "0-5000"] {
             assert!(parse_seeds(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn seeds_are_written_as_they_are_read() {
+        assert_eq!(seeds_text(&[101, 102, 103, 7, 2, 3]), "101-103,7,2-3");
+        assert_eq!(seeds_text(&[5]), "5");
+        let long: Vec<u64> = (1..=2500).collect();
+        for seeds in [vec![4, 6, 5, 1], vec![1001, 1002], long] {
+            assert_eq!(parse_seeds(&seeds_text(&seeds)).unwrap(), seeds);
         }
     }
 }

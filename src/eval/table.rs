@@ -37,11 +37,23 @@ pub enum TableError {
 }
 
 /// One cell's evaluation on one seed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct TableJob {
     pub scenario: Scenario,
     pub controller: ControllerKind,
     pub seed: u64,
+}
+
+impl TableJob {
+    /// The stem of its files' names: `2a_lwpr4_seed3`, or `2a_lwpr4` without the seed.
+    pub fn stem(&self, with_seed: bool) -> String {
+        let (s, c, seed) = (self.scenario.name(), self.controller, self.seed);
+        if with_seed {
+            format!("{s}_{c:?}_seed{seed}").to_lowercase()
+        } else {
+            format!("{s}_{c:?}").to_lowercase()
+        }
+    }
 }
 
 /// The boards of the scenarios, each identified once per seed.
@@ -54,6 +66,34 @@ pub struct Identified {
     models: Vec<(EstimatorModel, String)>,
 }
 
+/// A scenario's level as the board it is played on: without its perturbations and name, so that
+/// levels that differ only in those are one board, identified once.
+pub fn bare_board(level: &Level) -> Level {
+    Level {
+        name: String::new(),
+        description: String::new(),
+        perturbations: Vec::new(),
+        ..level.clone()
+    }
+}
+
+/// Every job of a table over `seeds`, in the table's order: scenario × controller × seed.
+pub fn jobs(seeds: &[u64]) -> Vec<TableJob> {
+    let mut jobs = Vec::new();
+    for scenario in Scenario::ALL {
+        for controller in CONTROLLERS {
+            for &seed in seeds {
+                jobs.push(TableJob {
+                    scenario,
+                    controller,
+                    seed,
+                });
+            }
+        }
+    }
+    jobs
+}
+
 type SetupResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
 /// Identifies each distinct board of the scenarios on each seed with `identify`, on all cores:
@@ -63,16 +103,10 @@ pub fn identify(
     seeds: &[u64],
     identify: impl Fn(&Level, u64) -> SetupResult<(EstimatorModel, String)> + Sync,
 ) -> Result<Identified, TableError> {
-    let bare = |level: &Level| Level {
-        name: String::new(),
-        description: String::new(),
-        perturbations: Vec::new(),
-        ..level.clone()
-    };
     let mut boards: Vec<Level> = Vec::new();
     let mut board_of = Vec::new();
     for s in Scenario::ALL {
-        let board = bare(&find_level(s.level_name())?);
+        let board = bare_board(&find_level(s.level_name())?);
         let k = match boards.iter().position(|b| *b == board) {
             Some(k) => k,
             None => {
@@ -125,19 +159,7 @@ impl Identified {
 
     /// Every job: scenario × controller × seed.
     pub fn jobs(&self) -> Vec<TableJob> {
-        let mut jobs = Vec::new();
-        for scenario in Scenario::ALL {
-            for controller in CONTROLLERS {
-                for &seed in &self.seeds {
-                    jobs.push(TableJob {
-                        scenario,
-                        controller,
-                        seed,
-                    });
-                }
-            }
-        }
-        jobs
+        jobs(&self.seeds)
     }
 
     /// Plays every job on all cores with the options `options` gives it on its board's model;
@@ -154,18 +176,11 @@ impl Identified {
             .collect::<SetupResult<_>>()
             .map_err(TableError::Setup)?;
         let done: Vec<AtomicUsize> = jobs.iter().map(|_| AtomicUsize::new(0)).collect();
-        let results = in_parallel(jobs.len(), |k| -> Result<Evaluation, TableError> {
-            let policy = jobs[k].controller.policy(Signs::Paper, None)?;
-            Ok(evaluate(
-                jobs[k].scenario,
-                policy,
-                &options[k],
-                None,
-                &|n| {
-                    done[k].store(n, Ordering::Relaxed);
-                    progress(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
-                },
-            )?)
+        let results = in_parallel(jobs.len(), |k| {
+            play(&jobs[k], &options[k], &|n| {
+                done[k].store(n, Ordering::Relaxed);
+                progress(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+            })
         })?;
         Ok(Table {
             several_seeds: self.seeds.len() > 1,
@@ -173,6 +188,17 @@ impl Identified {
             results,
         })
     }
+}
+
+/// Plays one job as the table does (the paper's sign-blind controller, a fresh learner);
+/// `progress` hears the runs done.
+pub fn play(
+    job: &TableJob,
+    options: &EvalOptions,
+    progress: &dyn Fn(usize),
+) -> Result<Evaluation, TableError> {
+    let policy = job.controller.policy(Signs::Paper, None)?;
+    Ok(evaluate(job.scenario, policy, options, None, progress)?)
 }
 
 /// Every job's evaluation.
@@ -183,6 +209,18 @@ pub struct Table {
 }
 
 impl Table {
+    /// A table of evaluations played elsewhere (`eval --cell`), one per job of [`jobs`]`(seeds)`
+    /// in its order.
+    pub(super) fn of_jobs(seeds: &[u64], results: Vec<Evaluation>) -> Table {
+        let jobs = jobs(seeds);
+        debug_assert_eq!(jobs.len(), results.len());
+        Table {
+            several_seeds: seeds.len() > 1,
+            jobs,
+            results,
+        }
+    }
+
     fn cell(
         &self,
         s: Scenario,
@@ -214,12 +252,7 @@ impl Table {
 
     /// The file name's stem of a job's runs and model (`2a_lwpr4_seed3`).
     fn stem(&self, j: &TableJob) -> String {
-        let (s, c, seed) = (j.scenario.name(), j.controller, j.seed);
-        if self.several_seeds {
-            format!("{s}_{c:?}_seed{seed}").to_lowercase()
-        } else {
-            format!("{s}_{c:?}").to_lowercase()
-        }
+        j.stem(self.several_seeds)
     }
 
     /// Writes each job's runs (`runs_STEM.csv`) and `table.csv` into `out`, and each learner

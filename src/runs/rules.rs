@@ -72,7 +72,7 @@ impl From<Outcome> for crate::planning::RaceEnd {
 }
 
 /// The score of a finished run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RunScore {
     pub rmsoe_mm: f64,
     pub outcome: Outcome,

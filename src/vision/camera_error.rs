@@ -8,7 +8,7 @@
 pub const OUTLIER_M: f64 = 0.003;
 
 /// Running sums of the detections' errors.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CameraErrorLog {
     /// Frames that showed the ball.
     frames: u64,

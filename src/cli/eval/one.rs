@@ -21,9 +21,10 @@ pub(super) fn one_seed(
     out: &Path,
 ) -> anyhow::Result<Evaluation> {
     let level = find_level(scenario.level_name())?;
-    let (model, line) = args
-        .model
-        .estimator(&args.board, &level, seed, args.sensing)?;
+    let (model, line) =
+        args.settings
+            .model
+            .estimator(&args.settings.board, &level, seed, args.settings.sensing)?;
     println!("{line}");
     let options = args.options(scenario, controller, seed, &model)?;
     let learner = recording::learner_from_flags(

@@ -1,0 +1,355 @@
+//! A table as independent cells (`eval --plan`, `--cell`, `--merge`): each cell is one job of a
+//! table (scenario × controller × seed) played anywhere, its result kept in a file, and `merge`
+//! pools the files into the very table, CSV and lines that `eval --table` writes.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::scenario::Evaluation;
+use super::table::{CONTROLLERS, Table, TableJob, jobs};
+use crate::level::{LevelError, find_level};
+use crate::planning::Direction;
+use crate::ron_file::{FileError, read_ron, write_ron};
+use crate::runs::{RunRecord, RunScore};
+use crate::vision::CameraErrorLog;
+
+/// One run, as much of it as the table reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellRun {
+    pub direction: Direction,
+    pub score: RunScore,
+    pub learner_share: f64,
+    pub receptive_fields: usize,
+}
+
+/// A played cell: its place in its table, what every cell of that table shares, and its runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellResult {
+    pub job: TableJob,
+    /// The table's seeds, in its order.
+    pub seeds: Vec<u64>,
+    /// The settings every cell of the table is played with (the plan's line less the cell's
+    /// own scenario, controller and seed).
+    pub settings: String,
+    /// How the cell's board was identified (the table's line for its scenario and seed).
+    pub identification: String,
+    pub runs: Vec<CellRun>,
+    pub camera_error: Option<CameraErrorLog>,
+}
+
+impl CellResult {
+    /// The result of `job` in a table over `seeds` played with `settings`.
+    pub fn new(
+        job: TableJob,
+        seeds: &[u64],
+        settings: &str,
+        identification: &str,
+        evaluation: &Evaluation,
+    ) -> CellResult {
+        CellResult {
+            job,
+            seeds: seeds.to_vec(),
+            settings: settings.to_string(),
+            identification: identification.to_string(),
+            runs: evaluation
+                .runs
+                .iter()
+                .map(|r| CellRun {
+                    direction: r.direction,
+                    score: r.score,
+                    learner_share: r.learner_share,
+                    receptive_fields: r.receptive_fields,
+                })
+                .collect(),
+            camera_error: evaluation.camera_error.clone(),
+        }
+    }
+
+    /// `cell_2a_lwpr4_seed103.ron`: unique among a table's cells, so they may share a folder.
+    pub fn file_name(&self) -> String {
+        format!("cell_{}.ron", self.job.stem(true))
+    }
+
+    /// Writes the result into `dir` (atomically), returning its path.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, FileError> {
+        let path = dir.join(self.file_name());
+        write_ron(&path, self, ron::ser::PrettyConfig::default())?;
+        Ok(path)
+    }
+
+    /// The evaluation the table pools (no trajectories, no learner).
+    fn evaluation(&self) -> Result<Evaluation, LevelError> {
+        Ok(Evaluation {
+            level: find_level(self.job.scenario.level_name())?,
+            runs: self
+                .runs
+                .iter()
+                .map(|r| RunRecord {
+                    direction: r.direction,
+                    score: r.score,
+                    learner_share: r.learner_share,
+                    receptive_fields: r.receptive_fields,
+                    trajectory: Vec::new(),
+                    truth: Vec::new(),
+                })
+                .collect(),
+            learner: None,
+            recorded_rows: None,
+            camera_error: self.camera_error.clone(),
+        })
+    }
+}
+
+/// Why cells could not be merged into a table.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    Level(#[from] LevelError),
+    #[error("no cell files (cell_*.ron) in {0}")]
+    NoCells(String),
+    #[error("{} and {} are cells of different tables: {what}", a.display(), b.display())]
+    Different {
+        a: PathBuf,
+        b: PathBuf,
+        what: String,
+    },
+    #[error("{} and {} are both cell {cell}", a.display(), b.display())]
+    Twice {
+        a: PathBuf,
+        b: PathBuf,
+        cell: String,
+    },
+    #[error("{}: cell {cell} is not a job of its table", path.display())]
+    Outside { path: PathBuf, cell: String },
+    #[error("{missing} of the table's {of} cells have no file: {list}")]
+    Missing {
+        missing: usize,
+        of: usize,
+        list: String,
+    },
+}
+
+/// A table pooled from cells, and its identification lines (as [`super::table::Identified`]'s).
+pub struct Merged {
+    pub table: Table,
+    pub lines: Vec<String>,
+    /// The settings the cells were played with.
+    pub settings: String,
+}
+
+/// The cell files (`cell_*.ron`) in `dirs`, in name order within each folder.
+pub fn cell_files(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, MergeError> {
+    let mut files = Vec::new();
+    for dir in dirs {
+        let entries = std::fs::read_dir(dir).map_err(|e| FileError::io(dir, e))?;
+        let mut found = Vec::new();
+        for entry in entries {
+            let path = entry.map_err(|e| FileError::io(dir, e))?.path();
+            let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if name.starts_with("cell_") && name.ends_with(".ron") {
+                found.push(path);
+            }
+        }
+        if found.is_empty() {
+            return Err(MergeError::NoCells(dir.display().to_string()));
+        }
+        found.sort();
+        files.extend(found);
+    }
+    Ok(files)
+}
+
+fn describe(job: &TableJob) -> String {
+    format!(
+        "scenario {} {} seed {}",
+        job.scenario.name(),
+        job.controller,
+        job.seed
+    )
+}
+
+/// Pools the cells in `files` into their table: they must be of one table (the same seeds and
+/// settings, one identification per scenario and seed), each job once, none missing.
+pub fn merge(files: &[PathBuf]) -> Result<Merged, MergeError> {
+    let mut cells: Vec<(PathBuf, CellResult)> = Vec::new();
+    for path in files {
+        let cell: CellResult = read_ron(path)?;
+        if let Some((first, c)) = cells.first() {
+            let what = if c.seeds != cell.seeds {
+                Some(format!("seeds {:?} and {:?}", c.seeds, cell.seeds))
+            } else if c.settings != cell.settings {
+                Some(format!("settings `{}` and `{}`", c.settings, cell.settings))
+            } else {
+                None
+            };
+            if let Some(what) = what {
+                return Err(MergeError::Different {
+                    a: first.clone(),
+                    b: path.clone(),
+                    what,
+                });
+            }
+        }
+        if let Some((other, _)) = cells.iter().find(|(_, c)| c.job == cell.job) {
+            return Err(MergeError::Twice {
+                a: other.clone(),
+                b: path.clone(),
+                cell: describe(&cell.job),
+            });
+        }
+        if !cell.seeds.contains(&cell.job.seed) || !CONTROLLERS.contains(&cell.job.controller) {
+            return Err(MergeError::Outside {
+                path: path.clone(),
+                cell: describe(&cell.job),
+            });
+        }
+        cells.push((path.clone(), cell));
+    }
+    let Some((_, first)) = cells.first() else {
+        return Err(MergeError::NoCells("the folders given".into()));
+    };
+    let (seeds, settings) = (first.seeds.clone(), first.settings.clone());
+    let all = jobs(&seeds);
+    let missing: Vec<String> = all
+        .iter()
+        .filter(|j| !cells.iter().any(|(_, c)| c.job == **j))
+        .map(describe)
+        .collect();
+    if !missing.is_empty() {
+        return Err(MergeError::Missing {
+            missing: missing.len(),
+            of: all.len(),
+            list: missing.join(", "),
+        });
+    }
+    let cell_of = |j: &TableJob| {
+        cells
+            .iter()
+            .find(|(_, c)| c.job == *j)
+            .expect("none missing")
+    };
+    let mut lines = Vec::new();
+    for j in all.iter().filter(|j| j.controller == CONTROLLERS[0]) {
+        let (path, cell) = cell_of(j);
+        // Every controller of a scenario and seed plays the one identified board.
+        for c in &CONTROLLERS[1..] {
+            let (other, o) = cell_of(&TableJob {
+                controller: *c,
+                ..*j
+            });
+            if o.identification != cell.identification {
+                return Err(MergeError::Different {
+                    a: path.clone(),
+                    b: other.clone(),
+                    what: format!(
+                        "identification `{}` and `{}`",
+                        cell.identification, o.identification
+                    ),
+                });
+            }
+        }
+        lines.push(format!(
+            "{}, seed {}: {}",
+            j.scenario.level_name(),
+            j.seed,
+            cell.identification
+        ));
+    }
+    let results = all
+        .iter()
+        .map(|j| cell_of(j).1.evaluation())
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Merged {
+        table: Table::of_jobs(&seeds, results),
+        lines,
+        settings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControllerKind;
+    use crate::eval::Scenario;
+    use crate::runs::Outcome;
+
+    fn cell(controller: ControllerKind, seed: u64, rmsoe: f64) -> CellResult {
+        CellResult {
+            job: TableJob {
+                scenario: Scenario::S2a,
+                controller,
+                seed,
+            },
+            seeds: vec![7],
+            settings: "--runs 1".into(),
+            identification: "estimator: identified".into(),
+            runs: vec![CellRun {
+                direction: Direction::Reverse,
+                score: RunScore {
+                    rmsoe_mm: rmsoe,
+                    outcome: Outcome::Lost,
+                    duration_s: 1.0 / 3.0,
+                },
+                learner_share: 0.1 + 0.2,
+                receptive_fields: 12,
+            }],
+            camera_error: Some(CameraErrorLog::default()),
+        }
+    }
+
+    #[test]
+    fn a_cell_file_keeps_every_bit_of_its_numbers() {
+        let dir = tempfile::tempdir().unwrap();
+        for rmsoe in [std::f64::consts::PI * 1e-3, f64::NAN, f64::INFINITY] {
+            let written = cell(ControllerKind::Lwpr4, 7, rmsoe);
+            let path = written.save(dir.path()).unwrap();
+            assert!(path.ends_with("cell_2a_lwpr4_seed7.ron"));
+            let read: CellResult = read_ron(&path).unwrap();
+            assert_eq!(
+                read.runs[0].score.rmsoe_mm.to_bits(),
+                rmsoe.to_bits(),
+                "{rmsoe}"
+            );
+            assert_eq!(read.runs[0].learner_share, 0.1 + 0.2);
+            assert_eq!(read.job, written.job);
+        }
+    }
+
+    #[test]
+    fn merging_names_the_cells_missing_twice_or_of_another_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = cell(ControllerKind::Pid, 7, 1.0).save(dir.path()).unwrap();
+        let missing = merge(std::slice::from_ref(&a)).err().unwrap().to_string();
+        assert!(
+            missing.starts_with("15 of the table's 16 cells"),
+            "{missing}"
+        );
+        assert!(missing.contains("scenario 1 PID seed 7"), "{missing}");
+        assert!(!missing.contains("scenario 2a PID seed 7"), "{missing}");
+        let twice = merge(&[a.clone(), a.clone()]).err().unwrap().to_string();
+        assert!(
+            twice.contains("are both cell scenario 2a PID seed 7"),
+            "{twice}"
+        );
+        let other = tempfile::tempdir().unwrap();
+        let mut b = cell(ControllerKind::Lqr, 7, 1.0);
+        b.settings = "--runs 2".into();
+        let b = b.save(other.path()).unwrap();
+        let different = merge(&[a.clone(), b]).err().unwrap().to_string();
+        assert!(
+            different.contains("different tables: settings"),
+            "{different}"
+        );
+        let mut c = cell(ControllerKind::Lqr, 8, 1.0);
+        c.job.seed = 8;
+        let c = c.save(other.path()).unwrap();
+        let outside = merge(&[a, c]).err().unwrap().to_string();
+        assert!(outside.contains("is not a job of its table"), "{outside}");
+        let empty = tempfile::tempdir().unwrap();
+        let none = cell_files(&[empty.path().to_path_buf()]).err().unwrap();
+        assert!(none.to_string().starts_with("no cell files"), "{none}");
+    }
+}
