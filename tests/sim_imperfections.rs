@@ -141,7 +141,7 @@ fn the_camera_reports_the_mean_over_its_exposure_two_ticks_late() {
     // runs at its own rate: tests/vision.rs).
     let mut sensor = SimSensor::new(SensingConfig {
         noise_sigma: 0.0,
-        latency_ticks: 2,
+        delay_ticks: 2,
         exposure_s: 0.01,
         seed: 3,
         ..SensingConfig::default()
@@ -177,7 +177,7 @@ fn the_estimator_takes_the_identified_latency() {
         app.add_plugins(SimPlugin::new(
             BoardSim::new(&level, SimConfig::ideal()).unwrap(),
             Some(SimSensor::new(SensingConfig {
-                latency_ticks: 2,
+                delay_ticks: 2,
                 ..SensingConfig::default()
             })),
         ))

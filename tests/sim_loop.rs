@@ -38,7 +38,7 @@ fn sense_measures_the_ball_and_actuate_tilts_the_board() {
         &level,
         SensingConfig {
             noise_sigma: 0.0,
-            latency_ticks: 0,
+            delay_ticks: 0,
             dropout: 0.0,
             seed: 1,
             ..SensingConfig::default()

@@ -122,7 +122,7 @@ fn a_latency_nobody_stamped_is_identified_within_a_tick() {
     let level = find_level("flat-sine").unwrap();
     let seed = 104;
     let sensing = SensingConfig {
-        latency_ticks: 4,
+        delay_ticks: 4,
         ..SensingConfig::realistic(seed)
     };
     let log = excitation_run(

@@ -2,10 +2,13 @@
 //! exposure, the camera calibrated from rendered checkerboard views as a user would): accuracy,
 //! detection, no ghost detections after a fall, a hidden marker, a ball that stands still.
 
-use labyrinth::camera::{BoardView, Frame, SyntheticCamera, SyntheticConfig};
+use labyrinth::camera::{
+    BoardView, Frame, FramePixels, LazyFrame, PixelRect, SyntheticCamera, SyntheticConfig,
+};
 use labyrinth::level::{Level, find_level};
 use labyrinth::rng::SplitMix64;
 use labyrinth::sim::{BoardSim, RunStatus, SensingConfig, SimConfig};
+use labyrinth::vision::background::FAST_START_FRAMES;
 use labyrinth::vision::corners::calibrate_synthetic;
 use labyrinth::vision::{MarkerState, Vision, VisionConfig};
 
@@ -287,7 +290,7 @@ fn the_loop_can_sense_through_the_camera_instead_of_the_simulated_sensor() {
         .add_plugins(
             // No latency: the measurement is compared with the board of the same tick.
             VisionPlugin::calibrated(&SensingConfig {
-                latency_ticks: 0,
+                delay_ticks: 0,
                 ..SensingConfig::default()
             })
             .unwrap(),
@@ -384,7 +387,7 @@ fn the_loop_keeps_the_cameras_error_against_the_drawn_ball() {
         sensing_mode: SensingMode::Vision,
         ..RunSetup::default()
     };
-    let latency = setup.sensing.latency_ticks as u64;
+    let latency = setup.sensing.delay_ticks as u64;
     let mut app = runs_app(&level, setup).unwrap();
     app.step_ticks(200);
     let s = app
@@ -399,5 +402,86 @@ fn the_loop_keeps_the_cameras_error_against_the_drawn_ball() {
     for i in 0..2 {
         assert!(s.rms_mm[i] > 0.0 && s.rms_mm[i] < 0.5, "{s}");
         assert!(s.sd_mm[i] <= s.rms_mm[i] + 1e-12, "{s}");
+    }
+}
+
+/// A frame the pipeline reads, the rects it asked for kept.
+struct Asked<'a> {
+    frame: &'a mut LazyFrame,
+    rects: Vec<PixelRect>,
+}
+
+impl FramePixels for Asked<'_> {
+    fn need(&mut self, rect: PixelRect) {
+        self.rects.push(rect);
+        self.frame.need(rect);
+    }
+
+    fn frame(&self) -> &Frame {
+        self.frame.frame()
+    }
+
+    fn into_frame(self: Box<Self>) -> Frame {
+        self.frame.frame().clone()
+    }
+}
+
+/// The webcam's frames painted only where the pipeline reads them: in every rect it asked for,
+/// the pixels of the whole render; the same detections as from whole frames; and while it
+/// tracks the ball, a small part of each frame painted.
+#[test]
+fn the_pipeline_reads_only_what_was_painted_and_it_is_the_whole_renders() {
+    let level = find_level("flat-sine").unwrap();
+    let config = SyntheticConfig::webcam(labyrinth::camera::WebcamPreset::Vga30, 9);
+    let (mut whole_camera, mut camera) = (
+        SyntheticCamera::new(&level, config),
+        SyntheticCamera::new(&level, config),
+    );
+    let mut whole_vision = Vision::new(calibrated(), level.surface, &level.markers);
+    let mut vision = Vision::new(calibrated(), level.surface, &level.markers);
+    let (mut shares, mut found) = (Vec::new(), Vec::new());
+    for k in 0..40 {
+        let x = 0.06 + 0.003 * k as f64;
+        let view = BoardView {
+            tilt: [0.02 * (k as f64 * 0.3).sin(), -0.01],
+            ball: Some([x, 0.1 + 0.001 * k as f64, 0.006]),
+            ball_exposure_start: Some([x - 0.001, 0.1, 0.006]),
+            ball_radius: 0.006,
+            time_s: k as f64 / 30.0,
+            ball_path: None,
+        };
+        let whole = whole_camera.render(&view);
+        let mut lazy = camera.take(&view);
+        let mut asked = Asked {
+            frame: &mut lazy,
+            rects: Vec::new(),
+        };
+        let d = vision.process_pixels(&mut asked);
+        assert_eq!(d, whole_vision.process(&whole), "frame {k}");
+        found.push(d.position.is_some());
+        for r in &asked.rects {
+            for y in r.y0..r.y1 {
+                for x in r.x0..r.x1 {
+                    assert_eq!(
+                        asked.frame.frame().pixel(x, y),
+                        whole.pixel(x, y),
+                        "frame {k} ({x}, {y})"
+                    );
+                }
+            }
+        }
+        shares.push(lazy.painted_share());
+    }
+    assert!(found.iter().filter(|f| **f).count() >= 38, "{found:?}");
+    // The first frame is read whole; while the background starts, the whole board is read each
+    // frame; then the markers' and the ball's windows and a stripe of the background, unless
+    // the ball was lost the frame before.
+    assert!(shares[0] > 0.99, "{shares:?}");
+    let start = FAST_START_FRAMES as usize;
+    assert!(shares[1..start].iter().all(|s| *s > 0.5), "{shares:?}");
+    for k in start + 1..shares.len() {
+        if found[k - 1] {
+            assert!(shares[k] < 0.3, "frame {k}: shares painted {shares:?}");
+        }
     }
 }

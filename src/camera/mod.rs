@@ -6,6 +6,7 @@ pub mod board_texture;
 pub mod board_view;
 pub mod capture;
 pub mod checkerboard;
+pub mod develop;
 pub mod folder;
 pub mod http;
 pub mod mjpeg_server;
@@ -19,6 +20,7 @@ pub mod webcam;
 pub mod webcam_model;
 
 pub use capture::{Capture, CaptureStatus, Captured, Grab, GrabError};
+pub use develop::LazyFrame;
 pub use folder::{FolderCamera, ImageFolder};
 pub use http::HttpCamera;
 pub use mjpeg_server::MjpegServer;
@@ -71,6 +73,84 @@ impl Frame {
             self.height,
             image::ColorType::Rgb8,
         )
+    }
+}
+
+/// A rectangle of a frame's pixels, `x0..x1` × `y0..y1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelRect {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl PixelRect {
+    /// Every pixel of a `width` × `height` frame.
+    pub fn whole(width: u32, height: u32) -> PixelRect {
+        PixelRect {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// The pixels within `x0..=x1` × `y0..=y1` (any reals, rounded outward) in a `width` ×
+    /// `height` frame.
+    pub fn around(x0: f64, y0: f64, x1: f64, y1: f64, width: u32, height: u32) -> PixelRect {
+        let clip = |v: f64, n: u32| {
+            if v.is_nan() {
+                0
+            } else {
+                v.clamp(0.0, n as f64) as u32
+            }
+        };
+        PixelRect {
+            x0: clip(x0.floor(), width),
+            y0: clip(y0.floor(), height),
+            x1: clip(x1.floor() + 1.0, width),
+            y1: clip(y1.floor() + 1.0, height),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x1 <= self.x0 || self.y1 <= self.y0
+    }
+}
+
+/// A frame whose pixels may be made only as they are read: the synthetic camera renders just
+/// what the pipeline reads; a frame from a real camera has them all.
+pub trait FramePixels {
+    /// Makes the pixels of `rect` the frame's own before they are read.
+    fn need(&mut self, rect: PixelRect);
+    /// The frame; only the pixels of rects passed to [`FramePixels::need`] are sure to be set.
+    fn frame(&self) -> &Frame;
+    /// The frame as it is (to show it).
+    fn into_frame(self: Box<Self>) -> Frame;
+}
+
+impl FramePixels for Frame {
+    fn need(&mut self, _: PixelRect) {}
+
+    fn frame(&self) -> &Frame {
+        self
+    }
+
+    fn into_frame(self: Box<Self>) -> Frame {
+        *self
+    }
+}
+
+impl FramePixels for &Frame {
+    fn need(&mut self, _: PixelRect) {}
+
+    fn frame(&self) -> &Frame {
+        self
+    }
+
+    fn into_frame(self: Box<Self>) -> Frame {
+        (*self).clone()
     }
 }
 

@@ -4,9 +4,9 @@
 
 use nalgebra::Matrix3;
 
-use super::Frame;
 use super::board_texture::BoardTexture;
 use super::pinhole::Intrinsics;
+use super::{Frame, PixelRect};
 use crate::rng::SplitMix64;
 
 /// Length of the table of noise values (indexed pseudo-randomly per pixel and frame).
@@ -115,27 +115,31 @@ impl Rays {
         }
     }
 
-    /// Fills the whole frame with what `plane` shows: the texel of the plane point each pixel
-    /// sees (the texture's floor where it sees none), then light and noise over each row.
+    /// Fills `rect` of the frame with what `plane` shows: the texel of the plane point each
+    /// pixel sees (the texture's floor where it sees none), then light and noise over each row.
+    /// `grid` is the plane's [`Rays::texel_grid`] at [`SPAN`]; any rect gives the pixels the whole
+    /// frame has there.
     pub(crate) fn fill_plane(
         &self,
         frame: &mut Frame,
         noise_offset: usize,
-        plane: &PlaneView,
+        (plane, grid): (&PlaneView, &TexelGrid),
         texture: &BoardTexture,
+        rect: PixelRect,
     ) {
         let mask = NOISE_LEN - 1;
-        let grid = self.texel_grid(plane, texture, SPAN);
-        for py in 0..self.height {
+        let (x0, x1) = (rect.x0 as usize, rect.x1 as usize);
+        for py in rect.y0 as usize..rect.y1 as usize {
             let row = py * self.width;
-            let out = &mut frame.rgb[row * 3..(row + self.width) * 3];
-            self.along_row(&grid, plane, texture, py, |px, [tx, ty]| {
-                out[px * 3..px * 3 + 3].copy_from_slice(&texture.texel(tx >> 16, ty >> 16));
+            let out = &mut frame.rgb[(row + x0) * 3..(row + x1) * 3];
+            self.along_row(grid, plane, texture, py, x0..x1, |px, [tx, ty]| {
+                let i = (px - x0) * 3;
+                out[i..i + 3].copy_from_slice(&texture.texel(tx >> 16, ty >> 16));
             });
             // Light and noise over the row's bytes, in a loop the compiler vectorises.
             let from = ((noise_offset + row * 7919) & mask) * 3;
-            let noise = &self.noise[from..from + self.width * 3];
-            let light = &self.light[row * 3..(row + self.width) * 3];
+            let noise = &self.noise[from + x0 * 3..from + x1 * 3];
+            let light = &self.light[(row + x0) * 3..(row + x1) * 3];
             for ((o, &l), &n) in out.iter_mut().zip(light).zip(noise) {
                 *o = ((((*o as u16 * l) >> 8) as i16) + n).clamp(0, 255) as u8;
             }
@@ -195,6 +199,7 @@ impl Rays {
         plane: &PlaneView,
         texture: &BoardTexture,
         py: usize,
+        xs: std::ops::Range<usize>,
         mut f: impl FnMut(usize, [i32; 2]),
     ) {
         let fixed = |v: f32| (v * 65536.0) as i32;
@@ -215,23 +220,36 @@ impl Rays {
             (Some(a), Some(b)) => Some([a[0] + (b[0] - a[0]) * fy, a[1] + (b[1] - a[1]) * fy]),
             _ => None,
         };
-        let mut start = at(0);
-        for i in 0..columns - 1 {
+        // The grid's columns whose spans meet `xs`.
+        let first = grid
+            .xs
+            .partition_point(|&x| x <= xs.start)
+            .clamp(1, columns - 1)
+            - 1;
+        let mut start = at(first);
+        for i in first..columns - 1 {
             let (x0, x1) = (grid.xs[i], grid.xs[i + 1]);
+            if x0 >= xs.end {
+                break;
+            }
             let last = if i + 2 == columns { x1 + 1 } else { x1 };
             let end = at(i + 1);
+            let inside = x0.max(xs.start)..last.min(xs.end);
             match (start, end) {
                 (Some(a), Some(b)) => {
+                    // Stepped from the span's start, as the whole row is, for the same texels.
                     let n = (x1 - x0) as f32;
                     let step = [fixed((b[0] - a[0]) / n), fixed((b[1] - a[1]) / n)];
                     let mut p = [fixed(a[0]), fixed(a[1])];
-                    for px in x0..last {
-                        f(px, p);
+                    for px in x0..inside.end {
+                        if px >= inside.start {
+                            f(px, p);
+                        }
                         p = [p[0] + step[0], p[1] + step[1]];
                     }
                 }
                 _ => {
-                    for px in x0..last {
+                    for px in inside {
                         let t = self.cast(plane, texture, px, py);
                         f(px, t.map_or(nowhere, |t| t.map(|v| fixed(v.floor()))));
                     }

@@ -4,16 +4,19 @@
 //! with radial distortion, with uneven lighting, sensor noise and a little camera shake. CPU
 //! only, deterministic per seed.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::Frame;
 use super::board_texture::BoardTexture;
 pub use super::board_texture::{MARKER_COLOURS, MARKER_HEIGHT, MARKER_RADIUS};
 pub use super::board_view::{BallPath, BoardView, PATH_LEN};
+use super::develop::LazyFrame;
 use super::pinhole::{CameraPose, Intrinsics};
-use super::rays::{PlaneView, Rays};
-use super::webcam_model::{ImageFormation, WebcamModel, WebcamPreset};
+use super::rays::{PlaneView, Rays, SPAN, TexelGrid};
+use super::webcam_model::{Formed, ImageFormation, WebcamModel, WebcamPreset, jpeg_round_trip};
+use super::{Frame, PixelRect};
 use crate::level::Level;
 use crate::rng::SplitMix64;
 
@@ -73,19 +76,38 @@ const BLUR_SAMPLES: usize = 6;
 /// Direction toward the light, room frame.
 const LIGHT: [f64; 3] = [-0.3, 0.4, 1.0];
 
+/// A camera over one level: what it paints with, shared by the frames it takes, and its random
+/// draws.
 pub struct SyntheticCamera {
+    painter: Arc<Painter>,
+    rng: SplitMix64,
+    /// The webcam's drift, drawn frame by frame.
+    formation: Option<ImageFormation>,
+}
+
+/// What a synthetic camera paints with: the board painted once, its rays through the lens, the
+/// webcam's image formation.
+pub struct Painter {
     config: SyntheticConfig,
     surface: [f64; 2],
     texture: BoardTexture,
     markers: Vec<[f64; 2]>,
     rays: Rays,
-    rng: SplitMix64,
     formation: Option<ImageFormation>,
+}
+
+impl std::ops::Deref for SyntheticCamera {
+    type Target = Painter;
+
+    fn deref(&self) -> &Painter {
+        &self.painter
+    }
 }
 
 impl SyntheticCamera {
     pub fn new(level: &Level, config: SyntheticConfig) -> SyntheticCamera {
-        SyntheticCamera {
+        let formation = config.webcam.map(|m| ImageFormation::new(m, config.seed));
+        let painter = Painter {
             config,
             surface: level.surface,
             texture: BoardTexture::paint(level),
@@ -101,20 +123,38 @@ impl SyntheticCamera {
                 },
                 config.seed,
             ),
+            formation: formation.clone(),
+        };
+        SyntheticCamera {
+            painter: Arc::new(painter),
             rng: SplitMix64::new(config.seed),
-            formation: config.webcam.map(|m| ImageFormation::new(m, config.seed)),
+            formation,
         }
     }
 
-    pub fn config(&self) -> &SyntheticConfig {
-        &self.config
+    /// Takes a frame of `view`, to be painted as it is read.
+    pub fn take(&mut self, view: &BoardView) -> LazyFrame {
+        let exposure = self.expose(view);
+        LazyFrame::new(self.painter.clone(), exposure)
     }
 
     /// Renders one frame.
     pub fn render(&mut self, view: &BoardView) -> Frame {
+        let exposure = self.expose(view);
+        let k = self.config.intrinsics;
+        let mut frame = Frame::new(k.width, k.height, view.time_s);
+        self.paint(&exposure, &mut frame, PixelRect::whole(k.width, k.height));
+        if let Some(m) = &self.config.webcam {
+            jpeg_round_trip(&mut frame, m.jpeg_quality);
+        }
+        frame
+    }
+
+    /// Takes a frame of `view`: its random draws (the shake, the noise's phase, the webcam's
+    /// drift) and what it shows, to be painted whole or in parts ([`SyntheticCamera::paint`]).
+    pub fn expose(&mut self, view: &BoardView) -> Exposure {
         let cfg = self.config;
         let k = cfg.intrinsics;
-        let mut frame = Frame::new(k.width, k.height, view.time_s);
         let shake = Rotation3::from_euler_angles(
             cfg.shake * self.rng.gauss(),
             cfg.shake * self.rng.gauss(),
@@ -125,31 +165,55 @@ impl SyntheticCamera {
         let (plate, plate_view) = self.plate_view(view.tilt, &room_from_camera);
         let pivot = self.pivot();
         let noise_offset = (self.rng.next_u64() % super::rays::NOISE_LEN as u64) as usize;
-        let texture = &self.texture;
-        self.rays
-            .fill_plane(&mut frame, noise_offset, &plate_view, texture);
-        self.draw_markers(&mut frame, &plate_view, noise_offset);
-        if let Some(end) = view.ball {
-            let rows: Vec<[Vector3<f64>; BLUR_SAMPLES]> = (0..k.height as usize)
+        let grid = self.rays.texel_grid(&plate_view, &self.texture, SPAN);
+        let ball = view.ball.map(|end| BallDraw {
+            rows: (0..k.height as usize)
                 .map(|row| {
                     self.row_samples(view, row, end)
                         .map(|b| plate * (Vector3::from(b) - pivot))
                 })
-                .collect();
-            let ball = BallDraw {
-                rows,
-                radius: view.ball_radius,
-                board_end: end,
-                eye,
-                room_from_camera: *room_from_camera.matrix(),
-                light: Vector3::from(LIGHT).normalize(),
-            };
-            self.draw_ball(&mut frame, &ball, &plate_view, noise_offset);
+                .collect(),
+            radius: view.ball_radius,
+            board_end: end,
+            eye,
+            room_from_camera: *room_from_camera.matrix(),
+            light: Vector3::from(LIGHT).normalize(),
+        });
+        let formed = self.formation.as_mut().map(|f| f.draw());
+        Exposure {
+            time_s: view.time_s,
+            plate_view,
+            grid,
+            noise_offset,
+            ball,
+            formed,
         }
-        if let Some(formation) = &mut self.formation {
-            formation.form(&mut frame, view.time_s);
+    }
+}
+
+impl Painter {
+    pub fn config(&self) -> &SyntheticConfig {
+        &self.config
+    }
+
+    /// Paints `rect` of `exposure` into `frame` (of the camera's size) as the webcam forms it,
+    /// before its JPEG round trip: the same pixels there whatever else is painted.
+    pub fn paint(&self, exposure: &Exposure, frame: &mut Frame, rect: PixelRect) {
+        let e = exposure;
+        self.rays.fill_plane(
+            frame,
+            e.noise_offset,
+            (&e.plate_view, &e.grid),
+            &self.texture,
+            rect,
+        );
+        self.draw_markers(frame, &e.plate_view, e.noise_offset, rect);
+        if let Some(ball) = &e.ball {
+            self.draw_ball(frame, ball, &e.plate_view, e.noise_offset, rect);
         }
-        frame
+        if let (Some(formation), Some(formed)) = (&self.formation, &e.formed) {
+            formation.apply(formed, frame, e.time_s, rect);
+        }
     }
 
     /// The ball's centres over row `row`'s exposure (board frame): with a rolling shutter and a
@@ -212,7 +276,13 @@ impl SyntheticCamera {
     }
 
     /// The markers, on the frame's top: a plane `MARKER_HEIGHT` above the surface.
-    fn draw_markers(&self, frame: &mut Frame, plate: &PlaneView, noise_offset: usize) {
+    fn draw_markers(
+        &self,
+        frame: &mut Frame,
+        plate: &PlaneView,
+        noise_offset: usize,
+        rect: PixelRect,
+    ) {
         let k = self.config.intrinsics;
         let h = MARKER_HEIGHT as f32;
         let raised = PlaneView {
@@ -230,8 +300,16 @@ impl SyntheticCamera {
             // The disc's image radius with room for the slant and the lens, and a pixel's edge.
             let reach = 1.5 * k.fx * MARKER_RADIUS / (depth - MARKER_RADIUS).max(0.01) + 3.0;
             let clamp = |v: f64, n: u32| v.clamp(0.0, n as f64) as usize;
-            for py in clamp(centre[1] - reach, k.height)..clamp(centre[1] + reach, k.height) {
-                for px in clamp(centre[0] - reach, k.width)..clamp(centre[0] + reach, k.width) {
+            let (y0, y1) = (
+                clamp(centre[1] - reach, k.height).max(rect.y0 as usize),
+                clamp(centre[1] + reach, k.height).min(rect.y1 as usize),
+            );
+            let (x0, x1) = (
+                clamp(centre[0] - reach, k.width).max(rect.x0 as usize),
+                clamp(centre[0] + reach, k.width).min(rect.x1 as usize),
+            );
+            for py in y0..y1 {
+                for px in x0..x1 {
                     let [x, y] = self.rays.normalised(px, py);
                     if let Some(p) = raised.board_point(x, y)
                         && (p[0] - mx).powi(2) + (p[1] - my).powi(2) <= r * r
@@ -272,6 +350,7 @@ impl SyntheticCamera {
         ball: &BallDraw,
         plate: &PlaneView,
         noise_offset: usize,
+        rect: PixelRect,
     ) {
         let k = self.config.intrinsics;
         let camera_from_room = ball.room_from_camera.transpose();
@@ -291,7 +370,12 @@ impl SyntheticCamera {
         }
         let (w, h) = (k.width as f64, k.height as f64);
         let clamp = |v: f64, n: f64| v.clamp(0.0, n) as usize;
-        let (x0, x1, y0, y1) = (clamp(x0, w), clamp(x1, w), clamp(y0, h), clamp(y1, h));
+        let (x0, x1, y0, y1) = (
+            clamp(x0, w).max(rect.x0 as usize),
+            clamp(x1, w).min(rect.x1 as usize),
+            clamp(y0, h).max(rect.y0 as usize),
+            clamp(y1, h).min(rect.y1 as usize),
+        );
         let r2 = ball.radius * ball.radius;
         // The shadow falls away from the light, about a radius from the contact point.
         let lz = ball.light.z.max(0.2);
@@ -357,6 +441,23 @@ impl SyntheticCamera {
     }
 }
 
+/// A frame taken and not yet painted: its draws and what it shows.
+pub struct Exposure {
+    time_s: f64,
+    plate_view: PlaneView,
+    grid: TexelGrid,
+    noise_offset: usize,
+    ball: Option<BallDraw>,
+    formed: Option<Formed>,
+}
+
+impl Exposure {
+    /// The time the frame was taken (its first row's exposure's start), seconds.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+}
+
 struct BallDraw {
     /// Ball centres over each image row's exposure, room frame.
     rows: Vec<[Vector3<f64>; BLUR_SAMPLES]>,
@@ -379,7 +480,6 @@ fn exposure_samples(start: [f64; 3], end: [f64; 3]) -> [[f64; 3]; BLUR_SAMPLES] 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::rays::SPAN;
     use crate::level::find_level;
 
     /// A ball rolling fast along x: with a rolling shutter its lower rows, exposed later, show
@@ -457,8 +557,10 @@ mod tests {
             let coarse = rays.texel_grid(&plane, texture, SPAN);
             for py in (0..rays.height()).step_by(7) {
                 let mut exact = Vec::new();
-                rays.along_row(&every_pixel, &plane, texture, py, |_, t| exact.push(t));
-                rays.along_row(&coarse, &plane, texture, py, |px, t| {
+                rays.along_row(&every_pixel, &plane, texture, py, 0..usize::MAX, |_, t| {
+                    exact.push(t)
+                });
+                rays.along_row(&coarse, &plane, texture, py, 0..usize::MAX, |px, t| {
                     let e = exact[px];
                     // Pixels beyond the plane's horizon have no texel to compare.
                     if e[0] != i32::MIN {

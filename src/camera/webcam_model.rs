@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Frame;
+use super::{Frame, PixelRect};
 use crate::rng::SplitMix64;
 
 /// A webcam's timing and image formation.
@@ -134,6 +134,7 @@ impl WebcamModel {
 const NOISE_LEN: usize = 1 << 18;
 
 /// A webcam's image formation over a session: its drifting exposure and white balance.
+#[derive(Clone)]
 pub struct ImageFormation {
     model: WebcamModel,
     rng: SplitMix64,
@@ -166,6 +167,15 @@ impl ImageFormation {
     /// row's exposure starting at `start_s` (the light's clock): flicker per row, the drift,
     /// noise, then the JPEG round trip.
     pub fn form(&mut self, frame: &mut Frame, start_s: f64) {
+        let drawn = self.draw();
+        let whole = PixelRect::whole(frame.width, frame.height);
+        self.apply(&drawn, frame, start_s, whole);
+        jpeg_round_trip(frame, self.model.jpeg_quality);
+    }
+
+    /// The next frame's drift and the phase of its noise (a frame's draws, whatever of it is
+    /// developed).
+    pub fn draw(&mut self) -> Formed {
         let m = self.model;
         let phi = (-1.0 / (m.fps * m.drift_time_s.max(1e-9))).exp();
         let drive = (1.0 - phi * phi).sqrt();
@@ -173,24 +183,35 @@ impl ImageFormation {
         for b in &mut self.balance {
             *b = phi * *b + m.white_balance_drift * drive * self.rng.gauss();
         }
+        Formed {
+            brightness: self.brightness,
+            balance: self.balance,
+            offset: (self.rng.next_u64() % NOISE_LEN as u64) as usize,
+        }
+    }
+
+    /// Flicker, drift and noise as `drawn` says over `rect` of `frame` (before the JPEG round
+    /// trip); any rect gives the pixels the whole frame has there.
+    pub fn apply(&self, drawn: &Formed, frame: &mut Frame, start_s: f64, rect: PixelRect) {
+        let m = self.model;
         let (w, h) = (frame.width as usize, frame.height as usize);
         let scale = 255.0 / m.white_electrons;
-        let offset = (self.rng.next_u64() % NOISE_LEN as u64) as usize;
-        for row in 0..h {
-            let light = (1.0 + self.brightness) * self.flicker(start_s + m.row_start_s(row, h));
-            let gains = self.balance.map(|b| (light * (1.0 + b)) as f32);
+        let (x0, x1) = (rect.x0 as usize * 3, rect.x1 as usize * 3);
+        for row in rect.y0 as usize..rect.y1 as usize {
+            let light = (1.0 + drawn.brightness) * self.flicker(start_s + m.row_start_s(row, h));
+            let gains = drawn.balance.map(|b| (light * (1.0 + b)) as f32);
             let base = row * w * 3;
-            for (i, v) in frame.rgb[base..base + w * 3].iter_mut().enumerate() {
+            for (i, v) in frame.rgb[base + x0..base + x1].iter_mut().enumerate() {
+                let i = i + x0;
                 let signal = *v as f32 * gains[i % 3];
                 let electrons = signal.max(0.0) / scale as f32;
                 let sigma = (electrons + (m.read_electrons * m.read_electrons) as f32).sqrt();
-                let n = self.noise[(offset + (base + i) * 7) % NOISE_LEN];
+                let n = self.noise[(drawn.offset + (base + i) * 7) % NOISE_LEN];
                 *v = (signal + sigma * scale as f32 * n)
                     .round()
                     .clamp(0.0, 255.0) as u8;
             }
         }
-        jpeg_round_trip(frame, m.jpeg_quality);
     }
 
     /// The light's mean over a row's exposure from `start_s`: 1 + depth · mean of the cosine.
@@ -207,6 +228,14 @@ impl ImageFormation {
         };
         1.0 + m.flicker_depth * mean
     }
+}
+
+/// One frame's draws of the image formation.
+#[derive(Debug, Clone, Copy)]
+pub struct Formed {
+    brightness: f64,
+    balance: [f64; 3],
+    offset: usize,
 }
 
 /// Compresses `frame` to JPEG at `quality` and decodes it again, as an MJPEG webcam's frames

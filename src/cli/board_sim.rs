@@ -193,9 +193,7 @@ fn synthetic_frames(
     );
     let latency_steps = args
         .camera_latency
-        .map_or(sensing.latency_ticks as u64, |s| {
-            (s / STEP_S).round() as u64
-        });
+        .map_or(sensing.delay_ticks as u64, |s| (s / STEP_S).round() as u64);
     Frames::Synthetic {
         camera: Box::new(camera),
         exposure_s: sensing.exposure_s,

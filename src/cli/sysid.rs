@@ -103,7 +103,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         (None, None, false) => {
             let mut sensing = args.board.sensing(args.seed);
             if let Some(latency) = args.latency {
-                sensing.latency_ticks = latency;
+                sensing.delay_ticks = latency;
             }
             let board = BoardSetup::Simulated {
                 sim: truth.clone(),
@@ -123,7 +123,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
     let identified = identify_both(&log)?;
     if from_sim {
         let sensing = args.board.sensing(args.seed);
-        let latency = args.latency.unwrap_or(sensing.latency_ticks);
+        let latency = args.latency.unwrap_or(sensing.delay_ticks);
         println!("true latency {latency} ticks (not told to the identification)");
     }
     let truth = from_sim.then(|| truth.drawn(&level));
@@ -221,7 +221,7 @@ fn table(args: &SysidArgs, seeds: &str) -> anyhow::Result<ExitCode> {
     let board = |seed: u64| {
         let mut sensing = kind.sensing(seed);
         if let Some(l) = latency {
-            sensing.latency_ticks = l;
+            sensing.delay_ticks = l;
         }
         (kind.sim(seed, &level), sensing)
     };

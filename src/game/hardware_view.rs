@@ -69,7 +69,12 @@ pub(super) fn keep_view(
     mut view: ResMut<CameraView>,
 ) {
     if let Some(frame) = latest.0.take() {
-        view.update(frame, &pipeline.0, markers.markers, measurement.position);
+        view.update(
+            frame.into_frame(),
+            &pipeline.0,
+            markers.markers,
+            measurement.position,
+        );
     }
 }
 

@@ -21,7 +21,7 @@ use crate::estimation::plugin::{Estimator, MAX_LAG_TICKS};
 use crate::runs::RunProtocol;
 use crate::schedule::{LoopConfig, LoopSystems};
 use crate::signals::{Actor, BallMeasurement, BallWhereabouts, ControlSignal};
-use crate::vision::{FrameLatency, LatestFrame};
+use crate::vision::{FrameLatency, LatestFrame, SensedFrame};
 
 /// The webcam's capture thread.
 #[derive(Resource)]
@@ -208,7 +208,7 @@ fn sense(
         }
         watch.last_frame_at = Some(c.at);
         latency.0 = lag_ticks as u64;
-        Some(c.frame)
+        Some(Box::new(c.frame) as SensedFrame)
     });
     // A camera that stops sending is no longer one that sends too old frames; one that sends
     // them slowly (a few a second) still is.

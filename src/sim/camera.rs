@@ -10,13 +10,14 @@ use bevy::prelude::*;
 
 use super::excitation::BoardSensor;
 use super::{BoardSim, SensingConfig, SimBoard};
-use crate::camera::{Frame, SyntheticCamera, SyntheticConfig};
+use crate::camera::{LazyFrame, SyntheticCamera, SyntheticConfig};
 use crate::level::Level;
 use crate::schedule::LoopSystems;
 use crate::vision::calibration::CalibrationError;
 use crate::vision::corners::calibrate_synthetic;
 use crate::vision::{
-    CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, PerceivePlugin, Vision, VisionConfig,
+    CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, PerceivePlugin, SensedFrame, Vision,
+    VisionConfig,
 };
 
 /// The synthetic camera and the frames it took that have not reached the application yet.
@@ -24,10 +25,10 @@ pub struct CameraFeed {
     camera: SyntheticCamera,
     /// Frames in flight with where each drew the ball (board frame) and when each arrives on
     /// the camera's clock.
-    in_flight: VecDeque<(Frame, Option<[f64; 2]>, f64)>,
+    in_flight: VecDeque<(LazyFrame, Option<[f64; 2]>, f64)>,
     /// The board's ball placement the frames in flight show.
     placement: u64,
-    latency_ticks: usize,
+    delay_ticks: usize,
     exposure_s: f64,
     /// The camera's clock now, seconds: one tick of `tick_s` a call.
     clock_s: f64,
@@ -38,13 +39,13 @@ pub struct CameraFeed {
 }
 
 impl CameraFeed {
-    /// A camera over `level` taking a frame a tick of `tick_s`, each `latency_ticks` late after
+    /// A camera over `level` taking a frame a tick of `tick_s`, each `delay_ticks` late after
     /// an exposure of `exposure_s`; or, if `camera` is a webcam, at the webcam's own rate,
     /// exposure and latency, its frames' phase drawn from the camera's seed.
     pub fn new(
         level: &Level,
         camera: SyntheticConfig,
-        latency_ticks: usize,
+        delay_ticks: usize,
         exposure_s: f64,
         tick_s: f64,
     ) -> CameraFeed {
@@ -54,7 +55,7 @@ impl CameraFeed {
             camera: SyntheticCamera::new(level, camera),
             in_flight: VecDeque::new(),
             placement: 0,
-            latency_ticks,
+            delay_ticks,
             exposure_s,
             clock_s: -tick_s,
             tick_s,
@@ -65,20 +66,20 @@ impl CameraFeed {
     /// Whole ticks between the time `frame`'s stamp gives and now, on the camera's clock,
     /// rounded down (the rest is the identification's to find): what the application knows of
     /// a frame's age, as from a webcam's timestamps.
-    pub fn stamped_lag_ticks(&self, frame: &Frame) -> u64 {
-        ((self.clock_s - frame.time_s) / self.tick_s + 1e-9)
+    pub fn stamped_lag_ticks(&self, frame: &LazyFrame) -> u64 {
+        ((self.clock_s - frame.time_s()) / self.tick_s + 1e-9)
             .floor()
             .max(0.0) as u64
     }
 
     /// Takes this tick's frame; returns the one that reaches the application now, if any.
-    pub fn next(&mut self, board: &BoardSim) -> Option<Frame> {
+    pub fn next(&mut self, board: &BoardSim) -> Option<LazyFrame> {
         self.next_with_truth(board).map(|(frame, _)| frame)
     }
 
     /// Like [`CameraFeed::next`], with where that frame drew the ball (`None`: not shown), for
     /// measuring the pipeline's error (`vision::camera_error`).
-    pub fn next_with_truth(&mut self, board: &BoardSim) -> Option<(Frame, Option<[f64; 2]>)> {
+    pub fn next_with_truth(&mut self, board: &BoardSim) -> Option<(LazyFrame, Option<[f64; 2]>)> {
         self.clock_s += self.tick_s;
         if board.placement() != self.placement {
             self.placement = board.placement();
@@ -87,10 +88,11 @@ impl CameraFeed {
         match self.camera.config().webcam {
             None => {
                 let view = board.camera_view(self.exposure_s);
-                let mut frame = self.camera.render(&view);
+                // Painted when it is read, with what the pipeline reads.
+                let mut frame = self.camera.take(&view);
                 // Stamped with the start of its exposure.
-                frame.time_s = self.clock_s - self.exposure_s;
-                let arrives = self.clock_s + self.latency_ticks as f64 * self.tick_s;
+                frame.set_time(self.clock_s - self.exposure_s);
+                let arrives = self.clock_s + self.delay_ticks as f64 * self.tick_s;
                 self.in_flight
                     .push_back((frame, view.drawn_ball(), arrives));
             }
@@ -102,9 +104,9 @@ impl CameraFeed {
                     // The light's clock for the flicker: the first row's exposure start.
                     view.time_s = end - m.readout_s - m.exposure_s;
                     let drawn = self.camera.drawn_ball(&view);
-                    let mut frame = self.camera.render(&view);
+                    let mut frame = self.camera.take(&view);
                     // Stamped when its first rows arrive, as the Linux UVC driver stamps.
-                    frame.time_s = end - m.readout_s;
+                    frame.set_time(end - m.readout_s);
                     self.in_flight.push_back((frame, drawn, end + m.latency_s));
                     self.next_frame_end_s += 1.0 / m.fps;
                 }
@@ -143,7 +145,7 @@ impl CameraSensor {
             feed: CameraFeed::new(
                 level,
                 camera,
-                sensing.latency_ticks,
+                sensing.delay_ticks,
                 sensing.exposure_s,
                 sensing.frame_s,
             ),
@@ -183,9 +185,9 @@ impl BoardSensor for CameraSensor {
     }
 
     fn sense(&mut self, board: &BoardSim) -> Option<[f64; 2]> {
-        let frame = self.feed.next(board)?;
+        let mut frame = self.feed.next(board)?;
         self.lag = self.feed.stamped_lag_ticks(&frame);
-        let position = self.vision.process(&frame).position?;
+        let position = self.vision.process_pixels(&mut frame).position?;
         position.iter().all(|v| v.is_finite()).then_some(position)
     }
 }
@@ -200,7 +202,7 @@ pub struct VisionPlugin {
     pub camera: SyntheticConfig,
     pub vision: VisionConfig,
     /// Ticks from a frame's exposure to the application.
-    pub latency_ticks: usize,
+    pub delay_ticks: usize,
     /// Exposure time, seconds: the ball blurs over it.
     pub exposure_s: f64,
     /// Time between frames, seconds (one a loop tick).
@@ -220,7 +222,7 @@ impl VisionPlugin {
         VisionPlugin {
             camera: camera_of(sensing),
             vision,
-            latency_ticks: sensing.latency_ticks,
+            delay_ticks: sensing.delay_ticks,
             exposure_s: sensing.exposure_s,
             frame_s: sensing.frame_s,
         }
@@ -237,7 +239,7 @@ impl Plugin for VisionPlugin {
         app.insert_resource(Camera(CameraFeed::new(
             &level,
             self.camera,
-            self.latency_ticks,
+            self.delay_ticks,
             self.exposure_s,
             self.frame_s,
         )))
@@ -264,6 +266,6 @@ fn capture(
     if let Some(frame) = &frame {
         latency.0 = camera.0.stamped_lag_ticks(frame);
     }
-    latest.0 = frame;
+    latest.0 = frame.map(|f| Box::new(f) as SensedFrame);
     drawn.0 = truth.flatten();
 }

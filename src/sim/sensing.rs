@@ -16,8 +16,10 @@ use crate::rng::SplitMix64;
 pub struct SensingConfig {
     /// Standard deviation of the position noise per axis, metres.
     pub noise_sigma: f64,
-    /// Ticks between a position and its measurement.
-    pub latency_ticks: usize,
+    /// Ticks between a position and its measurement (the truth the estimator's identified
+    /// `latency_ticks` is checked against; nothing outside the simulator reads it).
+    #[serde(alias = "latency_ticks")]
+    pub delay_ticks: usize,
     /// Probability that a tick has no measurement.
     pub dropout: f64,
     pub seed: u64,
@@ -41,7 +43,7 @@ pub struct SensingConfig {
     #[serde(default)]
     pub offset: [f64; 2],
     /// The webcam the sensor stands in for: its frames come at its own rate, exposure,
-    /// readout and latency, not one a tick (`None`: one a tick, `latency_ticks` late). The
+    /// readout and latency, not one a tick (`None`: one a tick, `delay_ticks` late). The
     /// synthetic camera of `--sensing vision` is this webcam too.
     #[serde(default)]
     pub camera: Option<WebcamPreset>,
@@ -70,7 +72,7 @@ impl Default for SensingConfig {
     fn default() -> Self {
         SensingConfig {
             noise_sigma: 0.0005,
-            latency_ticks: 1,
+            delay_ticks: 1,
             dropout: 0.0,
             seed: 1,
             exposure_s: 0.0,
@@ -113,7 +115,7 @@ impl SensingConfig {
             near_wall_sigma: model.near_wall_sigma_m,
             // What the loop waits for a frame, in whole ticks (for reports; the frames' own
             // timing is the webcam's).
-            latency_ticks: ((m.latency_s + m.readout_s / 2.0 + m.exposure_s / 2.0)
+            delay_ticks: ((m.latency_s + m.readout_s / 2.0 + m.exposure_s / 2.0)
                 / default_frame_s())
             .round() as usize,
             exposure_s: m.exposure_s,
@@ -132,7 +134,7 @@ impl SensingConfig {
                 let m = c.model();
                 m.readout_s / 2.0 + m.exposure_s / 2.0 + m.latency_s + tick_s / 2.0
             }
-            None => self.latency_ticks as f64 * tick_s + self.exposure_s / 2.0,
+            None => self.delay_ticks as f64 * tick_s + self.exposure_s / 2.0,
         }
     }
 }
@@ -196,7 +198,7 @@ impl SimSensor {
     pub fn measure(&mut self, truth: Option<[f64; 2]>) -> Option<[f64; 2]> {
         let seen = self.corrupt(truth, self.config.frame_s, None);
         self.pipeline.push_back(seen);
-        if self.pipeline.len() > self.config.latency_ticks {
+        if self.pipeline.len() > self.config.delay_ticks {
             self.pipeline.pop_front().flatten()
         } else {
             None
@@ -314,7 +316,7 @@ mod tests {
     fn latency_noise_and_dropouts() {
         let mut s = SimSensor::new(SensingConfig {
             noise_sigma: 0.0,
-            latency_ticks: 2,
+            delay_ticks: 2,
             dropout: 0.0,
             seed: 3,
             ..SensingConfig::default()
@@ -324,7 +326,7 @@ mod tests {
         assert_eq!(s.measure(Some([3.0, 0.0])), Some([1.0, 0.0]));
         let mut s = SimSensor::new(SensingConfig {
             noise_sigma: 0.001,
-            latency_ticks: 0,
+            delay_ticks: 0,
             dropout: 0.3,
             seed: 3,
             ..SensingConfig::default()
@@ -343,7 +345,7 @@ mod tests {
             noise_sigma: 0.0,
             correlated_sigma: 0.001,
             correlation_s: 0.4,
-            latency_ticks: 0,
+            delay_ticks: 0,
             ..SensingConfig::default()
         };
         let mut s = SimSensor::new(config);
@@ -366,7 +368,7 @@ mod tests {
     fn the_constant_error_shifts_every_measurement() {
         let mut s = SimSensor::new(SensingConfig {
             noise_sigma: 0.0,
-            latency_ticks: 0,
+            delay_ticks: 0,
             offset: [-0.001, 0.002],
             ..SensingConfig::default()
         });
@@ -381,7 +383,7 @@ mod tests {
             crate::sim::BoardSim::new(&level, crate::sim::SimConfig::default()).unwrap();
         let mut s = SimSensor::new(SensingConfig {
             noise_sigma: 0.0,
-            latency_ticks: 2,
+            delay_ticks: 2,
             dropout: 0.0,
             seed: 3,
             ..SensingConfig::default()

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::camera::Frame;
+use crate::camera::{Frame, FramePixels, PixelRect};
 
 /// The four markers' colours, in the order of the level's markers.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -148,8 +148,26 @@ impl MarkerTracker {
 
     /// Finds the markers; returns their image positions (None where not seen).
     pub fn detect(&mut self, frame: &Frame) -> [Option<[f64; 2]>; 4] {
+        let mut frame = frame;
+        self.detect_in(&mut frame)
+    }
+
+    /// As [`MarkerTracker::detect`], asking `pixels` for the pixels it reads first: a window
+    /// around each marker seen last, the whole frame while one is lost.
+    pub fn detect_in(&mut self, pixels: &mut dyn FramePixels) -> [Option<[f64; 2]>; 4] {
         let mut found = [None; 4];
         let lost = self.last.iter().any(|p| p.is_none());
+        let (w, h) = (pixels.frame().width, pixels.frame().height);
+        if lost {
+            pixels.need(PixelRect::whole(w, h));
+        } else {
+            for p in self.last.iter().flatten() {
+                let r = self.window as f64;
+                let (cx, cy) = (p[0].round(), p[1].round());
+                pixels.need(PixelRect::around(cx - r, cy - r, cx + r, cy + r, w, h));
+            }
+        }
+        let frame = pixels.frame();
         if lost {
             for (k, at) in self.densest_clusters(frame).into_iter().enumerate() {
                 if self.last[k].is_none()

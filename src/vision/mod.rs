@@ -20,5 +20,6 @@ pub use homography::Homography;
 pub use markers::{MarkerColours, MarkerState};
 pub use pipeline::{Detection, Vision, VisionConfig};
 pub use plugin::{
-    CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin, Pipeline,
+    CameraErrorRecord, DrawnBall, FrameLatency, LatestFrame, MarkerStatus, PerceivePlugin,
+    Pipeline, SensedFrame,
 };

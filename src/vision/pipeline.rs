@@ -11,8 +11,8 @@ use super::background::{Background, FAST_START_FRAMES};
 use super::ball::{BallSearch, Blob, Foreground, median, paint_out};
 use super::homography::Homography;
 use super::markers::{MarkerColours, MarkerState, MarkerTracker};
-use super::rectify::{RectGrid, Region, rectify};
-use crate::camera::{Frame, Intrinsics};
+use super::rectify::{RectGrid, Region, frame_pixels_read, rectify};
+use crate::camera::{Frame, FramePixels, Intrinsics};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VisionConfig {
@@ -153,8 +153,16 @@ impl Vision {
     }
 
     pub fn process(&mut self, frame: &Frame) -> Detection {
-        self.image_size = [frame.width as f64, frame.height as f64];
-        let mut seen = self.tracker.detect(frame);
+        let mut frame = frame;
+        self.process_pixels(&mut frame)
+    }
+
+    /// As [`Vision::process`], asking `frame` for each part of it before reading it (a camera
+    /// that renders may paint only those).
+    pub fn process_pixels(&mut self, frame: &mut dyn FramePixels) -> Detection {
+        let size = [frame.frame().width, frame.frame().height];
+        self.image_size = size.map(f64::from);
+        let mut seen = self.tracker.detect_in(frame);
         if let Some(k) = &self.config.intrinsics {
             // The homography maps the board to an ideal pinhole image.
             seen = seen.map(|p| p.map(|p| k.undistort(p)));
@@ -250,9 +258,18 @@ impl Vision {
         }
     }
 
-    fn rectify(&mut self, frame: &Frame, h: &Homography, region: Region) {
+    fn rectify(&mut self, frame: &mut dyn FramePixels, h: &Homography, region: Region) {
         let lens = self.config.intrinsics.as_ref();
-        rectify(frame, h, lens, &self.grid, region, &mut self.rectified);
+        let size = [frame.frame().width, frame.frame().height];
+        frame.need(frame_pixels_read(h, lens, &self.grid, region, size));
+        rectify(
+            frame.frame(),
+            h,
+            lens,
+            &self.grid,
+            region,
+            &mut self.rectified,
+        );
     }
 
     fn ball_side(&self) -> usize {
@@ -261,7 +278,7 @@ impl Vision {
 
     /// The first frame: the background model starts from it, with a ball that already lies on
     /// the board found by its look (brighter than the board in this channel) and painted out.
-    fn start_background(&mut self, frame: &Frame, h: &Homography) -> Option<Blob> {
+    fn start_background(&mut self, frame: &mut dyn FramePixels, h: &Homography) -> Option<Blob> {
         self.rectify(frame, h, self.grid.all());
         let level = median(&self.rectified) as i32 + 2 * self.config.threshold as i32;
         let blob = self.search.find(
@@ -288,7 +305,7 @@ impl Vision {
 
     /// Background subtraction, near the ball's predicted position first, then over the whole
     /// board; then this frame's share of the background update.
-    fn track_ball(&mut self, frame: &Frame, h: &Homography) -> Option<Blob> {
+    fn track_ball(&mut self, frame: &mut dyn FramePixels, h: &Homography) -> Option<Blob> {
         let side = self.ball_side();
         let all = self.grid.all();
         let mut whole_done = false;

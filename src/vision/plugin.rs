@@ -7,13 +7,16 @@ use bevy::prelude::*;
 use super::camera_error::CameraErrorLog;
 use super::markers::MarkerState;
 use super::pipeline::{Vision, VisionConfig};
-use crate::camera::Frame;
+use crate::camera::FramePixels;
 use crate::schedule::{LoopSystems, LoopTick};
 use crate::signals::BallMeasurement;
 
 /// The frame Sense took this tick.
 #[derive(Resource, Default)]
-pub struct LatestFrame(pub Option<Frame>);
+pub struct LatestFrame(pub Option<SensedFrame>);
+
+/// A frame from a camera, or a synthetic one painted as Perceive reads it.
+pub type SensedFrame = Box<dyn FramePixels + Send + Sync>;
 
 /// What Perceive saw of the markers.
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
@@ -67,7 +70,7 @@ impl Plugin for PerceivePlugin {
 
 fn perceive(
     mut pipeline: ResMut<Pipeline>,
-    latest: Res<LatestFrame>,
+    mut latest: ResMut<LatestFrame>,
     tick: Res<LoopTick>,
     latency: Option<Res<FrameLatency>>,
     mut measurement: ResMut<BallMeasurement>,
@@ -75,7 +78,7 @@ fn perceive(
     truth: Option<(Res<DrawnBall>, ResMut<CameraErrorRecord>)>,
 ) {
     let exposed = tick.0.saturating_sub(latency.map_or(0, |l| l.0));
-    let Some(frame) = &latest.0 else {
+    let Some(frame) = &mut latest.0 else {
         *measurement = BallMeasurement {
             position: None,
             tick: exposed,
@@ -83,7 +86,7 @@ fn perceive(
         };
         return;
     };
-    let d = pipeline.0.process(frame);
+    let d = pipeline.0.process_pixels(frame.as_mut());
     *status = MarkerStatus {
         markers: d.markers,
         homography_age: d.homography_age,

@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 
 use super::homography::Homography;
-use crate::camera::{Frame, Intrinsics};
+use crate::camera::{Frame, Intrinsics, PixelRect};
 
 /// A rectangle of rectified pixels, `x0..x1` × `y0..y1`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,6 +100,46 @@ pub fn rectify(
             row[rx] = sample(frame, p)
         });
     }
+}
+
+/// The frame's pixels that sampling `region` reads (of a `width` × `height` frame): around the
+/// image of the region's outline, which bounds the image of its inside (the homography and the
+/// lens keep inside inside), with room for the bilinear neighbours and the interpolation.
+pub fn frame_pixels_read(
+    h: &Homography,
+    lens: Option<&Intrinsics>,
+    grid: &RectGrid,
+    region: Region,
+    [width, height]: [u32; 2],
+) -> PixelRect {
+    if region.is_empty() {
+        return PixelRect::whole(0, 0);
+    }
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    let mut add = |p: [i32; 2]| {
+        if p[0] != i32::MIN {
+            let (x, y) = (p[0] as f64 / 65536.0, p[1] as f64 / 65536.0);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+    };
+    let last = region.y1 - 1;
+    for ry in region.y0..region.y1 {
+        if ry == region.y0 || ry == last {
+            along_row(h, lens, grid, ry, region.x0..region.x1, SPAN, |_, p| add(p));
+        } else {
+            // The outline's sides: the first and last pixel of the row.
+            along_row(h, lens, grid, ry, region.x0..region.x0 + 1, 1, |_, p| {
+                add(p)
+            });
+            along_row(h, lens, grid, ry, region.x1 - 1..region.x1, 1, |_, p| {
+                add(p)
+            });
+        }
+    }
+    if x0 > x1 {
+        return PixelRect::whole(0, 0);
+    }
+    PixelRect::around(x0 - 2.0, y0 - 2.0, x1 + 3.0, y1 + 3.0, width, height)
 }
 
 /// Calls `f(rx, p)` for the rectified pixels `xs` of row `ry` with the frame position p (pixel
@@ -216,6 +256,53 @@ mod tests {
             });
         }
         assert!(worst < 0.02, "{worst} px off");
+    }
+
+    /// Every pixel sampling reads (a sample's four bilinear neighbours) is in the rect said.
+    #[test]
+    fn the_pixels_read_hold_every_sample_of_a_region() {
+        let (h, lens, grid) = view();
+        let regions = [
+            grid.all(),
+            Region {
+                x0: 30,
+                y0: 40,
+                x1: 75,
+                y1: 61,
+            },
+            Region {
+                x0: 0,
+                y0: 100,
+                x1: grid.width,
+                y1: 134,
+            },
+        ];
+        for region in regions {
+            let r = frame_pixels_read(&h, Some(&lens), &grid, region, [640, 480]);
+            assert!(!r.is_empty());
+            for ry in region.y0..region.y1 {
+                along_row(
+                    &h,
+                    Some(&lens),
+                    &grid,
+                    ry,
+                    region.x0..region.x1,
+                    SPAN,
+                    |_, p| {
+                        let (x, y) = ((p[0] >> 16) as i64, (p[1] >> 16) as i64);
+                        if p[0] >= 0 && p[1] >= 0 && x + 1 < 640 && y + 1 < 480 {
+                            assert!(
+                                x >= r.x0 as i64
+                                    && x + 1 < r.x1 as i64
+                                    && y >= r.y0 as i64
+                                    && y + 1 < r.y1 as i64,
+                                "({x}, {y}) outside {r:?}"
+                            );
+                        }
+                    },
+                );
+            }
+        }
     }
 
     #[test]
