@@ -207,9 +207,8 @@ impl ImageFormation {
                 let electrons = signal.max(0.0) / scale as f32;
                 let sigma = (electrons + (m.read_electrons * m.read_electrons) as f32).sqrt();
                 let n = self.noise[(drawn.offset + (base + i) * 7) % NOISE_LEN];
-                *v = (signal + sigma * scale as f32 * n)
-                    .round()
-                    .clamp(0.0, 255.0) as u8;
+                // Rounded as `round` does for the non-negative values kept (libm's is slow).
+                *v = (signal + sigma * scale as f32 * n + 0.5).clamp(0.0, 255.0) as u8;
             }
         }
     }
