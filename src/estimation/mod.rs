@@ -14,6 +14,7 @@ pub mod plugin;
 pub mod prediction;
 pub mod sign_bank;
 pub mod sign_map;
+pub mod stray;
 pub mod sysid;
 pub mod sysid_csv;
 

@@ -137,6 +137,8 @@ pub struct IdentifiedBoard {
     pub inner: Identified,
     /// Whole ticks between the state a measurement shows and the tick its stamp gives.
     pub latency_ticks: usize,
+    /// Measurements left out as stray tracks ([`super::stray`]).
+    pub strays: usize,
 }
 
 /// Both axes of a log identified from a start far from any servo (a = 30, bK = 600, K₂ = 0.7),
@@ -147,6 +149,15 @@ pub struct IdentifiedBoard {
 /// the servo's own share (its wait for the next pulse) and the exposure's are less than a tick,
 /// so the whole ticks of the axes' delay are the measurements' ([`whole_ticks`]).
 pub fn identify_both(log: &SysidLog) -> Result<IdentifiedBoard, SysidError> {
+    let (clean, strays) = super::stray::without_stray_tracks(log);
+    Ok(IdentifiedBoard {
+        strays,
+        ..identify_clean(&clean)?
+    })
+}
+
+/// [`identify_both`] on a log without stray tracks.
+fn identify_clean(log: &SysidLog) -> Result<IdentifiedBoard, SysidError> {
     let tuning = FilterTuning::default();
     let period = log.period_s;
     // Where the search starts: the delay a least-squares scan finds, split by the same rule.
@@ -206,6 +217,7 @@ pub fn identify_both(log: &SysidLog) -> Result<IdentifiedBoard, SysidError> {
         outer,
         inner,
         latency_ticks: extra,
+        strays: 0,
     })
 }
 
@@ -216,6 +228,7 @@ pub fn estimator_from(board: &IdentifiedBoard) -> super::EstimatorModel {
         outer,
         inner,
         latency_ticks,
+        ..
     } = *board;
     let sigma = 0.5 * (outer.rms_prediction_error + inner.rms_prediction_error);
     super::EstimatorModel {

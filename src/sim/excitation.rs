@@ -151,10 +151,12 @@ pub fn identification_report(
         outer,
         inner,
         latency_ticks,
+        strays,
     } = board;
     let mut lines = vec![
         format!(
-            "{} ticks at {:.0} Hz, stamped lag {} ticks, identified latency {} ticks beyond it",
+            "{} ticks at {:.0} Hz, stamped lag {} ticks, identified latency {} ticks beyond it, \
+             {strays} measurements left out as stray tracks",
             log.outer.u.len(),
             1.0 / log.period_s,
             log.stamped_lag_ticks,
