@@ -227,6 +227,38 @@ fn a_bad_marker_detection_is_rejected() {
     assert!(s.rms_mm < 0.6, "{}", s.rms_mm);
 }
 
+/// A yellow patch on the plate from the first frame, larger than the yellow marker (light wood
+/// can pass for yellow through a webcam): it is not taken for the marker, which is found where
+/// the other three put it, and the ball is measured as well as without the patch.
+#[test]
+fn a_yellow_patch_on_the_plate_is_not_the_yellow_marker() {
+    let level = find_level("flat-sine").unwrap();
+    let mut states = Vec::new();
+    let s = run(
+        &level,
+        60,
+        4,
+        None,
+        |_, frame| {
+            for y in 300..330 {
+                for x in 250..280 {
+                    let i = ((y * frame.width + x) * 3) as usize;
+                    frame.rgb[i..i + 3].copy_from_slice(&[235, 205, 35]);
+                }
+            }
+        },
+        |_, d| states.push(d.markers[3]),
+    );
+    // Rejected on the first frame, then seen where it is.
+    assert_eq!(states[0], MarkerState::Rejected, "{states:?}");
+    assert!(
+        states[1..].iter().all(|m| *m == MarkerState::Seen),
+        "{states:?}"
+    );
+    assert!(s.detected >= s.visible - 1, "{} of {}", s.detected, s.visible);
+    assert!(s.rms_mm < 0.6, "{}", s.rms_mm);
+}
+
 #[test]
 fn a_ball_still_from_the_first_frame_is_found_and_never_swallowed() {
     let level = find_level("flat-sine").unwrap();

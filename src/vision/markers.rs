@@ -130,6 +130,9 @@ const CELL: u32 = 16;
 #[derive(Debug, Clone, Default)]
 pub struct MarkerTracker {
     pub last: [Option<[f64; 2]>; 4],
+    /// Markers whose last position is where the others put them, not where one was seen:
+    /// searched in a window three times as wide.
+    pub wide: [bool; 4],
     /// Half-size of the search window around a marker's last position, pixels.
     pub window: i64,
     pub min_pixels: usize,
@@ -140,6 +143,7 @@ impl MarkerTracker {
     pub fn new() -> MarkerTracker {
         MarkerTracker {
             last: [None; 4],
+            wide: [false; 4],
             window: 28,
             min_pixels: 12,
             colours: MarkerColours::Standard,
@@ -161,8 +165,9 @@ impl MarkerTracker {
         if lost {
             pixels.need(PixelRect::whole(w, h));
         } else {
-            for p in self.last.iter().flatten() {
-                let r = self.window as f64;
+            for (k, p) in self.last.iter().enumerate() {
+                let Some(p) = p else { continue };
+                let r = self.reach(k) as f64;
                 let (cx, cy) = (p[0].round(), p[1].round());
                 pixels.need(PixelRect::around(cx - r, cy - r, cx + r, cy + r, w, h));
             }
@@ -184,6 +189,7 @@ impl MarkerTracker {
             }
         }
         self.last = found;
+        self.wide = [false; 4];
         found
     }
 
@@ -230,11 +236,21 @@ impl MarkerTracker {
         })
     }
 
+    /// Half-size of marker `k`'s search window.
+    fn reach(&self, k: usize) -> i64 {
+        if self.wide[k] {
+            3 * self.window
+        } else {
+            self.window
+        }
+    }
+
     fn refine(&self, frame: &Frame, k: usize, around: [f64; 2]) -> Option<[f64; 2]> {
         let (w, h) = (frame.width as i64, frame.height as i64);
         let (cx, cy) = (around[0].round() as i64, around[1].round() as i64);
-        let (x0, x1) = ((cx - self.window).max(0), (cx + self.window).min(w - 1));
-        let (y0, y1) = ((cy - self.window).max(0), (cy + self.window).min(h - 1));
+        let r = self.reach(k);
+        let (x0, x1) = ((cx - r).max(0), (cx + r).min(w - 1));
+        let (y0, y1) = ((cy - r).max(0), (cy + r).min(h - 1));
         let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
         for y in y0..=y1 {
             for x in x0..=x1 {

@@ -179,6 +179,16 @@ impl Vision {
             states[bad] = MarkerState::Rejected;
             self.tracker.last[bad] = None;
         }
+        if let Some((bad, at)) = self.out_of_place_marker(&seen) {
+            seen[bad] = None;
+            states[bad] = MarkerState::Rejected;
+            let at = match &self.config.intrinsics {
+                Some(k) => k.distort(at),
+                None => at,
+            };
+            self.tracker.last[bad] = Some(at);
+            self.tracker.wide[bad] = true;
+        }
         self.update_homography(&seen);
         let nothing = Detection {
             position: None,
@@ -404,6 +414,44 @@ impl Vision {
             .filter(|&k| k != worst)
             .all(|k| off(k, &[worst]) < 3.0);
         (off(worst, &[]) > 8.0 && consistent).then_some(worst)
+    }
+
+    /// A marker seen inside the triangle of the other three where on the board it lies outside
+    /// theirs — something else of its colour on the plate (light wood passes for yellow under a
+    /// webcam's white balance) — and where the other three put it (an affine map of theirs,
+    /// close enough for a wide search).
+    fn out_of_place_marker(&self, seen: &[Option<[f64; 2]>; 4]) -> Option<(usize, [f64; 2])> {
+        let image: Vec<[f64; 2]> = seen.iter().copied().collect::<Option<_>>()?;
+        let board = &self.markers_board;
+        if board.len() != 4 {
+            return None;
+        }
+        let others = |k: usize| -> [usize; 3] {
+            let o: Vec<usize> = (0..4).filter(|&i| i != k).collect();
+            [o[0], o[1], o[2]]
+        };
+        let inside = |p: &[[f64; 2]], k: usize| {
+            let [a, b, c] = others(k).map(|i| p[i]);
+            let side = |u: [f64; 2], v: [f64; 2]| {
+                (v[0] - u[0]) * (p[k][1] - u[1]) - (v[1] - u[1]) * (p[k][0] - u[0])
+            };
+            let s = [side(a, b), side(b, c), side(c, a)];
+            s.iter().all(|v| *v > 0.0) || s.iter().all(|v| *v < 0.0)
+        };
+        let culprits: Vec<usize> = (0..4)
+            .filter(|&k| inside(&image, k) && !inside(board, k))
+            .collect();
+        let [k] = culprits[..] else { return None };
+        // The affine map of the other three: image = A · (board, 1).
+        let o = others(k);
+        let m = Matrix3::from_fn(|r, c| if c < 2 { board[o[r]][c] } else { 1.0 });
+        let inv = m.try_inverse()?;
+        let coefficients = |axis: usize| {
+            inv * nalgebra::Vector3::new(image[o[0]][axis], image[o[1]][axis], image[o[2]][axis])
+        };
+        let (ax, ay) = (coefficients(0), coefficients(1));
+        let b = nalgebra::Vector3::new(board[k][0], board[k][1], 1.0);
+        Some((k, [ax.dot(&b), ay.dot(&b)]))
     }
 
     /// The blob's centre is where the camera's ray through the ball's centre meets the markers'
