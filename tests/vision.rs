@@ -255,7 +255,12 @@ fn a_yellow_patch_on_the_plate_is_not_the_yellow_marker() {
         states[1..].iter().all(|m| *m == MarkerState::Seen),
         "{states:?}"
     );
-    assert!(s.detected >= s.visible - 1, "{} of {}", s.detected, s.visible);
+    assert!(
+        s.detected >= s.visible - 1,
+        "{} of {}",
+        s.detected,
+        s.visible
+    );
     assert!(s.rms_mm < 0.6, "{}", s.rms_mm);
 }
 

@@ -22,7 +22,15 @@ pub struct Located {
 /// Finds `level`'s markers in `frame` with `config` (its marker colours and calibration).
 pub fn locate(frame: &Frame, config: VisionConfig, level: &Level) -> Located {
     let mut vision = Vision::new(config, level.surface, &level.markers);
-    let detection = vision.process(frame);
+    // A marker rejected as out of place is looked for where the others put it in the next
+    // frame: here, the same photo again.
+    let mut detection = vision.process(frame);
+    for _ in 0..2 {
+        if !detection.markers.contains(&MarkerState::Rejected) {
+            break;
+        }
+        detection = vision.process(frame);
+    }
     let pixels = vision.marker_pixels();
     Located {
         markers: std::array::from_fn(|k| (detection.markers[k], pixels[k])),
