@@ -78,6 +78,10 @@ pub struct EvalArgs {
         conflicts_with = "save_model"
     )]
     merge: Vec<PathBuf>,
+    /// With `--merge`: pool the cells played so far, a missing one reading "—" (a table still
+    /// being played on a cluster).
+    #[arg(long, requires = "merge")]
+    partial: bool,
     #[command(flatten)]
     settings: Settings,
     /// Seed of the board (its drawn imperfections) and of the sensor's noise (and the

@@ -172,8 +172,9 @@ fn describe(job: &TableJob) -> String {
 }
 
 /// Pools the cells in `files` into their table: they must be of one table (the same seeds and
-/// settings, one identification per scenario and seed), each job once, none missing.
-pub fn merge(files: &[PathBuf]) -> Result<Merged, MergeError> {
+/// settings, one identification per scenario and seed), each job once, and none missing unless
+/// `partial` (the cells played so far; a missing one reads "—").
+pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
     let mut cells: Vec<(PathBuf, CellResult)> = Vec::new();
     for path in files {
         let cell: CellResult = read_ron(path)?;
@@ -218,28 +219,27 @@ pub fn merge(files: &[PathBuf]) -> Result<Merged, MergeError> {
         .filter(|j| !cells.iter().any(|(_, c)| c.job == **j))
         .map(describe)
         .collect();
-    if !missing.is_empty() {
+    if !missing.is_empty() && !partial {
         return Err(MergeError::Missing {
             missing: missing.len(),
             of: all.len(),
             list: missing.join(", "),
         });
     }
-    let cell_of = |j: &TableJob| {
-        cells
-            .iter()
-            .find(|(_, c)| c.job == *j)
-            .expect("none missing")
-    };
+    let cell_of = |j: &TableJob| cells.iter().find(|(_, c)| c.job == *j);
     let mut lines = Vec::new();
     for j in all.iter().filter(|j| j.controller == CONTROLLERS[0]) {
-        let (path, cell) = cell_of(j);
-        // Every controller of a scenario and seed plays the one identified board.
-        for c in &CONTROLLERS[1..] {
-            let (other, o) = cell_of(&TableJob {
+        let mut played = CONTROLLERS.iter().filter_map(|c| {
+            cell_of(&TableJob {
                 controller: *c,
                 ..*j
-            });
+            })
+        });
+        let Some((path, cell)) = played.next() else {
+            continue;
+        };
+        // Every controller of a scenario and seed plays the one identified board.
+        for (other, o) in played {
             if o.identification != cell.identification {
                 return Err(MergeError::Different {
                     a: path.clone(),
@@ -258,12 +258,13 @@ pub fn merge(files: &[PathBuf]) -> Result<Merged, MergeError> {
             cell.identification
         ));
     }
-    let results = all
+    let present: Vec<TableJob> = all.into_iter().filter(|j| cell_of(j).is_some()).collect();
+    let results = present
         .iter()
-        .map(|j| cell_of(j).1.evaluation())
+        .map(|j| cell_of(j).expect("present").1.evaluation())
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Merged {
-        table: Table::of_jobs(&seeds, results),
+        table: Table::of_jobs(&seeds, present, results),
         lines,
         settings,
     })
@@ -318,18 +319,43 @@ mod tests {
         }
     }
 
+    /// The cells played so far make a table with the others blank.
+    #[test]
+    fn a_partial_merge_leaves_the_missing_cells_blank() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = cell(ControllerKind::Lqr, 7, 1.25).save(dir.path()).unwrap();
+        let merged = merge(std::slice::from_ref(&a), true).unwrap();
+        let md = merged.table.markdown();
+        let row = md.lines().find(|l| l.starts_with("| 2a |")).unwrap();
+        assert_eq!(row, "| 2a | — | DNF 0/1 | — | — |", "{md}");
+        assert!(
+            md.lines()
+                .find(|l| l.starts_with("| 1 |"))
+                .unwrap()
+                .ends_with("| — | — | — | — |")
+        );
+        assert_eq!(merged.table.jobs.len(), 1);
+        assert_eq!(merged.lines.len(), 1);
+    }
+
     #[test]
     fn merging_names_the_cells_missing_twice_or_of_another_table() {
         let dir = tempfile::tempdir().unwrap();
         let a = cell(ControllerKind::Pid, 7, 1.0).save(dir.path()).unwrap();
-        let missing = merge(std::slice::from_ref(&a)).err().unwrap().to_string();
+        let missing = merge(std::slice::from_ref(&a), false)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(
             missing.starts_with("15 of the table's 16 cells"),
             "{missing}"
         );
         assert!(missing.contains("scenario 1 PID seed 7"), "{missing}");
         assert!(!missing.contains("scenario 2a PID seed 7"), "{missing}");
-        let twice = merge(&[a.clone(), a.clone()]).err().unwrap().to_string();
+        let twice = merge(&[a.clone(), a.clone()], false)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(
             twice.contains("are both cell scenario 2a PID seed 7"),
             "{twice}"
@@ -338,7 +364,7 @@ mod tests {
         let mut b = cell(ControllerKind::Lqr, 7, 1.0);
         b.settings = "--runs 2".into();
         let b = b.save(other.path()).unwrap();
-        let different = merge(&[a.clone(), b]).err().unwrap().to_string();
+        let different = merge(&[a.clone(), b], false).err().unwrap().to_string();
         assert!(
             different.contains("different tables: settings"),
             "{different}"
@@ -346,7 +372,7 @@ mod tests {
         let mut c = cell(ControllerKind::Lqr, 8, 1.0);
         c.job.seed = 8;
         let c = c.save(other.path()).unwrap();
-        let outside = merge(&[a, c]).err().unwrap().to_string();
+        let outside = merge(&[a, c], false).err().unwrap().to_string();
         assert!(outside.contains("is not a job of its table"), "{outside}");
         let empty = tempfile::tempdir().unwrap();
         let none = cell_files(&[empty.path().to_path_buf()]).err().unwrap();

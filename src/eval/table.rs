@@ -211,8 +211,7 @@ pub struct Table {
 impl Table {
     /// A table of evaluations played elsewhere (`eval --cell`), one per job of [`jobs`]`(seeds)`
     /// in its order.
-    pub(super) fn of_jobs(seeds: &[u64], results: Vec<Evaluation>) -> Table {
-        let jobs = jobs(seeds);
+    pub(super) fn of_jobs(seeds: &[u64], jobs: Vec<TableJob>, results: Vec<Evaluation>) -> Table {
         debug_assert_eq!(jobs.len(), results.len());
         Table {
             several_seeds: seeds.len() > 1,
@@ -242,7 +241,12 @@ impl Table {
                 .iter()
                 .map(|&c| {
                     let mine: Vec<&Evaluation> = self.cell(s, c).map(|(_, r)| r).collect();
-                    cell(&pooled(&mine))
+                    // A table merged from the cells played so far may lack some.
+                    if mine.is_empty() {
+                        "—".to_string()
+                    } else {
+                        cell(&pooled(&mine))
+                    }
                 })
                 .collect();
             let _ = writeln!(text, "| {} | {} |", s.name(), cells.join(" | "));

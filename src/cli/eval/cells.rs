@@ -179,7 +179,7 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
 /// Pools the cells in the `--merge` folders into the table in `--out`.
 pub(super) fn merge(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     let files = cells::cell_files(&args.merge)?;
-    let merged = cells::merge(&files)?;
+    let merged = cells::merge(&files, args.partial)?;
     println!(
         "merged {} cells played with `{}`",
         files.len(),
