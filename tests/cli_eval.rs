@@ -37,9 +37,18 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().to_str().expect("a UTF-8 temp path").to_string();
     let (text, mean) = eval_pid("ideal", &out_dir);
-    // The estimator is identified on the board first, and says so before the runs.
+    // The protocol it plays by comes first; the estimator is identified on the board next, and
+    // says so before the runs.
+    let mut lines = text.lines();
     assert!(
-        text.lines()
+        lines
+            .next()
+            .unwrap()
+            .starts_with("protocol: built-in protocols/paper.ron (blake3 "),
+        "{text}"
+    );
+    assert!(
+        lines
             .next()
             .unwrap()
             .starts_with("estimator: identified (a="),
@@ -67,6 +76,65 @@ fn eval_writes_runs_and_summarises_the_last_runs() {
         let blue = img.pixels().filter(|p| p[2] > 150 && p[0] < 80).count();
         assert!(blue > 200, "{figure}: {blue} blue pixels");
     }
+}
+
+#[test]
+fn eval_plays_by_the_protocol_file_it_is_given() {
+    // The built-in protocol with the PID's command limited to nothing: the plate stays level,
+    // the ball never reaches the far end, every run times out.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("protocols/paper.ron").unwrap();
+    let level = text.replacen("kp: 4.0,", "kp: 0.0,", 1).replacen(
+        "        limit: 0.12,\n    ),\n    // Bryson",
+        "        limit: 0.0,\n    ),\n    // Bryson",
+        1,
+    );
+    assert!(
+        level.contains("limit: 0.0,"),
+        "the PID's limit is in the file"
+    );
+    let path = dir.path().join("level.ron");
+    std::fs::write(&path, &level).unwrap();
+    let run = |protocol: Option<&std::path::Path>, out: &str| {
+        let out = dir.path().join(out);
+        let mut args = vec![
+            "eval",
+            "--scenario",
+            "1",
+            "--controller",
+            "pid",
+            "--runs",
+            "3",
+            "--board",
+            "ideal",
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
+        if let Some(p) = protocol {
+            args.extend(["--protocol".into(), p.to_str().unwrap().into()]);
+        }
+        args.extend(["--out".into(), out.to_str().unwrap().into()]);
+        common::labyrinth_ok(args)
+    };
+    let built_in = run(None, "built_in");
+    assert_eq!(finished(&built_in), 3, "{built_in}");
+    let levelled = run(Some(&path), "level");
+    assert!(
+        levelled.starts_with(&format!("protocol: {} (blake3 ", path.display())),
+        "{levelled}"
+    );
+    assert_eq!(finished(&levelled), 0, "{levelled}");
+    let hash = |t: &str| {
+        t.lines()
+            .next()
+            .unwrap()
+            .rsplit(' ')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert_ne!(hash(&built_in), hash(&levelled));
 }
 
 /// The number of runs that finished, from the summary line.
@@ -444,9 +512,15 @@ fn cells_played_apart_and_merged_are_the_table() {
         assert!(bytes_a == bytes_b, "{name_a} differs");
     }
     assert_eq!(a.len(), b.len());
-    // The same identification lines and Markdown, after the line that says what was merged.
+    // The same protocol, identification lines and Markdown, after the line that says what was
+    // merged (the table's first says the commit it was played at).
     assert!(merged.starts_with("merged 32 cells played with `--runs 1 --board ideal"));
-    assert_eq!(merged.split_once('\n').unwrap().1, table, "{merged}");
+    assert!(table.starts_with("commit: "), "{table}");
+    assert_eq!(
+        merged.split_once('\n').unwrap().1,
+        table.split_once('\n').unwrap().1,
+        "{merged}"
+    );
     let alone = common::labyrinth_fails(["eval", "--merge", &halves[0], "--out", &path("x")]);
     assert!(
         alone.contains("16 of the table's 32 cells have no file")

@@ -6,14 +6,11 @@ use std::path::PathBuf;
 use clap::Args;
 use labyrinth::estimation::EstimatorModel;
 use labyrinth::estimation::excitation::{Excitation, describe, plate_of};
+use labyrinth::eval::protocol::LoadedProtocol;
 use labyrinth::level::Level;
 use labyrinth::runs::SensingMode;
 use labyrinth::sim::excitation::{BoardSensor, identify_board_through};
 use labyrinth::sim::{BoardKind, CameraSensor, SensingConfig, SimConfig, SimSensor};
-
-/// Seconds of excitation for the identification before a session (`labyrinth sysid` runs
-/// longer and reports how close it came).
-const IDENTIFY_SECONDS: f64 = 60.0;
 
 #[derive(Args, Debug, Clone)]
 pub struct BoardArgs {
@@ -43,15 +40,28 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
-    /// The estimator's model and the line that says where it came from. Identified through the
-    /// sensing the session will run with: with vision, the measurement noise is the pipeline's own,
-    /// whatever the simulated sensor assumes.
+    /// The estimator's model and the line that says where it came from, from the built-in
+    /// protocol's excitation. Identified through the sensing the session will run with: with
+    /// vision, the measurement noise is the pipeline's own, whatever the simulated sensor assumes.
     pub fn estimator(
         &self,
         board: &BoardArgs,
         level: &Level,
         seed: u64,
         sensing: SensingMode,
+    ) -> anyhow::Result<(EstimatorModel, String)> {
+        let seconds = LoadedProtocol::built_in().protocol.identification_s;
+        self.estimator_for(board, level, seed, sensing, seconds)
+    }
+
+    /// [`ModelArgs::estimator`] from an excitation of `seconds`.
+    pub fn estimator_for(
+        &self,
+        board: &BoardArgs,
+        level: &Level,
+        seed: u64,
+        sensing: SensingMode,
+        seconds: f64,
     ) -> anyhow::Result<(EstimatorModel, String)> {
         if let Some(path) = &self.model {
             let model = EstimatorModel::load(path)?;
@@ -74,7 +84,7 @@ impl ModelArgs {
         };
         let excitation = Excitation {
             loop_hz: 50.0,
-            seconds: IDENTIFY_SECONDS,
+            seconds,
             seed: id_seed,
         };
         let model = identify_board_through(level, sim, sensor.as_mut(), excitation)?;

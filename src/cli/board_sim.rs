@@ -191,9 +191,7 @@ fn synthetic_frames(
             ..SyntheticConfig::default()
         },
     );
-    let latency_steps = args
-        .camera_latency
-        .map_or(sensing.delay_ticks as u64, |s| (s / STEP_S).round() as u64);
+    let latency_steps = sensing.camera_latency_steps(args.camera_latency, STEP_S);
     Frames::Synthetic {
         camera: Box::new(camera),
         exposure_s: sensing.exposure_s,

@@ -8,8 +8,8 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use labyrinth::control::exploration::LEARNER_EXPLORATION;
 use labyrinth::control::{Teacher, TeacherKind};
+use labyrinth::eval::protocol::LoadedProtocol;
 use labyrinth::eval::{EvalOptions, Evaluation, Scenario, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
 
@@ -24,7 +24,7 @@ use super::train::{Controller, SignMapArg};
 use labyrinth::estimation::EstimatorModel;
 
 /// What `eval --cell` and `--merge` refuse beside them: a cell's line says all of these.
-const CELL_SETS: [&str; 17] = [
+const CELL_SETS: [&str; 18] = [
     "scenario",
     "controller",
     "follow_sign_map",
@@ -39,6 +39,7 @@ const CELL_SETS: [&str; 17] = [
     "teacher",
     "teacher_runs",
     "explore",
+    "protocol",
     "load_model",
     "pretrain",
     "record",
@@ -135,13 +136,18 @@ pub struct Settings {
     /// the scenario's; in 2b the reversal-aware teacher, elsewhere none).
     #[arg(long, value_enum)]
     teacher: Option<TeacherArg>,
-    /// Runs the teacher plays.
-    #[arg(long, default_value_t = 40)]
-    teacher_runs: usize,
+    /// Runs the teacher plays (default: the protocol's, 40).
+    #[arg(long)]
+    teacher_runs: Option<usize>,
     /// Random exploration added to the learner's commands, radians, held over the learner's
-    /// horizon (default: the learners' one setting, none).
+    /// horizon (default: the protocol's, none).
     #[arg(long)]
     explore: Option<f64>,
+    /// The protocol to play by: PID gains, LQR weights, learner, planner, run rules, teacher
+    /// runs, identification (default: the built-in protocols/paper.ron). Its hash is printed
+    /// beside the results.
+    #[arg(long, value_name = "FILE")]
+    protocol: Option<PathBuf>,
 }
 
 impl EvalArgs {
@@ -197,7 +203,8 @@ impl Settings {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
         }
-        let mut options = EvalOptions::for_scenario(scenario, self.runs, seed);
+        let protocol = self.protocol()?.protocol;
+        let mut options = EvalOptions::by_protocol(scenario, self.runs, seed, protocol);
         options.sensing = self.sensing;
         options.board = self.board.board;
         options.model = Some(model.clone());
@@ -210,19 +217,64 @@ impl Settings {
                 TeacherArg::None => None,
                 TeacherArg::ReversalAware => Some(Teacher {
                     kind: TeacherKind::ReversalAware,
-                    runs: self.teacher_runs,
+                    runs: options.protocol.teacher_runs,
                 }),
             };
         }
-        if let Some(teacher) = &mut options.teacher {
-            teacher.runs = self.teacher_runs;
+        if let (Some(teacher), Some(runs)) = (&mut options.teacher, self.teacher_runs) {
+            teacher.runs = runs;
         }
         options.exploration = match self.explore {
             Some(e) if e.is_finite() && (0.0..=0.1).contains(&e) => e,
             Some(_) => bail!("--explore must be between 0 and 0.1 rad"),
-            None => LEARNER_EXPLORATION,
+            None => options.protocol.exploration,
         };
         Ok(options)
+    }
+
+    /// `--protocol`, or the built-in one.
+    fn protocol(&self) -> anyhow::Result<LoadedProtocol> {
+        Ok(match &self.protocol {
+            Some(path) => LoadedProtocol::read(path)?,
+            None => LoadedProtocol::built_in(),
+        })
+    }
+
+    /// The board's estimator as the protocol identifies it (or `--model`'s).
+    fn estimator(
+        &self,
+        level: &labyrinth::level::Level,
+        seed: u64,
+    ) -> anyhow::Result<(EstimatorModel, String)> {
+        let seconds = self.protocol()?.protocol.identification_s;
+        self.model
+            .estimator_for(&self.board, level, seed, self.sensing, seconds)
+    }
+}
+
+/// The commit the tables are played at, as `git` in the working directory sees it, and whether
+/// tracked files differ from it.
+fn commit_line() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(commit) => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+                .is_none_or(|changes| !changes.is_empty());
+            let state = if dirty {
+                "with uncommitted changes"
+            } else {
+                "clean"
+            };
+            format!("commit: {commit} ({state})")
+        }
+        None => "commit: unknown (not in a git checkout)".to_string(),
     }
 }
 
@@ -261,6 +313,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     );
     // Refused before a board is identified.
     args.sign_map.policy(controller, None)?;
+    println!("{}", args.settings.protocol()?.line());
     let seeds = args.seed_list()?;
     if let [seed] = seeds[..] {
         one_seed(&args, scenario, controller, seed, out)?;

@@ -103,7 +103,7 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
         (None, None, false) => {
             let mut sensing = args.board.sensing(args.seed);
             if let Some(latency) = args.latency {
-                sensing.delay_ticks = latency;
+                sensing = sensing.late_by(latency);
             }
             let board = BoardSetup::Simulated {
                 sim: truth.clone(),
@@ -123,8 +123,8 @@ pub fn run(args: SysidArgs) -> anyhow::Result<ExitCode> {
     let identified = identify_both(&log)?;
     if from_sim {
         let sensing = args.board.sensing(args.seed);
-        let latency = args.latency.unwrap_or(sensing.delay_ticks);
-        println!("true latency {latency} ticks (not told to the identification)");
+        let sensing = args.latency.map_or(sensing, |l| sensing.late_by(l));
+        println!("{}", sensing.latency_truth_line());
     }
     let truth = from_sim.then(|| truth.drawn(&level));
     for line in identification_report(&log, &identified, truth.as_ref()) {
@@ -219,10 +219,8 @@ fn table(args: &SysidArgs, seeds: &str) -> anyhow::Result<ExitCode> {
     let kind = args.board.board;
     let latency = args.latency;
     let board = |seed: u64| {
-        let mut sensing = kind.sensing(seed);
-        if let Some(l) = latency {
-            sensing.delay_ticks = l;
-        }
+        let sensing = kind.sensing(seed);
+        let sensing = latency.map_or(sensing, |l| sensing.late_by(l));
         (kind.sim(seed, &level), sensing)
     };
     let rows =

@@ -170,6 +170,11 @@ impl ControllerKind {
         }
     }
 
+    /// A fresh learner set up as `config` for a learning controller; `None` for the others.
+    pub fn fresh_learner(self, config: super::LearnerConfig) -> Option<Learner> {
+        self.mapping().map(|m| Learner::with_config(m, config))
+    }
+
     /// Who plays: the traditional controller alone with `signs`, or `learner` (fresh when
     /// `None`) for a learning controller.
     pub fn policy(self, signs: Signs, learner: Option<Learner>) -> Result<Policy, PolicyError> {

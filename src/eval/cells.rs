@@ -34,6 +34,9 @@ pub struct CellResult {
     pub settings: String,
     /// How the cell's board was identified (the table's line for its scenario and seed).
     pub identification: String,
+    /// The protocol it was played by (its `protocol: …` line, with the file's hash).
+    #[serde(default)]
+    pub protocol: String,
     pub runs: Vec<CellRun>,
     pub camera_error: Option<CameraErrorLog>,
 }
@@ -52,6 +55,7 @@ impl CellResult {
             seeds: seeds.to_vec(),
             settings: settings.to_string(),
             identification: identification.to_string(),
+            protocol: String::new(),
             runs: evaluation
                 .runs
                 .iter()
@@ -138,6 +142,8 @@ pub struct Merged {
     pub lines: Vec<String>,
     /// The settings the cells were played with.
     pub settings: String,
+    /// The protocol they were played by (its line).
+    pub protocol: String,
 }
 
 /// The cell files (`cell_*.ron`) in `dirs`, in name order within each folder.
@@ -183,6 +189,8 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
                 Some(format!("seeds {:?} and {:?}", c.seeds, cell.seeds))
             } else if c.settings != cell.settings {
                 Some(format!("settings `{}` and `{}`", c.settings, cell.settings))
+            } else if c.protocol != cell.protocol {
+                Some(format!("`{}` and `{}`", c.protocol, cell.protocol))
             } else {
                 None
             };
@@ -213,6 +221,7 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
         return Err(MergeError::NoCells("the folders given".into()));
     };
     let (seeds, settings) = (first.seeds.clone(), first.settings.clone());
+    let protocol = first.protocol.clone();
     let all = jobs(&seeds);
     let missing: Vec<String> = all
         .iter()
@@ -267,6 +276,7 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
         table: Table::of_jobs(&seeds, present, results),
         lines,
         settings,
+        protocol,
     })
 }
 
@@ -287,6 +297,7 @@ mod tests {
             seeds: vec![7],
             settings: "--runs 1".into(),
             identification: "estimator: identified".into(),
+            protocol: "protocol: built-in (blake3 00)".into(),
             runs: vec![CellRun {
                 direction: Direction::Reverse,
                 score: RunScore {
@@ -369,6 +380,11 @@ mod tests {
             different.contains("different tables: settings"),
             "{different}"
         );
+        let mut d = cell(ControllerKind::Pid, 7, 1.0);
+        d.protocol = "protocol: p.ron (blake3 01)".into();
+        let d = d.save(other.path()).unwrap();
+        let by_another = merge(&[a.clone(), d], false).err().unwrap().to_string();
+        assert!(by_another.contains("blake3 01"), "{by_another}");
         let mut c = cell(ControllerKind::Lqr, 8, 1.0);
         c.job.seed = 8;
         let c = c.save(other.path()).unwrap();

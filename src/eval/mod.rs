@@ -3,6 +3,7 @@
 
 pub mod cells;
 pub mod plots;
+pub mod protocol;
 pub mod race_plots;
 pub mod scenario;
 pub mod table;

@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use super::protocol::Protocol;
 use crate::StepTicks;
 use crate::app::PlayConfig;
 use crate::control::exploration::LEARNER_EXPLORATION;
@@ -64,11 +65,11 @@ impl Scenario {
 
     /// Who plays the first runs. In 2b the PID pushes the wrong way in the bottom half and can
     /// teach nothing; the paper played its first runs by hand, here the reversal-aware teacher
-    /// plays the first 40 (for every controller, so the PID's row shows it failing after).
-    pub fn teacher(self) -> Option<Teacher> {
+    /// plays the first `runs` (for every controller, so the PID's row shows it failing after).
+    pub fn teacher(self, runs: usize) -> Option<Teacher> {
         (self == Scenario::S2b).then_some(Teacher {
             kind: TeacherKind::ReversalAware,
-            runs: 40,
+            runs,
         })
     }
 }
@@ -88,22 +89,37 @@ pub struct EvalOptions {
     /// The estimator's model (identified on the board beforehand); `None`: the ideal board's
     /// exact model.
     pub model: Option<EstimatorModel>,
-    /// The traditional controller (an LQR is designed on that model).
+    /// The traditional controller (an LQR is designed on that model, with the protocol's
+    /// weights).
     pub traditional: Traditional,
+    /// The loop's settings: planner, PID gains, LQR weights, learner, run rules.
+    pub protocol: Protocol,
 }
 
 impl EvalOptions {
-    /// The scenario's own protocol: its teacher.
+    /// The scenario played by the typed defaults of the protocol: its teacher.
     pub fn for_scenario(scenario: Scenario, runs: usize, seed: u64) -> EvalOptions {
+        EvalOptions::by_protocol(scenario, runs, seed, Protocol::default())
+    }
+
+    /// The scenario played by `protocol`: its teacher for the protocol's teacher runs, the
+    /// protocol's exploration.
+    pub fn by_protocol(
+        scenario: Scenario,
+        runs: usize,
+        seed: u64,
+        protocol: Protocol,
+    ) -> EvalOptions {
         EvalOptions {
             runs,
             seed,
             sensing: SensingMode::Sim,
-            teacher: scenario.teacher(),
-            exploration: LEARNER_EXPLORATION,
+            teacher: scenario.teacher(protocol.teacher_runs),
+            exploration: protocol.exploration,
             board: BoardKind::Ideal,
             model: None,
             traditional: Traditional::Pid,
+            protocol,
         }
     }
 }
@@ -119,6 +135,7 @@ impl Default for EvalOptions {
             board: BoardKind::Ideal,
             model: None,
             traditional: Traditional::Pid,
+            protocol: Protocol::default(),
         }
     }
 }
@@ -296,11 +313,16 @@ pub fn evaluate(
         sensing_mode: options.sensing,
         model,
         play: PlayConfig {
-            traditional: options.traditional,
+            planner: options.protocol.planner,
+            gains: options.protocol.pid,
+            traditional: match options.traditional {
+                Traditional::Lqr(_) => Traditional::Lqr(options.protocol.lqr),
+                pid => pid,
+            },
             policy,
             teacher: options.teacher,
             exploration: options.exploration,
-            ..PlayConfig::default()
+            rules: options.protocol.rules,
         },
     };
     let mut app = runs_app(&level, setup)?;

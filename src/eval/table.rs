@@ -197,7 +197,8 @@ pub fn play(
     options: &EvalOptions,
     progress: &dyn Fn(usize),
 ) -> Result<Evaluation, TableError> {
-    let policy = job.controller.policy(Signs::Paper, None)?;
+    let learner = job.controller.fresh_learner(options.protocol.learner);
+    let policy = job.controller.policy(Signs::Paper, learner)?;
     Ok(evaluate(job.scenario, policy, options, None, progress)?)
 }
 

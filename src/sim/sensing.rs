@@ -125,6 +125,30 @@ impl SensingConfig {
         }
     }
 
+    /// This sensor with its measurements `ticks` late instead (`sysid --latency` on the
+    /// simulated board).
+    pub fn late_by(self, ticks: usize) -> SensingConfig {
+        SensingConfig {
+            delay_ticks: ticks,
+            ..self
+        }
+    }
+
+    /// The line `sysid` prints beside an identification on the simulated board: the truth it
+    /// was not told.
+    pub fn latency_truth_line(&self) -> String {
+        format!(
+            "true latency {} ticks (not told to the identification)",
+            self.delay_ticks
+        )
+    }
+
+    /// The emulated board's camera latency in loop steps of `step_s` (`board-sim`): the one
+    /// given, or this sensor's.
+    pub fn camera_latency_steps(&self, given_s: Option<f64>, step_s: f64) -> u64 {
+        given_s.map_or(self.delay_ticks as u64, |s| (s / step_s).round() as u64)
+    }
+
     /// The mean time, seconds, from the ball's state a measurement shows to the tick (of
     /// `tick_s`) it is used in: the truth that identification's latency is checked against.
     pub fn mean_delay_s(&self, tick_s: f64) -> f64 {

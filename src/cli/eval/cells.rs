@@ -51,9 +51,13 @@ impl Settings {
             name(self.board.board),
             "--sensing".into(),
             name(self.sensing),
-            "--teacher-runs".into(),
-            self.teacher_runs.to_string(),
         ];
+        if let Some(n) = self.teacher_runs {
+            words.extend(["--teacher-runs".into(), n.to_string()]);
+        }
+        if let Some(path) = &self.protocol {
+            words.extend(["--protocol".into(), absolute(path, "--protocol")?]);
+        }
         if let Some(t) = self.teacher {
             words.extend(["--teacher".into(), name(t)]);
         }
@@ -61,17 +65,19 @@ impl Settings {
             words.extend(["--explore".into(), e.to_string()]);
         }
         if let Some(path) = &self.model.model {
-            // Absolute: the cells are played from wherever the scheduler starts them.
-            let path = std::fs::canonicalize(path)
-                .with_context(|| format!("--model {}", path.display()))?;
-            let text = path
-                .to_str()
-                .ok_or_else(|| anyhow!("--model {}: not a UTF-8 path", path.display()))?;
-            words.extend(["--model".into(), text.to_string()]);
+            words.extend(["--model".into(), absolute(path, "--model")?]);
         }
         shlex::try_join(words.iter().map(String::as_str))
             .map_err(|e| anyhow!("the settings cannot be written as one line: {e}"))
     }
+}
+
+/// `path` made absolute: the cells are played from wherever the scheduler starts them.
+fn absolute(path: &Path, flag: &str) -> anyhow::Result<String> {
+    let path = std::fs::canonicalize(path).with_context(|| format!("{flag} {}", path.display()))?;
+    path.to_str()
+        .map(str::to_string)
+        .ok_or_else(|| anyhow!("{flag} {}: not a UTF-8 path", path.display()))
 }
 
 /// Writes every job of the table the flags describe to `path`, one line each.
@@ -137,7 +143,7 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     let s = &cell.settings;
     // The board the table identifies for this scenario and seed, identified alike.
     let board = table::bare_board(&find_level(job.scenario.level_name())?);
-    let (model, identification) = s.model.estimator(&s.board, &board, job.seed, s.sensing)?;
+    let (model, identification) = s.estimator(&board, job.seed)?;
     println!(
         "{}, seed {}: {identification}",
         job.scenario.level_name(),
@@ -154,7 +160,10 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     let played = table::play(&job, &options, &|done| progress.set_position(done as u64));
     progress.finish_and_clear();
     let played = played?;
-    let result = CellResult::new(job, &seeds, &s.line()?, &identification, &played);
+    let result = CellResult {
+        protocol: s.protocol()?.line(),
+        ..CellResult::new(job, &seeds, &s.line()?, &identification, &played)
+    };
     let path = result.save(args.out())?;
     if let (Some(dir), Some(learner)) = (&args.save_model, &played.learner) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -185,6 +194,7 @@ pub(super) fn merge(args: &EvalArgs) -> anyhow::Result<ExitCode> {
         files.len(),
         merged.settings
     );
+    println!("{}", merged.protocol);
     for line in &merged.lines {
         println!("{line}");
     }

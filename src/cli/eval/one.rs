@@ -21,10 +21,7 @@ pub(super) fn one_seed(
     out: &Path,
 ) -> anyhow::Result<Evaluation> {
     let level = find_level(scenario.level_name())?;
-    let (model, line) =
-        args.settings
-            .model
-            .estimator(&args.settings.board, &level, seed, args.settings.sensing)?;
+    let (model, line) = args.settings.estimator(&level, seed)?;
     println!("{line}");
     let options = args.options(scenario, controller, seed, &model)?;
     let learner = recording::learner_from_flags(
@@ -37,6 +34,7 @@ pub(super) fn one_seed(
         },
         &level,
     )?;
+    let learner = learner.or_else(|| controller.fresh_learner(options.protocol.learner));
     let policy = args.sign_map.policy(controller, learner)?;
     let record = match &args.record {
         Some(path) => Some(recording::start(

@@ -29,11 +29,9 @@ pub(super) fn table(args: &EvalArgs) -> anyhow::Result<ExitCode> {
     refuse_single_flags(args)?;
     let seeds = args.seed_list()?;
     let settings = &args.settings;
-    let identified = table::identify(&seeds, |level, seed| {
-        Ok(settings
-            .model
-            .estimator(&settings.board, level, seed, settings.sensing)?)
-    })?;
+    println!("{}", super::commit_line());
+    println!("{}", settings.protocol()?.line());
+    let identified = table::identify(&seeds, |level, seed| Ok(settings.estimator(level, seed)?))?;
     for line in identified.lines() {
         println!("{line}");
     }
