@@ -371,6 +371,7 @@ fn in_3_lwpr4_follows_the_maze_route_past_the_pid() {
 #[test]
 fn the_lqr_on_the_identified_model_follows_the_sine_path() {
     use labyrinth::control::LqrWeights;
+    use labyrinth::estimation::plugin::Estimator;
     use labyrinth::signals::{Actor, ControlSignal};
     use labyrinth::sim::excitation::identify_board;
     use labyrinth::sim::{SensingConfig, SimConfig};
@@ -391,7 +392,17 @@ fn the_lqr_on_the_identified_model_follows_the_sine_path() {
         },
     )
     .unwrap();
-    app.step_ticks(4 * 8 * 50);
+    // The board has no reversal: the estimator's sign-tolerant pair must never lead with the
+    // negated command (its false switches lost runs; docs/tuning.md#the-sign-tolerant-pair-everywhere).
+    let mut negated_ticks = 0;
+    for _ in 0..4 * 8 * 50 {
+        app.step_ticks(1);
+        let estimator = app.world().resource::<Estimator>();
+        if let Some(axes) = &estimator.axes {
+            negated_ticks += axes.iter().filter(|a| a.sign() < 0.0).count();
+        }
+    }
+    assert_eq!(negated_ticks, 0, "ticks led by the negated command");
     assert_eq!(app.world().resource::<ControlSignal>().actor, Actor::Lqr);
     let log = app.world().resource::<RunLog>();
     assert!(log.runs.len() >= 4, "{} runs", log.runs.len());

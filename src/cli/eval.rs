@@ -144,7 +144,8 @@ pub struct Settings {
     #[arg(long)]
     explore: Option<f64>,
     /// The protocol to play by: PID gains, LQR weights, learner, planner, run rules, teacher
-    /// runs, identification (default: the built-in protocols/paper.ron). Its hash is printed
+    /// runs, identification, the estimator's chosen settings (default: the built-in
+    /// protocols/paper.ron). Its hash is printed
     /// beside the results.
     #[arg(long, value_name = "FILE")]
     protocol: Option<PathBuf>,

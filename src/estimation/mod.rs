@@ -20,7 +20,8 @@ pub mod sysid_csv;
 
 pub use kalman::{AxisFilter, FilterTuning, MeasurementOutcome};
 pub use model::{AxisModel, DiscreteModel, Discretisation, ROLLING_GAIN, State};
-pub use plugin::{EstimatePlugin, EstimatorModel};
+pub use plugin::{EstimatePlugin, EstimatorModel, EstimatorSettings};
+pub use sign_bank::SignTuning;
 pub use sysid::{
     AxisLog, Identified, IdentifiedBoard, SysidError, SysidLog, estimator_from, identify_axis,
     identify_both, prediction_cost,

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
-use super::sign_bank::SignTolerantFilter;
+use super::sign_bank::{SignTolerantFilter, SignTuning};
 use super::sign_map::SignMap;
 use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
 use crate::ron_file::FileError;
@@ -32,6 +32,79 @@ pub struct EstimatorModel {
     /// level (model files without the field get it too).
     #[serde(default = "sign_tolerant_by_default")]
     pub sign_tolerant: bool,
+    /// How the pair weighs its evidence (files without the field get the default).
+    #[serde(default)]
+    pub sign: SignTuning,
+}
+
+/// The estimator's settings that are chosen, not identified: how the filters weigh the model
+/// against the measurements, and how the sign-tolerant pair weighs its evidence. A protocol
+/// carries them; [`EstimatorSettings::apply`] puts them on an identified model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorSettings {
+    /// Unmodelled ball acceleration (white, per tick), m/s².
+    pub ball_accel_sigma: f64,
+    /// Unmodelled servo acceleration, rad/s².
+    pub servo_accel_sigma: f64,
+    /// Random walk of the tilt offset per second, rad/√s.
+    pub offset_walk: f64,
+    /// Innovations beyond this many standard deviations are rejected as outliers.
+    pub gate_sigmas: f64,
+    /// Ticks without an accepted measurement after which the estimate is stale.
+    pub stale_after: u32,
+    pub sign: SignTuning,
+}
+
+impl Default for EstimatorSettings {
+    fn default() -> Self {
+        let t = FilterTuning::default();
+        EstimatorSettings {
+            ball_accel_sigma: t.ball_accel_sigma,
+            servo_accel_sigma: t.servo_accel_sigma,
+            offset_walk: t.offset_walk,
+            gate_sigmas: t.gate_sigmas,
+            stale_after: t.stale_after,
+            sign: SignTuning::default(),
+        }
+    }
+}
+
+impl EstimatorSettings {
+    /// `model` with these settings; its identified parts (the axes, the measurement noise, the
+    /// latency) as they were.
+    pub fn apply(&self, model: &EstimatorModel) -> EstimatorModel {
+        EstimatorModel {
+            tuning: FilterTuning {
+                ball_accel_sigma: self.ball_accel_sigma,
+                servo_accel_sigma: self.servo_accel_sigma,
+                offset_walk: self.offset_walk,
+                gate_sigmas: self.gate_sigmas,
+                stale_after: self.stale_after,
+                ..model.tuning
+            },
+            sign: self.sign,
+            ..model.clone()
+        }
+    }
+
+    /// What no estimator can run by, named by its entry.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("ball_accel_sigma", self.ball_accel_sigma),
+            ("servo_accel_sigma", self.servo_accel_sigma),
+            ("offset_walk", self.offset_walk),
+            ("gate_sigmas", self.gate_sigmas),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} is {v}; it must be a positive number"));
+            }
+        }
+        if self.stale_after == 0 {
+            return Err("stale_after is 0; it must be at least one tick".into());
+        }
+        self.sign.check()
+    }
 }
 
 const FORMAT: &str = "labyrinth-estimator";
@@ -50,6 +123,7 @@ impl Default for EstimatorModel {
             tuning: FilterTuning::default(),
             latency_ticks: 1,
             sign_tolerant: true,
+            sign: SignTuning::default(),
         }
     }
 }
@@ -104,6 +178,10 @@ impl EstimatorModel {
                 ));
             }
         }
+        model
+            .sign
+            .check()
+            .map_err(|what| FileError::invalid(path, what))?;
         if model.latency_ticks > MAX_LAG_TICKS {
             return Err(FileError::invalid(
                 path,
@@ -215,7 +293,7 @@ fn estimate(
                     y0,
                     model.latency_ticks.max(MAX_LAG_TICKS),
                 );
-                SignTolerantFilter::new(filter, model.sign_tolerant)
+                SignTolerantFilter::new(filter, model.sign_tolerant, model.sign)
             };
             estimator.axes = Some([make(&model.outer, p[0]), make(&model.inner, p[1])]);
         }

@@ -81,7 +81,9 @@ pub fn identify_axis(
         bk: p[1].exp(),
         k2: p[2].exp(),
         c: ROLLING_GAIN,
-        d: p[3],
+        // A square: a rolling ball is damped, never driven, and the searches that let d go
+        // negative settled in a valley of slow servos (docs/tuning.md#identification-starts).
+        d: p[3] * p[3],
         h: initial.h,
         // Seconds and radians; the squares keep them non-negative without a bound.
         input_delay_s: 0.01 * p[4] * p[4],
@@ -93,11 +95,12 @@ pub fn identify_axis(
         evaluations += 1;
         prediction_cost(&to_model(p), log, period_s, latency, &tuning)
     };
+    let initial = with_best_delay(initial, &mut cost, period_s, &to_model);
     let start = [
         initial.a.ln(),
         initial.bk.ln(),
         initial.k2.ln(),
-        initial.d,
+        initial.d.max(0.0).sqrt(),
         (initial.input_delay_s / 0.01).sqrt().max(0.5),
         (initial.backlash_rad / 0.01).sqrt().max(0.3),
     ];
@@ -110,6 +113,38 @@ pub fn identify_axis(
         rms_prediction_error: value.sqrt(),
         evaluations,
     })
+}
+
+/// `initial` with the input delay, from a grid of quarter ticks up to two ticks, at which its
+/// predictions are best: the search moves the delay little from where it starts, and the delay
+/// the least-squares scan finds is a servo's, not this start's.
+fn with_best_delay(
+    initial: &AxisModel,
+    cost: &mut impl FnMut(&[f64]) -> f64,
+    period_s: f64,
+    to_model: &impl Fn(&[f64]) -> AxisModel,
+) -> AxisModel {
+    let params = |delay_s: f64| {
+        [
+            initial.a.ln(),
+            initial.bk.ln(),
+            initial.k2.ln(),
+            initial.d.max(0.0).sqrt(),
+            (delay_s / 0.01).sqrt(),
+            (initial.backlash_rad / 0.01).sqrt(),
+        ]
+    };
+    let candidates = std::iter::once(initial.input_delay_s)
+        .chain((0..=8).map(|q| f64::from(q) * 0.25 * period_s));
+    let mut best = (f64::INFINITY, *initial);
+    for delay_s in candidates {
+        let p = params(delay_s);
+        let c = cost(&p);
+        if c < best.0 {
+            best = (c, to_model(&p));
+        }
+    }
+    best.1
 }
 
 /// A filter that trusts its model: parameter errors then show as prediction errors instead of
@@ -201,8 +236,10 @@ fn identify_clean(log: &SysidLog) -> Result<IdentifiedBoard, SysidError> {
         })
     };
     let (mut outer, mut inner) = (axis(&log.outer)?, axis(&log.inner)?);
-    // The search may have moved the delay by a tick's worth or more: split again.
-    let delay = 0.5 * (outer.model.input_delay_s + inner.model.input_delay_s);
+    // The search may have moved the delay by a tick's worth or more: split again, as much as
+    // both axes hold (the latency is the camera's, shared; an axis whose own delay is shorter
+    // would otherwise be given a tick it does not have).
+    let delay = outer.model.input_delay_s.min(inner.model.input_delay_s);
     let more = whole_ticks(delay, period);
     if more > 0 {
         for (id, axis_log) in [(&mut outer, &log.outer), (&mut inner, &log.inner)] {

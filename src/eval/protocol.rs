@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{LearnerConfig, LqrWeights, PidGains};
+use crate::estimation::EstimatorSettings;
 use crate::planning::PlannerConfig;
 use crate::ron_file::FileError;
 use crate::runs::RunRules;
@@ -35,6 +36,9 @@ pub struct Protocol {
     pub teacher_runs: usize,
     /// Simulated seconds of excitation each board's estimator is identified from.
     pub identification_s: f64,
+    /// The estimator's chosen settings (process noise, gate, the sign-tolerant pair), put on
+    /// each board's identified model.
+    pub estimator: EstimatorSettings,
 }
 
 impl Default for Protocol {
@@ -48,6 +52,7 @@ impl Default for Protocol {
             rules: RunRules::default(),
             teacher_runs: 40,
             identification_s: 60.0,
+            estimator: EstimatorSettings::default(),
         }
     }
 }
@@ -132,7 +137,9 @@ impl Protocol {
                 self.identification_s
             ));
         }
-        Ok(())
+        self.estimator
+            .check()
+            .map_err(|what| format!("estimator.{what}"))
     }
 }
 
@@ -171,5 +178,15 @@ mod tests {
         let e = LoadedProtocol::parse("(\n  exploraton: 0.0)", Path::new("p.ron"), "p.ron");
         let message = e.unwrap_err().to_string();
         assert!(message.starts_with("p.ron:2:"), "{message}");
+        let e = LoadedProtocol::parse(
+            "(estimator: (sign: (forget: 1.5)))",
+            Path::new("p.ron"),
+            "p.ron",
+        );
+        let message = e.unwrap_err().to_string();
+        assert!(
+            message.starts_with("p.ron: estimator.sign.forget"),
+            "{message}"
+        );
     }
 }

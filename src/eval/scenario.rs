@@ -306,7 +306,10 @@ pub fn evaluate(
     progress: &dyn Fn(usize),
 ) -> Result<Evaluation, EvalError> {
     let level = find_level(scenario.level_name())?;
-    let model = options.model.clone().unwrap_or_default();
+    let model = options
+        .protocol
+        .estimator
+        .apply(&options.model.clone().unwrap_or_default());
     let setup = RunSetup {
         sim: options.board.sim(options.seed, &level),
         sensing: options.board.sensing(options.seed),
