@@ -116,7 +116,11 @@ pub fn build_loop(
         .add_plugins(ControlPlugin(ControlSetup {
             gains: play.gains,
             lqr,
-            signs_alone: play.policy.signs_alone(),
+            paper_pid: match play.traditional {
+                Traditional::PaperPid(gains) => Some(gains),
+                _ => None,
+            },
+            signs: play.policy.signs(),
             teacher: play.teacher,
             exploration: play.exploration,
         }))

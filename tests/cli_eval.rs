@@ -20,7 +20,7 @@ fn eval_pid(board: &str, out: &str) -> (String, f64) {
     ]);
     let last = text.lines().last().unwrap();
     assert!(
-        last.starts_with("RMSOE runs 1-6: ") && last.ends_with("mm, finished 6/6"),
+        last.starts_with("RMSOE runs 1-6: ") && last.contains("mm, finished 6/6; all 6 runs "),
         "{last}"
     );
     let mean: f64 = last["RMSOE runs 1-6: ".len()..]
@@ -85,8 +85,8 @@ fn eval_plays_by_the_protocol_file_it_is_given() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string("protocols/paper.ron").unwrap();
     let level = text.replacen("kp: 4.0,", "kp: 0.0,", 1).replacen(
-        "        limit: 0.12,\n    ),\n    // Bryson",
-        "        limit: 0.0,\n    ),\n    // Bryson",
+        "        limit: 0.12,\n    ),\n    // The paper's PID",
+        "        limit: 0.0,\n    ),\n    // The paper's PID",
         1,
     );
     assert!(
@@ -239,21 +239,58 @@ fn lqr_after_the_teacher_in_2b(flags: &[&str]) -> usize {
 fn the_lqr_following_the_sign_map_finishes_2b() {
     assert_eq!(lqr_after_the_teacher_in_2b(&[]), 0);
     assert!(lqr_after_the_teacher_in_2b(&["--follow-sign-map"]) >= 3);
+}
+
+/// A learner saved following the map plays following it: asked to play sign-blind, it is
+/// refused with what to give.
+#[test]
+fn a_learner_plays_with_the_signs_it_learned_with() {
     let dir = tempfile::tempdir().unwrap();
-    let err = common::labyrinth_fails([
+    let model = dir.path().join("lwpr2.ron");
+    let play = |flags: &[&str], save: bool| {
+        let mut args = vec![
+            "eval",
+            "--scenario",
+            "1",
+            "--controller",
+            "lwpr2",
+            "--runs",
+            "1",
+            "--board",
+            "ideal",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ];
+        args.extend_from_slice(flags);
+        let flag = if save { "--save-model" } else { "--load-model" };
+        args.extend([flag, model.to_str().unwrap()]);
+        args.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    common::labyrinth_ok(play(&["--follow-sign-map"], true));
+    let err = common::labyrinth_fails(play(&[], false));
+    assert!(
+        err.contains("following the estimator's sign map") && err.contains("--follow-sign-map"),
+        "{err}"
+    );
+    common::labyrinth_ok(play(&["--follow-sign-map"], false));
+}
+
+/// The paper's PID plays the sine path alone, by the protocol's gains.
+#[test]
+fn the_papers_pid_follows_the_sine_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = common::labyrinth_ok([
         "eval",
         "--scenario",
-        "2b",
+        "1",
         "--controller",
-        "lwpr2",
-        "--follow-sign-map",
+        "pid-paper",
+        "--runs",
+        "2",
         "--out",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(
-        err.contains("--follow-sign-map is for --controller pid or lqr"),
-        "{err}"
-    );
+    assert_eq!(finished(&text), 2, "{text}");
 }
 
 #[test]
@@ -305,36 +342,39 @@ fn a_table_over_seeds_pools_them_and_lists_each_in_its_csv() {
     let text = common::labyrinth_ok([
         "eval", "--table", "--runs", "2", "--seeds", "4-5", "--board", "ideal", "--out", &out,
     ]);
-    // One identification per level and seed (flat-sine, its 2a and 2b copies, flat-maze-path).
+    // A line per scenario and seed, saying how its board was identified (flat-sine, its 2a,
+    // 2b and drawn copies, flat-maze-path).
     for seed in ["seed 4", "seed 5"] {
         assert_eq!(
             text.lines()
                 .filter(|l| l.contains(seed) && l.contains("estimator: identified"))
                 .count(),
-            4,
+            5,
             "{text}"
         );
     }
     // The Markdown pools both seeds: each cell counts 2 × 2 late runs.
     let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| 1 |")).collect();
     assert_eq!(rows.len(), 1, "{text}");
-    // PID, LQR, LWPR-2, LWPR-4.
+    // The paper's PID, ours, the LQR, and the learners said with the PID they learned from.
     assert!(
-        text.contains("| scenario | PID | LQR | LWPR-2 | LWPR-4 |"),
+        text.contains(
+            "| scenario | paper PID | PID | LQR | LWPR-2 (from paper PID) | LWPR-4 (from paper PID) |"
+        ),
         "{text}"
     );
-    assert_eq!(rows[0].matches("/4").count(), 4, "{}", rows[0]);
+    assert_eq!(rows[0].matches("/4").count(), 5, "{}", rows[0]);
     let csv = std::fs::read_to_string(dir.path().join("table.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of"
+        "scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of,rmsoe_all_mean_mm,teacher"
     );
-    assert_eq!(lines.len(), 1 + 4 * 4 * 2);
+    assert_eq!(lines.len(), 1 + 7 * 5 * 2);
     assert!(
-        lines[1].starts_with("1,Pid,4,")
-            && lines[2].starts_with("1,Pid,5,")
-            && lines[3].starts_with("1,Lqr,4,"),
+        lines[1].starts_with("1,PidPaper,4,")
+            && lines[2].starts_with("1,PidPaper,5,")
+            && lines[3].starts_with("1,Pid,4,"),
         "{csv}"
     );
     assert!(dir.path().join("runs_1_pid_seed5.csv").exists());
@@ -365,7 +405,7 @@ fn a_table_through_the_camera_reports_the_cameras_error_per_cell() {
     ]);
     let pooled = text
         .lines()
-        .find(|l| l.starts_with("16 cells pooled: camera error"))
+        .find(|l| l.starts_with("35 cells pooled: camera error"))
         .unwrap_or_else(|| panic!("{text}"));
     assert!(pooled.contains(" 0 false"), "{pooled}");
     let csv = std::fs::read_to_string(dir.path().join("camera_error.csv")).unwrap();
@@ -375,7 +415,7 @@ fn a_table_through_the_camera_reports_the_cameras_error_per_cell() {
         "scenario,controller,seed,frames,detected,false,bias_x_mm,bias_y_mm,sd_x_mm,sd_y_mm,\
          rms_x_mm,rms_y_mm"
     );
-    assert_eq!(lines.len(), 1 + 4 * 4, "{csv}");
+    assert_eq!(lines.len(), 1 + 7 * 5, "{csv}");
     for row in &lines[1..] {
         let v: Vec<&str> = row.split(',').collect();
         let number = |k: usize| v[k].parse::<f64>().unwrap();
@@ -388,7 +428,7 @@ fn a_table_through_the_camera_reports_the_cameras_error_per_cell() {
             "{row}"
         );
     }
-    assert!(lines[1].starts_with("1,Pid,3,") && lines[16].starts_with("3,Lwpr4,3,"));
+    assert!(lines[1].starts_with("1,PidPaper,3,") && lines[35].starts_with("drawn,Lwpr4,3,"));
 }
 
 #[test]
@@ -421,7 +461,7 @@ fn one_scenario_over_seeds_writes_each_seed_and_pools_the_late_runs() {
         .lines()
         .find(|l| l.starts_with("RMSOE runs 1-2 over seeds 4,5:"))
         .unwrap_or_else(|| panic!("{text}"));
-    assert!(pooled.ends_with("finished 4/4"), "{pooled}");
+    assert!(pooled.contains("finished 4/4; all 4 runs "), "{pooled}");
     // One file for several boards would be ambiguous.
     let refused = common::labyrinth_fails([
         "eval",
@@ -477,7 +517,7 @@ fn cells_played_apart_and_merged_are_the_table() {
     );
     let plan = std::fs::read_to_string(path("plan.txt")).unwrap();
     let lines: Vec<&str> = plan.lines().collect();
-    assert_eq!(lines.len(), 4 * 4 * 2, "{plan}");
+    assert_eq!(lines.len(), 7 * 5 * 2, "{plan}");
     let halves = [path("machine_a"), path("machine_b")];
     std::thread::scope(|scope| {
         for (k, out) in halves.iter().enumerate() {
@@ -503,7 +543,7 @@ fn cells_played_apart_and_merged_are_the_table() {
     );
     assert_eq!(
         a.len(),
-        1 + 32,
+        1 + 70,
         "{:?}",
         a.iter().map(|f| &f.0).collect::<Vec<_>>()
     );
@@ -514,7 +554,7 @@ fn cells_played_apart_and_merged_are_the_table() {
     assert_eq!(a.len(), b.len());
     // The same protocol, identification lines and Markdown, after the line that says what was
     // merged (the table's first says the commit it was played at).
-    assert!(merged.starts_with("merged 32 cells played with `--runs 1 --board ideal"));
+    assert!(merged.starts_with("merged 70 cells played with `--runs 1 --board ideal"));
     assert!(table.starts_with("commit: "), "{table}");
     assert_eq!(
         merged.split_once('\n').unwrap().1,
@@ -523,7 +563,7 @@ fn cells_played_apart_and_merged_are_the_table() {
     );
     let alone = common::labyrinth_fails(["eval", "--merge", &halves[0], "--out", &path("x")]);
     assert!(
-        alone.contains("16 of the table's 32 cells have no file")
+        alone.contains("35 of the table's 70 cells have no file")
             && alone.contains("scenario 3 LWPR-4 seed 4")
             && !alone.contains("seed 5"),
         "{alone}"

@@ -400,6 +400,7 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
             "2",
             "--teacher",
             "none",
+            "--follow-sign-map",
             "--out",
             out_dir,
         ];
@@ -412,8 +413,8 @@ fn a_recording_of_the_teacher_teaches_lwpr4_to_finish_2b() {
         common::labyrinth_ok(args);
         finished_of(out_dir)
     };
-    // The same learner untaught, on the same board, for comparison: since 2026-12-21 the PID
-    // beside LWPR-4 pushes each axis the way the estimator found the command acting where the
+    // Every controller follows the estimator's sign map here. The same learner untaught, on the
+    // same board, for comparison: since 2026-12-21 the PID beside LWPR-4 pushes each axis the way the estimator found the command acting where the
     // ball is, and the untaught learner finishes too (19 of 30 with the map's verdict lag, 23
     // before it; it had finished at most 3).
     let untaught = play(&out("untaught"), None);

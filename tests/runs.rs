@@ -139,7 +139,8 @@ fn lwpr4_takes_over_at_the_pids_level_on_a_shortened_protocol() {
 }
 
 #[test]
-fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_cannot() {
+fn in_2b_lwpr4_following_the_sign_map_and_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_cannot()
+ {
     use labyrinth::eval::{EvalOptions, Scenario, evaluate};
     let options = EvalOptions {
         runs: 60,
@@ -152,7 +153,9 @@ fn in_2b_lwpr4_taught_by_the_reversal_aware_teacher_finishes_where_the_pid_canno
             .count()
     };
     let pid = evaluate(Scenario::S2b, Default::default(), &options, None, &|_| {}).unwrap();
-    let learner = labyrinth::control::Learner::new(labyrinth::control::Mapping::Lwpr4);
+    // Every controller given the estimator's sign map, LWPR-4 and the PID beside it.
+    let learner = labyrinth::control::Learner::new(labyrinth::control::Mapping::Lwpr4)
+        .with_signs(labyrinth::control::Signs::SignMap);
     let policy = labyrinth::control::Policy::Learner(learner);
     let lwpr4 = evaluate(Scenario::S2b, policy, &options, None, &|_| {}).unwrap();
     // The teacher finishes (nearly all) its runs; then only the learner goes on finishing.

@@ -6,11 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use labyrinth::control::{Teacher, TeacherKind};
 use labyrinth::eval::protocol::LoadedProtocol;
-use labyrinth::eval::{EvalOptions, Evaluation, Scenario, parse_seeds, pooled};
+use labyrinth::eval::{EvalOptions, Evaluation, Scenario, Taught, parse_seeds, pooled};
 use labyrinth::runs::SensingMode;
 
 mod cells;
@@ -24,7 +23,8 @@ use super::train::{Controller, SignMapArg};
 use labyrinth::estimation::EstimatorModel;
 
 /// What `eval --cell` and `--merge` refuse beside them: a cell's line says all of these.
-const CELL_SETS: [&str; 18] = [
+const CELL_SETS: [&str; 19] = [
+    "report",
     "scenario",
     "controller",
     "follow_sign_map",
@@ -51,8 +51,6 @@ pub struct EvalArgs {
     scenario: Option<Scenario>,
     #[arg(long, value_enum, required_unless_present_any = ["table", "plan", "cell", "merge"])]
     controller: Option<Controller>,
-    #[command(flatten)]
-    sign_map: SignMapArg,
     /// Run every scenario with every controller (in parallel) and print the paper's table.
     #[arg(long)]
     table: bool,
@@ -60,6 +58,12 @@ pub struct EvalArgs {
     /// is played by `eval --cell LINE` (anywhere, in any order) and pooled by `--merge`.
     #[arg(long, value_name = "FILE", requires = "table")]
     plan: Option<PathBuf>,
+    /// With `--table`: play it twice, no controller following the estimator's sign map and
+    /// then every one, and write the results page to FILE (both tables, the command, commit,
+    /// protocol, machine and wall time, the paper's findings judged by their intervals);
+    /// refused from a tree with uncommitted changes.
+    #[arg(long, value_name = "FILE", requires = "table", conflicts_with = "plan")]
+    report: Option<PathBuf>,
     /// Play one line of a `--plan` file; its result goes to `--out` as `cell_*.ron`.
     #[arg(
         long,
@@ -122,6 +126,8 @@ pub struct EvalArgs {
 /// How every cell of a table is played (a `--plan` line writes them all).
 #[derive(Args, Debug, Clone)]
 pub struct Settings {
+    #[command(flatten)]
+    sign_map: SignMapArg,
     #[arg(long, default_value_t = 200)]
     runs: usize,
     #[command(flatten)]
@@ -133,9 +139,10 @@ pub struct Settings {
     #[arg(long, value_enum, default_value_t = SensingMode::Sim)]
     sensing: SensingMode,
     /// Who plays the first `--teacher-runs` runs instead of the PID and the learner (default:
-    /// the scenario's; in 2b the reversal-aware teacher, elsewhere none).
+    /// the scenario's; in 2b the reversal-aware teacher, elsewhere none). Not with `--table`,
+    /// whose rows play 2b three ways.
     #[arg(long, value_enum)]
-    teacher: Option<TeacherArg>,
+    teacher: Option<Taught>,
     /// Runs the teacher plays (default: the protocol's, 40).
     #[arg(long)]
     teacher_runs: Option<usize>,
@@ -161,14 +168,6 @@ impl EvalArgs {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TeacherArg {
-    /// Nobody: the PID and the learner from the first run.
-    None,
-    /// The PID with the outer axis negated in the bottom half (knows scenario 2b's reversal).
-    ReversalAware,
-}
-
 impl EvalArgs {
     /// The folder `--out` (clap requires it unless only a plan is written).
     fn out(&self) -> &Path {
@@ -184,15 +183,22 @@ impl EvalArgs {
         seed: u64,
         model: &EstimatorModel,
     ) -> anyhow::Result<EvalOptions> {
-        self.settings
-            .options(scenario, controller, seed, model, !self.pretrain.is_empty())
+        self.settings.options(
+            scenario,
+            controller,
+            seed,
+            model,
+            !self.pretrain.is_empty(),
+            None,
+        )
     }
 }
 
 impl Settings {
     /// The protocol for `scenario`: its own, with what the flags change, and the estimator
     /// `model` (identified on the scenario's board without its perturbation); recordings
-    /// (`pretrained`) take the place of the scenario's teacher.
+    /// (`pretrained`) take the place of the scenario's teacher, and a table's `row` names its
+    /// own.
     fn options(
         &self,
         scenario: Scenario,
@@ -200,6 +206,7 @@ impl Settings {
         seed: u64,
         model: &EstimatorModel,
         pretrained: bool,
+        row: Option<Taught>,
     ) -> anyhow::Result<EvalOptions> {
         if self.runs == 0 {
             bail!("--runs must be at least 1");
@@ -209,18 +216,13 @@ impl Settings {
         options.sensing = self.sensing;
         options.board = self.board.board;
         options.model = Some(model.clone());
-        options.traditional = controller.traditional();
+        options.traditional = options.protocol.traditional(controller);
+        options.signs = self.sign_map.signs();
         if pretrained {
             options.teacher = None;
         }
-        if let Some(t) = self.teacher {
-            options.teacher = match t {
-                TeacherArg::None => None,
-                TeacherArg::ReversalAware => Some(Teacher {
-                    kind: TeacherKind::ReversalAware,
-                    runs: options.protocol.teacher_runs,
-                }),
-            };
+        if let Some(t) = row.or(self.teacher) {
+            options.teacher = t.teacher(options.protocol.teacher_runs, seed);
         }
         if let (Some(teacher), Some(runs)) = (&mut options.teacher, self.teacher_runs) {
             teacher.runs = runs;
@@ -313,7 +315,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         args.controller.expect("clap requires it"),
     );
     // Refused before a board is identified.
-    args.sign_map.policy(controller, None)?;
+    args.settings.sign_map.policy(controller, None)?;
     println!("{}", args.settings.protocol()?.line());
     let seeds = args.seed_list()?;
     if let [seed] = seeds[..] {
@@ -339,14 +341,16 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     let s = pooled(&evaluations.iter().collect::<Vec<_>>());
     let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
     println!(
-        "RMSOE runs {}-{} over seeds {}: {:.2} ({:.2}) mm, finished {}/{}",
+        "RMSOE runs {}-{} over seeds {}: {:.2} ({:.2}) mm, finished {}/{}; all {} runs {:.2} mm",
         s.first,
         s.last,
         list.join(","),
         s.mean_mm,
         s.sd_mm,
         s.finished,
-        s.of
+        s.of,
+        s.of,
+        s.all_mean_mm
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -102,7 +102,13 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
         super::require_display("the hardware window", Some("--headless"))?;
     }
     let (config, _) = load_config(args.config.clone())?;
-    let learner = args.learner.learner(args.controller.mapping(), &level)?;
+    let protocol = labyrinth::eval::protocol::LoadedProtocol::built_in().protocol;
+    let learner = args.learner.learner(
+        args.controller.mapping(),
+        &level,
+        protocol.learner,
+        Signs::Paper,
+    )?;
     let policy = args.controller.policy(Signs::Paper, learner)?;
     let model = match &args.model {
         Some(path) => EstimatorModel::load(path)?,
@@ -149,8 +155,11 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
         config,
         model,
         play: PlayConfig {
-            traditional: args.controller.traditional(),
+            planner: protocol.planner,
+            gains: protocol.pid,
+            traditional: protocol.traditional(args.controller),
             policy,
+            exploration: protocol.exploration,
             ..PlayConfig::default()
         },
         capture,

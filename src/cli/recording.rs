@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use labyrinth::LoopConfig;
 use labyrinth::control::learner::HORIZON_TICKS;
-use labyrinth::control::{Learner, Mapping};
+use labyrinth::control::{Learner, LearnerConfig, Mapping, Signs};
 use labyrinth::level::Level;
 use labyrinth::record::{
     Header, Recording, RecordingWriter, check_compatible, level_hash, pretrain, read_recording,
@@ -77,15 +77,20 @@ pub struct LearnerArgs {
 }
 
 impl LearnerArgs {
-    /// The learner these flags ask for.
+    /// The learner these flags ask for; a fresh one set up as `config`, following the map as
+    /// `signs` says.
     pub fn learner(
         &self,
         mapping: Option<Mapping>,
         level: &Level,
+        config: LearnerConfig,
+        signs: Signs,
     ) -> anyhow::Result<Option<Learner>> {
         learner_from_flags(
             LearnerFlags {
                 mapping,
+                config,
+                signs,
                 load_model: self.load_model.as_deref(),
                 save_model: self.save_model.is_some(),
                 pretrain: &self.pretrain,
@@ -100,6 +105,10 @@ impl LearnerArgs {
 pub struct LearnerFlags<'a> {
     /// The controller's mapping; `None` for the PID alone.
     pub mapping: Option<Mapping>,
+    /// A fresh learner's set-up, and whether it follows the estimator's sign map (a loaded
+    /// one keeps what it learned with).
+    pub config: LearnerConfig,
+    pub signs: Signs,
     pub load_model: Option<&'a Path>,
     pub save_model: bool,
     pub pretrain: &'a [PathBuf],
@@ -123,7 +132,7 @@ pub fn learner_from_flags(flags: LearnerFlags, level: &Level) -> anyhow::Result<
     };
     let mut learner = match flags.load_model {
         Some(path) => Learner::load(path, mapping)?,
-        None => Learner::new(mapping),
+        None => Learner::with_config(mapping, flags.config).with_signs(flags.signs),
     };
     if !flags.pretrain.is_empty() {
         teach(&mut learner, flags.pretrain, level, flags.pretrain_force)?;

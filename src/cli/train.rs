@@ -7,19 +7,19 @@ use clap::Args;
 use labyrinth::StepTicks;
 use labyrinth::app::PlayConfig;
 pub use labyrinth::control::ControllerKind as Controller;
-use labyrinth::control::{Policy, PolicyError, Signs};
+use labyrinth::control::{Policy, Signs};
 use labyrinth::runs::{Directions, RUN_COLUMNS, RunLog, RunRules, RunSetup, SensingMode, runs_app};
 
 use super::board::{BoardArgs, ModelArgs};
 use super::recording;
 use labyrinth::level::{Level, find_level};
 
-/// Whether the traditional controller follows the estimator's sign map.
+/// Whether the controllers follow the estimator's sign map.
 #[derive(Args, Debug, Clone, Copy)]
 pub struct SignMapArg {
-    /// The PID or LQR pushes each axis the way the estimator's sign map found the command
-    /// acting where the ball is, as beside LWPR-4 (default: the paper's, sign-blind). Not with
-    /// a learner: LWPR-4 follows the map already, LWPR-2 is the paper's and does not.
+    /// Every controller (the learner and the PID or LQR beside it, or either alone) pushes each
+    /// axis the way the estimator's sign map found the command acting where the ball is, a
+    /// learner learning each command as it acted (default: the paper's, sign-blind).
     #[arg(long)]
     pub follow_sign_map: bool,
 }
@@ -33,20 +33,14 @@ impl SignMapArg {
         }
     }
 
-    /// Who plays: `controller`, with `learner` (fresh when `None`) if it learns; the flag is
-    /// refused with a learner.
+    /// Who plays: `controller`, with `learner` (fresh when `None`) if it learns, all
+    /// following the map as the flag says.
     pub fn policy(
         self,
         controller: Controller,
         learner: Option<labyrinth::control::Learner>,
     ) -> anyhow::Result<Policy> {
-        controller.policy(self.signs(), learner).map_err(|e| match e {
-            PolicyError::SignMapWithLearner(_) => anyhow::anyhow!(
-                "--follow-sign-map is for --controller pid or lqr: {controller} decides its own \
-                 sign (LWPR-4 follows the map, LWPR-2 does not)"
-            ),
-            e => e.into(),
-        })
+        Ok(controller.policy(self.signs(), learner)?)
     }
 }
 
@@ -94,7 +88,14 @@ pub fn session_setup(
     model: &ModelArgs,
     learner: &recording::LearnerArgs,
 ) -> anyhow::Result<RunSetup> {
-    let learner = learner.learner(controller.mapping(), level)?;
+    // The loop's settings are the built-in protocol's, as `eval` plays by.
+    let protocol = labyrinth::eval::protocol::LoadedProtocol::built_in().protocol;
+    let learner = learner.learner(
+        controller.mapping(),
+        level,
+        protocol.learner,
+        sign_map.signs(),
+    )?;
     let policy = sign_map.policy(controller, learner)?;
     let (model, line) = model.estimator(board, level, seed, SensingMode::Sim)?;
     eprintln!("{line}");
@@ -103,9 +104,13 @@ pub fn session_setup(
         sensing: board.sensing(seed),
         model,
         play: PlayConfig {
-            traditional: controller.traditional(),
+            planner: protocol.planner,
+            gains: protocol.pid,
+            traditional: protocol.traditional(controller),
             policy,
-            ..PlayConfig::default()
+            exploration: protocol.exploration,
+            rules: protocol.rules,
+            teacher: None,
         },
         ..RunSetup::default()
     })

@@ -3,11 +3,16 @@
 //! Beside LWPR-4, which is told the ball's position, each axis is pushed the way the estimator
 //! has found the command acting where the ball is (and by the PID or LQR alone when asked).
 
+use std::collections::VecDeque;
+
 use bevy::prelude::Resource;
 
-use super::learner::{HORIZON_TICKS, sign_map_sign, wanted_velocity};
+use super::learner::{HORIZON_TICKS, wanted_velocity};
 use super::policy::Signs;
-use super::{Exploration, Learner, LqrAxis, Mapping, Pid, PidGains, Teacher};
+use super::{
+    Exploration, Learner, LqrAxis, Mapping, PaperPid, PaperPidGains, Pid, PidGains, Teacher,
+    TeacherRun,
+};
 use crate::level::Level;
 use crate::signals::{Actor, BallState, ControlSignal, PlayMode, Target};
 
@@ -18,7 +23,11 @@ pub struct ControlSetup {
     pub gains: PidGains,
     /// An LQR per axis in the PID's place (designed on the estimator's model).
     pub lqr: Option<[LqrAxis; 2]>,
-    pub signs_alone: Signs,
+    /// The paper's PID in our PID's place, with these gains.
+    pub paper_pid: Option<PaperPidGains>,
+    /// Whether the traditional controller follows the estimator's sign map where no learner
+    /// plays (beside a learner it follows the learner's [`Learner::signs`]).
+    pub signs: Signs,
     /// A scripted teacher that plays the first runs instead of the PID and the learner.
     pub teacher: Option<Teacher>,
     /// Amplitude of the exploration added to the learner's commands, radians (0: none).
@@ -55,9 +64,16 @@ pub struct Controllers {
     pub gains: PidGains,
     /// The model-based baseline in the PID's place, when chosen.
     lqr: Option<[LqrAxis; 2]>,
-    /// Which way the PID or LQR pushes each axis when it plays without a learner.
-    signs_alone: Signs,
+    /// The paper's PID in our PID's place, when chosen: its gains and its axes.
+    paper_pid: Option<(PaperPidGains, [PaperPid; 2])>,
+    /// Whether the PID or LQR follows the sign map when it plays without a learner.
+    signs: Signs,
     pub teacher: Option<Teacher>,
+    /// The run the teacher's style was drawn for, and the style.
+    teacher_style: Option<(usize, TeacherRun)>,
+    /// The ball's positions of the teacher's last ticks, oldest first (a late teacher judges by
+    /// an old one).
+    teacher_seen: VecDeque<[f64; 2]>,
     /// Depth (y) of the playing surface, for the teacher.
     depth: f64,
     /// The level's holes (centre, radius): near one the traditional controller plays.
@@ -75,8 +91,11 @@ impl Controllers {
             pid: [Pid::default(); 2],
             gains: setup.gains,
             lqr: setup.lqr,
-            signs_alone: setup.signs_alone,
+            paper_pid: setup.paper_pid.map(|g| (g, [PaperPid::default(); 2])),
+            signs: setup.signs,
             teacher: setup.teacher,
+            teacher_style: None,
+            teacher_seen: VecDeque::new(),
             depth: 0.0,
             holes: Vec::new(),
             exploration: Exploration::new(setup.exploration, HORIZON_TICKS as u32, 0x5eed),
@@ -99,6 +118,9 @@ impl Controllers {
     /// A new run: the PIDs' integrators and the run's tally start from zero.
     pub fn new_run(&mut self) {
         self.pid = [Pid::default(); 2];
+        if let Some((_, axes)) = &mut self.paper_pid {
+            *axes = [PaperPid::default(); 2];
+        }
         self.axis_ticks = 0;
         self.learner_ticks = 0;
     }
@@ -147,9 +169,25 @@ impl Controllers {
         let (base_u, base_actor) = self.traditional(&gains, state, tick.target, tick.dt);
         self.axis_ticks += 2;
         if let Some(teacher) = taught {
-            let u = teacher.correct(base_u, state.position, self.depth);
+            let run = tick.runs_ended;
+            let style = match self.teacher_style {
+                Some((r, style)) if r == run => style,
+                _ => {
+                    let style = teacher.run(run);
+                    self.teacher_style = Some((run, style));
+                    self.teacher_seen.clear();
+                    style
+                }
+            };
+            self.teacher_seen.push_back(state.position);
+            let late = (style.late_s / tick.dt.max(1e-6)).round() as usize;
+            while self.teacher_seen.len() > late + 1 {
+                self.teacher_seen.pop_front();
+            }
+            let judged = *self.teacher_seen.front().expect("pushed");
+            let u = teacher.correct(base_u, judged, self.depth, &style);
             return ControlSignal {
-                u,
+                u: u.map(|v| v.clamp(-gains.limit, gains.limit)),
                 actor: Actor::Teacher,
             };
         }
@@ -172,8 +210,8 @@ impl Controllers {
         self.blend(tick, learned, weight, (base_u, base_actor), gains.limit)
     }
 
-    /// The traditional controller's command: the LQR when chosen, else the PID. It plays on its
-    /// own, under the teacher, and wherever a learner is not confident.
+    /// The traditional controller's command: the LQR or the paper's PID when chosen, else our
+    /// PID. It plays on its own, under the teacher, and wherever a learner is not confident.
     fn traditional(
         &mut self,
         gains: &PidGains,
@@ -193,6 +231,18 @@ impl Controllers {
                     )
                 });
                 (u, Actor::Lqr)
+            }
+            None if self.paper_pid.is_some() => {
+                let (paper, axes) = self.paper_pid.as_mut().expect("matched");
+                let u = [0, 1].map(|i| {
+                    axes[i].update(
+                        paper,
+                        target.point[i] - state.position[i],
+                        state.velocity[i],
+                        dt,
+                    )
+                });
+                (u, Actor::Pid)
             }
             None => {
                 let mut u = [0.0; 2];
@@ -223,17 +273,13 @@ impl Controllers {
         limit: f64,
     ) -> ControlSignal {
         let dither = self.exploration.offsets();
-        // Beside LWPR-4 the PID pushes each axis the way the estimator has found the command
-        // acting where the ball is, as LWPR-4's own command does (`Mapping::sign`; the learner
-        // learns the command as it acts: see `learning::plugin`). Beside LWPR-2, which is not
-        // told the position, and alone, the PID and LQR are the paper's and know no sign, unless
-        // the policy has them follow the map: a traditional controller given what the estimator
-        // knows (docs/tuning.md#which-mapping-follows-the-sign-map).
+        // The traditional controller pushes each axis as its learner does (`Learner::signs`),
+        // or alone as the policy says: the estimator's sign map for every controller or for
+        // none (docs/tuning.md#which-mapping-follows-the-sign-map).
         let negated = tick.state.negated;
-        let sign = match (tick.learner, self.signs_alone) {
-            (Some(l), _) => l.mapping.sign(negated),
-            (None, Signs::SignMap) => sign_map_sign(negated),
-            (None, Signs::Paper) => [1.0; 2],
+        let sign = match tick.learner {
+            Some(l) => l.signs.sign(negated),
+            None => self.signs.sign(negated),
         };
         let base_u = [0, 1].map(|i| sign[i] * base_u[i]);
         let u = [0, 1].map(|i| {
@@ -284,11 +330,12 @@ mod tests {
         assert!(0.0 < a && a < b && b < 1.0);
     }
 
-    fn setup(signs_alone: Signs) -> ControlSetup {
+    fn setup(signs: Signs) -> ControlSetup {
         ControlSetup {
             gains: PidGains::default(),
             lqr: None,
-            signs_alone,
+            paper_pid: None,
+            signs,
             teacher: None,
             exploration: 0.0,
         }
@@ -312,16 +359,15 @@ mod tests {
         point: [0.0, 0.0],
     };
 
-    /// Where the estimator found the outer command acting negated, the PID standing in for
-    /// LWPR-4 (no data yet) pushes that axis the other way; beside LWPR-2, which is not told
-    /// the position, and alone, it pushes as the paper's PID, unless alone and following the
-    /// map.
+    /// Where the estimator found the outer command acting negated, the traditional controller
+    /// (alone, or standing in for a learner with no data yet) pushes that axis the other way
+    /// when the policy follows the map, and as the paper's PID when it does not.
     #[test]
-    fn only_beside_lwpr4_or_when_asked_the_pid_follows_the_estimators_sign() {
+    fn the_pid_follows_the_estimators_sign_when_the_policy_does_and_only_then() {
         let level = level();
-        let outer_u_with = |learner: Option<Mapping>, negated: [bool; 2], signs: Signs| {
+        let outer_u = |learner: Option<Mapping>, negated: [bool; 2], signs: Signs| {
             let mut controllers = Controllers::new(&setup(signs), &level);
-            let learner = learner.map(Learner::new);
+            let learner = learner.map(|m| Learner::new(m).with_signs(signs));
             let state = state(negated);
             let tick = Tick {
                 learner: learner.as_ref(),
@@ -333,19 +379,13 @@ mod tests {
             };
             controllers.decide(&tick).u[0]
         };
-        let outer_u = |learner, negated| outer_u_with(learner, negated, Signs::Paper);
-        let plain = outer_u(None, [false; 2]);
+        let plain = outer_u(None, [false; 2], Signs::Paper);
         assert!(plain > 0.0, "{plain}");
-        assert_eq!(outer_u(None, [true, false]), plain);
-        assert_eq!(outer_u(Some(Mapping::Lwpr2), [true, false]), plain);
-        assert_eq!(outer_u(Some(Mapping::Lwpr4), [false; 2]), plain);
-        assert_eq!(outer_u(Some(Mapping::Lwpr4), [true, false]), -plain);
-        assert_eq!(outer_u_with(None, [false; 2], Signs::SignMap), plain);
-        assert_eq!(outer_u_with(None, [true, false], Signs::SignMap), -plain);
-        assert_eq!(
-            outer_u_with(Some(Mapping::Lwpr2), [true, false], Signs::SignMap),
-            plain
-        );
+        for learner in [None, Some(Mapping::Lwpr2), Some(Mapping::Lwpr4)] {
+            assert_eq!(outer_u(learner, [true, false], Signs::Paper), plain);
+            assert_eq!(outer_u(learner, [false; 2], Signs::SignMap), plain);
+            assert_eq!(outer_u(learner, [true, false], Signs::SignMap), -plain);
+        }
     }
 
     /// A person's command is theirs (within the limit), the PID mode is the PID's, and a

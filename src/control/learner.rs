@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use std::path::Path;
 
+use super::policy::Signs;
 use crate::learning::lwpr::{Lwpr, LwprError, ModelFile};
 use crate::ron_file::{FileError, read_ron, write_ron};
 
@@ -27,19 +28,6 @@ impl Mapping {
         match self {
             Mapping::Lwpr2 => 2,
             Mapping::Lwpr4 => 4,
-        }
-    }
-
-    /// Per axis, the sign this mapping's commands are learned and given with where the
-    /// estimator found the command acting `negated` (`BallState::negated`). The estimator's sign
-    /// map is a function of the ball's position, so only the mapping that is told the position
-    /// follows it: LWPR-4 learns each command as it acted, one mapping over a board reversed in
-    /// one region (2b); LWPR-2 maps velocities alone, as the paper's (v, v⁺) → u, and learns
-    /// commands as sent, so that in 2b its two halves' opposite commands meet in one model.
-    pub fn sign(self, negated: [bool; 2]) -> [f64; 2] {
-        match self {
-            Mapping::Lwpr2 => [1.0; 2],
-            Mapping::Lwpr4 => sign_map_sign(negated),
         }
     }
 }
@@ -132,6 +120,9 @@ impl Default for LearnerConfig {
 pub struct Learner {
     pub mapping: Mapping,
     pub config: LearnerConfig,
+    /// Whether its commands are learned and given with the estimator's sign map (the same
+    /// model then serves a board reversed in one region, 2b) or as sent, as the paper's.
+    pub signs: Signs,
     models: [Lwpr; 2],
 }
 
@@ -172,8 +163,15 @@ impl Learner {
         Learner {
             mapping,
             config,
+            signs: Signs::Paper,
             models: [make(), make()],
         }
+    }
+
+    /// The same learner, learning and acting with `signs` (a fresh one: its data so far were
+    /// learned with its own).
+    pub fn with_signs(self, signs: Signs) -> Learner {
+        Learner { signs, ..self }
     }
 
     /// Axis `axis`'s input: the velocity and the change to the next velocity, with the position for
@@ -200,7 +198,7 @@ impl Learner {
 
     /// The command per axis to send that should turn `velocity` into `wanted` by the next
     /// tick, where the model is confident; `negated` is the estimator's finding where the ball
-    /// is (see [`Mapping::sign`]).
+    /// is (used as [`Learner::signs`] says).
     pub fn command(
         &self,
         velocity: [f64; 2],
@@ -208,7 +206,7 @@ impl Learner {
         wanted: [f64; 2],
         negated: [bool; 2],
     ) -> [Option<f64>; 2] {
-        let sign = self.mapping.sign(negated);
+        let sign = self.signs.sign(negated);
         [0, 1].map(|axis| {
             let x = self.input(axis, velocity, position, wanted);
             if self.config.support == Support::Data && !self.supported(axis, &x) {
@@ -254,7 +252,8 @@ impl Learner {
     }
 
     /// Learns from one tick: at `velocity` and `position`, command `u` as sent led to
-    /// `next_velocity`; `negated` is the estimator's finding there (see [`Mapping::sign`]).
+    /// `next_velocity`; `negated` is the estimator's finding there (used as [`Learner::signs`]
+    /// says).
     pub fn learn(
         &mut self,
         velocity: [f64; 2],
@@ -263,7 +262,7 @@ impl Learner {
         negated: [bool; 2],
         next_velocity: [f64; 2],
     ) -> Result<(), LwprError> {
-        let sign = self.mapping.sign(negated);
+        let sign = self.signs.sign(negated);
         for (axis, command) in u.iter().enumerate() {
             let x = self.input(axis, velocity, position, next_velocity);
             self.models[axis].update(&x, &[sign[axis] * command])?;
@@ -291,6 +290,10 @@ struct LearnerFile {
     mapping: Mapping,
     #[serde(default)]
     config: LearnerConfig,
+    /// Absent in files saved before every controller could follow the map: LWPR-4 followed it
+    /// then, LWPR-2 did not.
+    #[serde(default)]
+    signs: Option<Signs>,
     outer: ModelFile,
     inner: ModelFile,
 }
@@ -310,6 +313,7 @@ impl Learner {
             version: LEARNER_VERSION,
             mapping: self.mapping,
             config: self.config,
+            signs: Some(self.signs),
             outer,
             inner,
         };
@@ -367,9 +371,14 @@ impl Learner {
         }
         let inner = models.pop().expect("two models");
         let outer = models.pop().expect("two models");
+        let signs = file.signs.unwrap_or(match mapping {
+            Mapping::Lwpr2 => Signs::Paper,
+            Mapping::Lwpr4 => Signs::SignMap,
+        });
         Ok(Learner {
             mapping,
             config: file.config,
+            signs,
             models: [outer, inner],
         })
     }

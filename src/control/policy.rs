@@ -1,17 +1,19 @@
 //! Who plays and what it is given, as types that admit only the set-ups that mean something:
-//! a learner decides its own signs, so following the estimator's sign map is a choice of the
-//! traditional controller alone.
+//! every controller of a policy, the learner and the traditional controller beside it, is given
+//! the estimator's sign map or none is.
 
-use super::{Learner, LqrAxis, LqrError, LqrWeights, Mapping};
+use super::{Learner, LqrAxis, LqrError, LqrWeights, Mapping, PaperPidGains};
 use crate::estimation::AxisModel;
 
 /// The traditional controller: it plays alone, under the teacher, and wherever a learner is not
 /// confident.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Traditional {
-    /// The paper's dual PID.
+    /// Our dual PID (across the path, with velocity feed-forward and a lag integral).
     #[default]
     Pid,
+    /// The paper's PID on the position error to the desired point, with these gains.
+    PaperPid(PaperPidGains),
     /// A discrete LQR per axis, designed on the estimator's model with these weights.
     Lqr(LqrWeights),
 }
@@ -26,7 +28,7 @@ impl Traditional {
         period_s: f64,
     ) -> Result<Option<[LqrAxis; 2]>, LqrError> {
         match self {
-            Traditional::Pid => Ok(None),
+            Traditional::Pid | Traditional::PaperPid(_) => Ok(None),
             Traditional::Lqr(weights) => {
                 super::lqr::design_pair(outer, inner, period_s, weights).map(Some)
             }
@@ -34,15 +36,27 @@ impl Traditional {
     }
 }
 
-/// Which way the traditional controller alone pushes each axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Whether the controllers push each axis the way the estimator's sign map found the command
+/// acting where the ball is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Signs {
     /// As the paper's controllers: sign-blind.
     #[default]
     Paper,
-    /// The way the estimator's sign map found the command acting where the ball is (as the PID
-    /// beside LWPR-4 does).
+    /// The way the estimator's sign map found the command acting where the ball is; a learner
+    /// learns each command as it acted.
     SignMap,
+}
+
+impl Signs {
+    /// Per axis, the sign a command is given (and learned) with where the estimator found the
+    /// command acting `negated` (`BallState::negated`).
+    pub fn sign(self, negated: [bool; 2]) -> [f64; 2] {
+        match self {
+            Signs::Paper => [1.0; 2],
+            Signs::SignMap => super::learner::sign_map_sign(negated),
+        }
+    }
 }
 
 /// Who plays (besides a teacher for the first runs).
@@ -79,20 +93,20 @@ impl Policy {
         }
     }
 
-    /// The signs of the traditional controller when it plays alone.
-    pub fn signs_alone(&self) -> Signs {
+    /// Whether its controllers follow the estimator's sign map.
+    pub fn signs(&self) -> Signs {
         match self {
             Policy::Traditional(s) => *s,
-            Policy::Learner(_) => Signs::Paper,
+            Policy::Learner(l) => l.signs,
         }
     }
 
     /// The same policy with a fresh learner of `mapping` when none plays (the game's learners
-    /// learn from every tick, whoever plays).
+    /// learn from every tick, whoever plays), following the map as the policy did.
     pub fn with_learner_or(self, mapping: Mapping) -> Policy {
         match self {
             Policy::Learner(l) => Policy::Learner(l),
-            Policy::Traditional(_) => Policy::Learner(Learner::new(mapping)),
+            Policy::Traditional(s) => Policy::Learner(Learner::new(mapping).with_signs(s)),
         }
     }
 }
@@ -103,8 +117,12 @@ impl Policy {
 )]
 #[serde(rename_all = "lowercase")]
 pub enum ControllerKind {
-    /// The paper's dual PID.
+    /// Our dual PID: across the path, with velocity feed-forward and a lag integral.
     Pid,
+    /// The paper's PID: per axis on the position error to the desired point.
+    #[value(name = "pid-paper")]
+    #[serde(rename = "pid-paper")]
+    PidPaper,
     /// LWPR per axis from (v, v⁺) to u, learning online, the PID where it is not confident.
     Lwpr2,
     /// LWPR per axis from (v, p_outer, p_inner, v⁺) to u, likewise.
@@ -117,6 +135,7 @@ impl std::fmt::Display for ControllerKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             ControllerKind::Pid => "PID",
+            ControllerKind::PidPaper => "paper PID",
             ControllerKind::Lwpr2 => "LWPR-2",
             ControllerKind::Lwpr4 => "LWPR-4",
             ControllerKind::Lqr => "LQR",
@@ -128,10 +147,12 @@ impl std::fmt::Display for ControllerKind {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PolicyError {
     #[error(
-        "following the estimator's sign map is for the PID or the LQR alone: {0} decides its \
-         own sign (LWPR-4 follows the map, LWPR-2 does not)"
+        "the learner was trained {}, and is asked to play {}: its commands were learned with \
+         the other sign{}",
+        follows(*.learned), follows(*.asked),
+        if *.learned == Signs::SignMap { " (give --follow-sign-map)" } else { "" }
     )]
-    SignMapWithLearner(ControllerKind),
+    OtherSigns { learned: Signs, asked: Signs },
     #[error("{0} plays without a learner; a learner was given")]
     LearnerWithoutMapping(ControllerKind),
     #[error("the learner is {given:?}, {kind} needs {wanted:?}")]
@@ -142,11 +163,19 @@ pub enum PolicyError {
     },
 }
 
+fn follows(signs: Signs) -> &'static str {
+    match signs {
+        Signs::Paper => "without the estimator's sign map",
+        Signs::SignMap => "following the estimator's sign map",
+    }
+}
+
 impl ControllerKind {
     /// The lower-case name recordings carry (`pid`, `lwpr2`, …).
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Pid => "pid",
+            ControllerKind::PidPaper => "pid-paper",
             ControllerKind::Lwpr2 => "lwpr2",
             ControllerKind::Lwpr4 => "lwpr4",
             ControllerKind::Lqr => "lqr",
@@ -157,6 +186,7 @@ impl ControllerKind {
     pub fn traditional(self) -> Traditional {
         match self {
             ControllerKind::Lqr => Traditional::Lqr(LqrWeights::default()),
+            ControllerKind::PidPaper => Traditional::PaperPid(PaperPidGains::default()),
             _ => Traditional::Pid,
         }
     }
@@ -164,31 +194,36 @@ impl ControllerKind {
     /// The learner's mapping; `None` for the PID or the LQR alone.
     pub fn mapping(self) -> Option<Mapping> {
         match self {
-            ControllerKind::Pid | ControllerKind::Lqr => None,
+            ControllerKind::Pid | ControllerKind::PidPaper | ControllerKind::Lqr => None,
             ControllerKind::Lwpr2 => Some(Mapping::Lwpr2),
             ControllerKind::Lwpr4 => Some(Mapping::Lwpr4),
         }
     }
 
-    /// A fresh learner set up as `config` for a learning controller; `None` for the others.
-    pub fn fresh_learner(self, config: super::LearnerConfig) -> Option<Learner> {
-        self.mapping().map(|m| Learner::with_config(m, config))
+    /// A fresh learner set up as `config`, following the map as `signs` says, for a learning
+    /// controller; `None` for the others.
+    pub fn fresh_learner(self, config: super::LearnerConfig, signs: Signs) -> Option<Learner> {
+        self.mapping()
+            .map(|m| Learner::with_config(m, config).with_signs(signs))
     }
 
-    /// Who plays: the traditional controller alone with `signs`, or `learner` (fresh when
-    /// `None`) for a learning controller.
+    /// Who plays: the traditional controller alone, or `learner` (fresh when `None`) beside it
+    /// for a learning controller, all of them following the map as `signs` says.
     pub fn policy(self, signs: Signs, learner: Option<Learner>) -> Result<Policy, PolicyError> {
         match (self.mapping(), learner) {
             (None, Some(_)) => Err(PolicyError::LearnerWithoutMapping(self)),
             (None, None) => Ok(Policy::Traditional(signs)),
-            (Some(_), _) if signs != Signs::Paper => Err(PolicyError::SignMapWithLearner(self)),
             (Some(wanted), Some(l)) if l.mapping != wanted => Err(PolicyError::WrongMapping {
                 kind: self,
                 given: l.mapping,
                 wanted,
             }),
+            (Some(_), Some(l)) if l.signs != signs => Err(PolicyError::OtherSigns {
+                learned: l.signs,
+                asked: signs,
+            }),
             (Some(_), Some(l)) => Ok(Policy::Learner(l)),
-            (Some(m), None) => Ok(Policy::Learner(Learner::new(m))),
+            (Some(m), None) => Ok(Policy::Learner(Learner::new(m).with_signs(signs))),
         }
     }
 }
@@ -198,20 +233,34 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_the_traditional_controller_alone_follows_the_sign_map() {
-        for kind in [ControllerKind::Pid, ControllerKind::Lqr] {
+    fn every_controller_follows_the_sign_map_as_asked_and_a_learner_keeps_what_it_learned_with() {
+        for kind in [
+            ControllerKind::Pid,
+            ControllerKind::PidPaper,
+            ControllerKind::Lqr,
+        ] {
             let p = kind.policy(Signs::SignMap, None).unwrap();
-            assert_eq!(p.signs_alone(), Signs::SignMap);
+            assert_eq!(p.signs(), Signs::SignMap);
             assert!(p.learner().is_none());
         }
         for kind in [ControllerKind::Lwpr2, ControllerKind::Lwpr4] {
+            for signs in [Signs::Paper, Signs::SignMap] {
+                let p = kind.policy(signs, None).unwrap();
+                assert_eq!(p.learner().map(|l| l.mapping), kind.mapping());
+                assert_eq!(p.signs(), signs);
+                assert_eq!(p.learner().unwrap().signs, signs);
+            }
+            let learned = kind.fresh_learner(Default::default(), Signs::SignMap);
             assert_eq!(
-                kind.policy(Signs::SignMap, None).unwrap_err(),
-                PolicyError::SignMapWithLearner(kind)
+                kind.policy(Signs::Paper, learned).unwrap_err(),
+                PolicyError::OtherSigns {
+                    learned: Signs::SignMap,
+                    asked: Signs::Paper
+                }
             );
-            let p = kind.policy(Signs::Paper, None).unwrap();
-            assert_eq!(p.learner().map(|l| l.mapping), kind.mapping());
         }
+        assert_eq!(Signs::Paper.sign([true, false]), [1.0, 1.0]);
+        assert_eq!(Signs::SignMap.sign([true, false]), [-1.0, 1.0]);
     }
 
     #[test]

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::scenario::Evaluation;
 use super::table::{CONTROLLERS, Table, TableJob, jobs};
-use crate::level::{LevelError, find_level};
+use crate::level::LevelError;
 use crate::planning::Direction;
 use crate::ron_file::{FileError, read_ron, write_ron};
 use crate::runs::{RunRecord, RunScore};
@@ -37,6 +37,9 @@ pub struct CellResult {
     /// The protocol it was played by (its `protocol: …` line, with the file's hash).
     #[serde(default)]
     pub protocol: String,
+    /// For a learner's cell: the traditional controller it fell back on (`paper PID`).
+    #[serde(default)]
+    pub learned_from: Option<String>,
     pub runs: Vec<CellRun>,
     pub camera_error: Option<CameraErrorLog>,
 }
@@ -56,6 +59,7 @@ impl CellResult {
             settings: settings.to_string(),
             identification: identification.to_string(),
             protocol: String::new(),
+            learned_from: None,
             runs: evaluation
                 .runs
                 .iter()
@@ -85,7 +89,7 @@ impl CellResult {
     /// The evaluation the table pools (no trajectories, no learner).
     fn evaluation(&self) -> Result<Evaluation, LevelError> {
         Ok(Evaluation {
-            level: find_level(self.job.scenario.level_name())?,
+            level: self.job.scenario.level(self.job.seed)?,
             runs: self
                 .runs
                 .iter()
@@ -170,8 +174,9 @@ pub fn cell_files(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, MergeError> {
 
 fn describe(job: &TableJob) -> String {
     format!(
-        "scenario {} {} seed {}",
+        "scenario {}{} {} seed {}",
         job.scenario.name(),
+        job.taught.label(),
         job.controller,
         job.seed
     )
@@ -237,16 +242,20 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
     }
     let cell_of = |j: &TableJob| cells.iter().find(|(_, c)| c.job == *j);
     let mut lines = Vec::new();
+    let mut seen: Vec<(crate::eval::Scenario, u64)> = Vec::new();
     for j in all.iter().filter(|j| j.controller == CONTROLLERS[0]) {
-        let mut played = CONTROLLERS.iter().filter_map(|c| {
-            cell_of(&TableJob {
-                controller: *c,
-                ..*j
-            })
-        });
+        // Every row of a scenario plays its one board: one line per scenario and seed.
+        if seen.contains(&(j.scenario, j.seed)) {
+            continue;
+        }
+        let mut played = all
+            .iter()
+            .filter(|o| o.scenario == j.scenario && o.seed == j.seed)
+            .filter_map(cell_of);
         let Some((path, cell)) = played.next() else {
             continue;
         };
+        seen.push((j.scenario, j.seed));
         // Every controller of a scenario and seed plays the one identified board.
         for (other, o) in played {
             if o.identification != cell.identification {
@@ -262,7 +271,7 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
         }
         lines.push(format!(
             "{}, seed {}: {}",
-            j.scenario.level_name(),
+            j.scenario.board_name(),
             j.seed,
             cell.identification
         ));
@@ -272,8 +281,9 @@ pub fn merge(files: &[PathBuf], partial: bool) -> Result<Merged, MergeError> {
         .iter()
         .map(|j| cell_of(j).expect("present").1.evaluation())
         .collect::<Result<Vec<_>, _>>()?;
+    let learned_from = cells.iter().find_map(|(_, c)| c.learned_from.clone());
     Ok(Merged {
-        table: Table::of_jobs(&seeds, present, results),
+        table: Table::of_jobs(&seeds, present, results, learned_from),
         lines,
         settings,
         protocol,
@@ -291,6 +301,7 @@ mod tests {
         CellResult {
             job: TableJob {
                 scenario: Scenario::S2a,
+                taught: crate::eval::Taught::None,
                 controller,
                 seed,
             },
@@ -298,6 +309,7 @@ mod tests {
             settings: "--runs 1".into(),
             identification: "estimator: identified".into(),
             protocol: "protocol: built-in (blake3 00)".into(),
+            learned_from: None,
             runs: vec![CellRun {
                 direction: Direction::Reverse,
                 score: RunScore {
@@ -310,6 +322,95 @@ mod tests {
             }],
             camera_error: Some(CameraErrorLog::default()),
         }
+    }
+
+    /// A cell shows the finished runs' mean and beside it the mean over all late runs, the
+    /// failed ones scored on what they played.
+    #[test]
+    fn a_cell_shows_both_means() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut c = cell(ControllerKind::Pid, 7, 3.0);
+        let finished = |rmsoe_mm| CellRun {
+            score: RunScore {
+                rmsoe_mm,
+                outcome: Outcome::Finished,
+                duration_s: 1.0,
+            },
+            ..c.runs[0].clone()
+        };
+        c.runs.extend([finished(1.0), finished(2.0)]);
+        let path = c.save(dir.path()).unwrap();
+        let merged = merge(&[path], true).unwrap();
+        let md = merged.table.markdown();
+        let row = md.lines().find(|l| l.starts_with("| 2a |")).unwrap();
+        assert_eq!(
+            row, "| 2a | — | 1.5 (0.5) · 2.0 · 2/3 | — | — | — |",
+            "{md}"
+        );
+    }
+
+    /// The drawn row's line: what the perturbation costs the PID the learners fell back on
+    /// (drawn less row 1), and the share of it a learner wins back.
+    #[test]
+    fn the_drawn_row_says_what_the_perturbation_costs_and_what_a_learner_wins_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut files = Vec::new();
+        for (scenario, controller, rmsoe) in [
+            (Scenario::S1, ControllerKind::PidPaper, 2.0),
+            (Scenario::Drawn, ControllerKind::PidPaper, 6.0),
+            (Scenario::Drawn, ControllerKind::Lwpr4, 3.0),
+        ] {
+            let mut c = cell(controller, 7, rmsoe);
+            c.job.scenario = scenario;
+            c.learned_from = controller
+                .mapping()
+                .map(|_| ControllerKind::PidPaper.to_string());
+            files.push(c.save(dir.path()).unwrap());
+        }
+        let md = merge(&files, true).unwrap().table.markdown();
+        assert!(
+            md.contains(
+                "The drawn perturbation costs the paper PID 4.00 mm on average over 1 seed"
+            ) && md.contains("LWPR-4 wins back 75 % of it"),
+            "{md}"
+        );
+        assert!(md.contains("| LWPR-4 (from paper PID) |"), "{md}");
+    }
+
+    /// A finding is judged on the seeds' paired differences: it holds where every seed goes
+    /// the paper's way, does not where every seed goes the other, and is undecided between.
+    #[test]
+    fn a_finding_holds_fails_or_is_undecided_by_its_interval() {
+        use crate::eval::findings::{Finding, Measure, Verdict};
+        let judge = |lwpr: [f64; 4]| {
+            let dir = tempfile::tempdir().unwrap();
+            let mut files = Vec::new();
+            for (k, seed) in [1u64, 2, 3, 4].into_iter().enumerate() {
+                for (controller, rmsoe) in [
+                    (ControllerKind::PidPaper, 6.0 + k as f64 * 0.1),
+                    (ControllerKind::Lwpr4, lwpr[k]),
+                ] {
+                    let mut c = cell(controller, seed, rmsoe);
+                    c.seeds = vec![1, 2, 3, 4];
+                    files.push(c.save(dir.path()).unwrap());
+                }
+            }
+            let table = merge(&files, true).unwrap().table;
+            let finding = Finding {
+                claim: "LWPR-4 beats the PID",
+                row: (Scenario::S2a, crate::eval::Taught::None),
+                a: ControllerKind::Lwpr4,
+                b: ControllerKind::PidPaper,
+                measure: Measure::Rmsoe,
+            };
+            assert_eq!(finding.differences(&table).len(), 4);
+            finding.judge(&table)
+        };
+        let holds = judge([3.0, 3.5, 3.2, 4.0]);
+        assert_eq!(holds.verdict, Verdict::Holds);
+        assert!(holds.line().contains("**holds**"), "{}", holds.line());
+        assert_eq!(judge([9.0, 8.5, 9.2, 10.0]).verdict, Verdict::DoesNotHold);
+        assert_eq!(judge([3.0, 9.0, 4.0, 8.0]).verdict, Verdict::Undecided);
     }
 
     #[test]
@@ -338,7 +439,7 @@ mod tests {
         let merged = merge(std::slice::from_ref(&a), true).unwrap();
         let md = merged.table.markdown();
         let row = md.lines().find(|l| l.starts_with("| 2a |")).unwrap();
-        assert_eq!(row, "| 2a | — | DNF 0/1 | — | — |", "{md}");
+        assert_eq!(row, "| 2a | — | — | DNF · 1.2 · 0/1 | — | — |", "{md}");
         assert!(
             md.lines()
                 .find(|l| l.starts_with("| 1 |"))
@@ -358,7 +459,7 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(
-            missing.starts_with("15 of the table's 16 cells"),
+            missing.starts_with("34 of the table's 35 cells"),
             "{missing}"
         );
         assert!(missing.contains("scenario 1 PID seed 7"), "{missing}");

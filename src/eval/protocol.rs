@@ -7,7 +7,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::{LearnerConfig, LqrWeights, PidGains};
+use crate::control::{
+    ControllerKind, LearnerConfig, LqrWeights, PaperPidGains, PidGains, Traditional,
+};
 use crate::estimation::EstimatorSettings;
 use crate::planning::PlannerConfig;
 use crate::ron_file::FileError;
@@ -22,8 +24,12 @@ pub const BUILT_IN: &str = include_str!("../../protocols/paper.ron");
 pub struct Protocol {
     /// The desired point's look-ahead and the speed profile along the path.
     pub planner: PlannerConfig,
-    /// The dual PID, alone and beside the learners.
+    /// Our dual PID (`pid`), alone and, when chosen, beside the learners.
     pub pid: PidGains,
+    /// The paper's PID (`pid-paper`), alone and, when chosen, beside the learners.
+    pub pid_paper: PaperPidGains,
+    /// The traditional controller the learners fall back on and learn from at first.
+    pub learners_fall_back_on: Fallback,
     /// The LQR's weights (designed on each board's identified model).
     pub lqr: LqrWeights,
     /// How a fresh learner is set up.
@@ -46,6 +52,8 @@ impl Default for Protocol {
         Protocol {
             planner: PlannerConfig::default(),
             pid: PidGains::default(),
+            pid_paper: PaperPidGains::default(),
+            learners_fall_back_on: Fallback::PidPaper,
             lqr: LqrWeights::default(),
             learner: LearnerConfig::default(),
             exploration: crate::control::exploration::LEARNER_EXPLORATION,
@@ -53,6 +61,42 @@ impl Default for Protocol {
             teacher_runs: 40,
             identification_s: 60.0,
             estimator: EstimatorSettings::default(),
+        }
+    }
+}
+
+/// Which PID the learners fall back on where they cannot predict yet (and learn from first).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Fallback {
+    /// The paper's PID, as in the paper.
+    #[default]
+    PidPaper,
+    /// Our dual PID.
+    Pid,
+}
+
+impl Fallback {
+    /// The controller it is.
+    pub fn controller(self) -> ControllerKind {
+        match self {
+            Fallback::PidPaper => ControllerKind::PidPaper,
+            Fallback::Pid => ControllerKind::Pid,
+        }
+    }
+}
+
+impl Protocol {
+    /// The traditional controller `controller` plays with, by this protocol's gains and weights:
+    /// itself for the PIDs and the LQR, the fallback the protocol names for a learner.
+    pub fn traditional(&self, controller: ControllerKind) -> Traditional {
+        let own = match controller.mapping() {
+            Some(_) => self.learners_fall_back_on.controller(),
+            None => controller,
+        };
+        match own {
+            ControllerKind::Lqr => Traditional::Lqr(self.lqr),
+            ControllerKind::PidPaper => Traditional::PaperPid(self.pid_paper),
+            _ => Traditional::Pid,
         }
     }
 }
@@ -124,6 +168,7 @@ impl Protocol {
         finite("pid.kd", p.kd)?;
         finite("pid.ki_lag", p.ki_lag)?;
         finite("pid.limit", p.limit)?;
+        self.pid_paper.check("pid_paper")?;
         finite("exploration", self.exploration)?;
         if self.exploration > 0.1 {
             return Err(format!(

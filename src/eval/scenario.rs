@@ -7,11 +7,12 @@ use super::protocol::Protocol;
 use crate::StepTicks;
 use crate::app::PlayConfig;
 use crate::control::exploration::LEARNER_EXPLORATION;
-use crate::control::{Learner, Policy, Teacher, TeacherKind, Traditional};
+use crate::control::{Learner, Policy, Signs, Teacher, TeacherKind, Traditional};
 use crate::estimation::EstimatorModel;
 use crate::learning::Learning;
-use crate::level::{Level, find_level};
+use crate::level::{Effect, Level, Perturbation, Region, ServoAxis, find_level};
 use crate::record::{RecordPlugin, Recorder, RecordingWriter};
+use crate::rng::SplitMix64;
 use crate::runs::{Outcome, RUN_COLUMNS, RunLog, RunRecord, RunSetup, SensingMode, runs_app};
 use crate::sim::BoardKind;
 use crate::vision::{CameraErrorLog, CameraErrorRecord};
@@ -37,10 +38,20 @@ pub enum Scenario {
     #[value(name = "3")]
     #[serde(rename = "3")]
     S3,
+    /// Sine path, a perturbation drawn from the seed (axis, rectangle, an offset or a gain).
+    #[value(name = "drawn")]
+    #[serde(rename = "drawn")]
+    Drawn,
 }
 
 impl Scenario {
-    pub const ALL: [Scenario; 4] = [Scenario::S1, Scenario::S2a, Scenario::S2b, Scenario::S3];
+    pub const ALL: [Scenario; 5] = [
+        Scenario::S1,
+        Scenario::S2a,
+        Scenario::S2b,
+        Scenario::S3,
+        Scenario::Drawn,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -48,6 +59,7 @@ impl Scenario {
             Scenario::S2a => "2a",
             Scenario::S2b => "2b",
             Scenario::S3 => "3",
+            Scenario::Drawn => "drawn",
         }
     }
 
@@ -60,7 +72,31 @@ impl Scenario {
             Scenario::S2a => "flat-sine-offset",
             Scenario::S2b => "flat-sine-reversal",
             Scenario::S3 => "flat-maze-path",
+            Scenario::Drawn => "flat-sine",
         }
+    }
+
+    /// The board's name in the lines that say how it was identified.
+    pub fn board_name(self) -> &'static str {
+        match self {
+            Scenario::Drawn => "flat-sine (drawn perturbation)",
+            s => s.level_name(),
+        }
+    }
+
+    /// The level played on the board of `seed`: the scenario's, with its perturbation drawn
+    /// from the seed for the drawn scenario.
+    pub fn level(self, seed: u64) -> Result<Level, crate::level::LevelError> {
+        let mut level = find_level(self.level_name())?;
+        if self == Scenario::Drawn {
+            level.name = "flat-sine-drawn".into();
+            level.perturbations = vec![drawn_perturbation(seed, level.surface)];
+            level.description = format!(
+                "The flat sine board with {}.",
+                describe(&level.perturbations[0])
+            );
+        }
+        Ok(level)
     }
 
     /// Who plays the first runs. In 2b the PID pushes the wrong way in the bottom half and can
@@ -71,6 +107,111 @@ impl Scenario {
             kind: TeacherKind::ReversalAware,
             runs,
         })
+    }
+}
+
+/// The drawn scenario's perturbation on the board of `seed` (`surface` metres): an axis, a
+/// rectangle of 30–70 % of the board's width and depth anywhere on it, and either an offset of
+/// 0.01–0.03 rad either way (2a's is 0.02) or a gain of 1.3–2 or its inverse, each equally
+/// likely. Nobody chose these cases: every seed is a new one.
+pub fn drawn_perturbation(seed: u64, surface: [f64; 2]) -> Perturbation {
+    let mut r = SplitMix64::new(seed ^ 0xd7a3_11e5_0c3b_9f21);
+    let axis = if r.u01() < 0.5 {
+        ServoAxis::Outer
+    } else {
+        ServoAxis::Inner
+    };
+    let size = [0, 1].map(|i| surface[i] * (0.3 + 0.4 * r.u01()));
+    let min = [0, 1].map(|i| (surface[i] - size[i]) * r.u01());
+    let max = [0, 1].map(|i| min[i] + size[i]);
+    let either = |r: &mut SplitMix64| r.u01() < 0.5;
+    let effect = if either(&mut r) {
+        let rad = 0.01 + 0.02 * r.u01();
+        Effect::Offset(if either(&mut r) { rad } else { -rad })
+    } else {
+        let factor = 1.3 + 0.7 * r.u01();
+        Effect::Gain(if either(&mut r) { factor } else { 1.0 / factor })
+    };
+    Perturbation {
+        axis,
+        region: Region { min, max },
+        effect,
+    }
+}
+
+/// A perturbation in words: `0.0213 rad added to the outer servo's signal over x 0.02–0.15 m,
+/// y 0.08–0.19 m`.
+pub fn describe(p: &Perturbation) -> String {
+    let axis = match p.axis {
+        ServoAxis::Outer => "outer",
+        ServoAxis::Inner => "inner",
+    };
+    let what = match p.effect {
+        Effect::Offset(rad) => format!("{rad:+.4} rad added to the {axis} servo's signal"),
+        Effect::Gain(f) => format!("the {axis} servo's signal times {f:.3}"),
+        Effect::Reversal => format!("the {axis} servo's signal reversed"),
+    };
+    let (a, b) = (p.region.min, p.region.max);
+    format!(
+        "{what} over x {:.3}–{:.3} m, y {:.3}–{:.3} m",
+        a[0], b[0], a[1], b[1]
+    )
+}
+
+/// Who plays a scenario's first runs instead of the controller.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Taught {
+    /// Nobody: the controller (the PID and the learner) from the first run.
+    #[default]
+    None,
+    /// The PID with the outer axis negated in the bottom half (knows scenario 2b's reversal
+    /// and its edge).
+    ReversalAware,
+    /// The same, wrong the way a person is: the edge taken 10–30 mm off, judged 150–250 ms
+    /// late, a gain drawn per run.
+    PersonLike,
+}
+
+impl Taught {
+    /// The teacher for the first `runs` runs on the board of `seed`.
+    pub fn teacher(self, runs: usize, seed: u64) -> Option<Teacher> {
+        let kind = match self {
+            Taught::None => return None,
+            Taught::ReversalAware => TeacherKind::ReversalAware,
+            Taught::PersonLike => TeacherKind::PersonLike {
+                seed: seed ^ 0x7ea0_c4e5,
+            },
+        };
+        Some(Teacher { kind, runs })
+    }
+
+    /// What a table's row adds to the scenario's name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Taught::None => "",
+            Taught::ReversalAware => ", scripted teacher (knows the reversal's edge)",
+            Taught::PersonLike => ", person-like teacher (edge off, late)",
+        }
+    }
+
+    /// What its files' names add to the scenario's.
+    pub fn stem(self) -> &'static str {
+        match self {
+            Taught::None => "",
+            Taught::ReversalAware => "-scripted",
+            Taught::PersonLike => "-person",
+        }
     }
 }
 
@@ -92,6 +233,9 @@ pub struct EvalOptions {
     /// The traditional controller (an LQR is designed on that model, with the protocol's
     /// weights).
     pub traditional: Traditional,
+    /// Whether the controllers follow the estimator's sign map (a table plays all of them
+    /// alike).
+    pub signs: Signs,
     /// The loop's settings: planner, PID gains, LQR weights, learner, run rules.
     pub protocol: Protocol,
 }
@@ -119,6 +263,7 @@ impl EvalOptions {
             board: BoardKind::Ideal,
             model: None,
             traditional: Traditional::Pid,
+            signs: Signs::Paper,
             protocol,
         }
     }
@@ -135,6 +280,7 @@ impl Default for EvalOptions {
             board: BoardKind::Ideal,
             model: None,
             traditional: Traditional::Pid,
+            signs: Signs::Paper,
             protocol: Protocol::default(),
         }
     }
@@ -156,6 +302,9 @@ pub struct Evaluation {
 pub struct Summary {
     pub mean_mm: f64,
     pub sd_mm: f64,
+    /// Mean RMSOE over every late run, a failed run scored on the part it played (a failure
+    /// does not leave the mean as the finished runs' mean alone would).
+    pub all_mean_mm: f64,
     pub finished: usize,
     pub of: usize,
     /// 1-based numbers of the first and last run summarised.
@@ -222,9 +371,16 @@ pub fn pooled(evaluations: &[&Evaluation]) -> Summary {
     let n = scored.len().max(1) as f64;
     let mean_mm = scored.iter().sum::<f64>() / n;
     let sd_mm = (scored.iter().map(|v| (v - mean_mm).powi(2)).sum::<f64>() / n).sqrt();
+    let all: Vec<f64> = last
+        .iter()
+        .map(|r| r.score.rmsoe_mm)
+        .filter(|v| v.is_finite())
+        .collect();
+    let all_mean_mm = all.iter().sum::<f64>() / all.len().max(1) as f64;
     Summary {
         mean_mm,
         sd_mm,
+        all_mean_mm,
         finished: finished.len(),
         of: last.len(),
         first: runs.saturating_sub(30) + 1,
@@ -305,7 +461,7 @@ pub fn evaluate(
     record: Option<RecordingWriter>,
     progress: &dyn Fn(usize),
 ) -> Result<Evaluation, EvalError> {
-    let level = find_level(scenario.level_name())?;
+    let level = scenario.level(options.seed)?;
     let model = options
         .protocol
         .estimator
@@ -320,7 +476,8 @@ pub fn evaluate(
             gains: options.protocol.pid,
             traditional: match options.traditional {
                 Traditional::Lqr(_) => Traditional::Lqr(options.protocol.lqr),
-                pid => pid,
+                Traditional::PaperPid(_) => Traditional::PaperPid(options.protocol.pid_paper),
+                Traditional::Pid => Traditional::Pid,
             },
             policy,
             teacher: options.teacher,
@@ -369,6 +526,49 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every seed draws its own case, inside the board and the stated sizes; the level played
+    /// carries it, and identification's bare board does not.
+    #[test]
+    fn the_drawn_scenario_draws_a_new_perturbation_per_seed() {
+        let surface = [0.276, 0.231];
+        let drawn: Vec<Perturbation> = (1..=200)
+            .map(|seed| drawn_perturbation(seed, surface))
+            .collect();
+        for p in &drawn {
+            for (i, side) in surface.iter().enumerate() {
+                let size = p.region.max[i] - p.region.min[i];
+                assert!(p.region.min[i] >= 0.0 && p.region.max[i] <= side + 1e-12);
+                assert!((0.3 * side..=0.7 * side).contains(&size), "{p:?}");
+            }
+            match p.effect {
+                Effect::Offset(rad) => assert!((0.01..=0.03).contains(&rad.abs()), "{p:?}"),
+                Effect::Gain(f) => {
+                    let f = if f < 1.0 { 1.0 / f } else { f };
+                    assert!((1.3..=2.0 + 1e-12).contains(&f), "{p:?}")
+                }
+                Effect::Reversal => panic!("no reversal is drawn"),
+            }
+        }
+        let count = |pred: &dyn Fn(&Perturbation) -> bool| drawn.iter().filter(|p| pred(p)).count();
+        assert!(count(&|p| p.axis == ServoAxis::Outer) > 60);
+        assert!(count(&|p| p.axis == ServoAxis::Inner) > 60);
+        assert!(count(&|p| matches!(p.effect, Effect::Offset(_))) > 60);
+        assert!(count(&|p| matches!(p.effect, Effect::Gain(_))) > 60);
+        assert_ne!(drawn[0], drawn[1]);
+        assert_eq!(drawn_perturbation(1, surface), drawn[0]);
+        let level = Scenario::Drawn.level(7).unwrap();
+        assert_eq!(
+            level.perturbations,
+            vec![drawn_perturbation(7, level.surface)]
+        );
+        assert!(
+            crate::eval::table::bare_board(&level)
+                .perturbations
+                .is_empty()
+        );
+        assert!(Scenario::S1.level(7).unwrap().perturbations.is_empty());
+    }
 
     #[test]
     fn seeds_are_lists_and_ranges() {

@@ -5,15 +5,18 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use super::scenario::{EvalError, EvalOptions, Evaluation, Scenario, Summary, evaluate, pooled};
-use crate::control::{ControllerKind, PolicyError, Signs};
+use super::scenario::{
+    EvalError, EvalOptions, Evaluation, Scenario, Summary, Taught, evaluate, pooled,
+};
+use crate::control::{ControllerKind, PolicyError, Traditional};
 use crate::estimation::EstimatorModel;
 use crate::level::{Level, LevelError, find_level};
 use crate::ron_file::{FileError, write_atomic};
 use crate::vision::CameraErrorLog;
 
 /// The table's columns.
-pub const CONTROLLERS: [ControllerKind; 4] = [
+pub const CONTROLLERS: [ControllerKind; 5] = [
+    ControllerKind::PidPaper,
     ControllerKind::Pid,
     ControllerKind::Lqr,
     ControllerKind::Lwpr2,
@@ -36,23 +39,50 @@ pub enum TableError {
     Setup(Box<dyn std::error::Error + Send + Sync>),
 }
 
+/// The table's rows: each scenario, and 2b three ways (untaught, taught by the scripted
+/// teacher that knows the reversal's edge, and by one wrong as a person is).
+pub const ROWS: [(Scenario, Taught); 7] = [
+    (Scenario::S1, Taught::None),
+    (Scenario::S2a, Taught::None),
+    (Scenario::S2b, Taught::None),
+    (Scenario::S2b, Taught::ReversalAware),
+    (Scenario::S2b, Taught::PersonLike),
+    (Scenario::S3, Taught::None),
+    (Scenario::Drawn, Taught::None),
+];
+
+/// A row's name: `2b, scripted teacher (…)`.
+pub fn row_name((scenario, taught): (Scenario, Taught)) -> String {
+    format!("{}{}", scenario.name(), taught.label())
+}
+
 /// One cell's evaluation on one seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct TableJob {
     pub scenario: Scenario,
+    /// Who teaches the first runs (the row's).
+    #[serde(default)]
+    pub taught: Taught,
     pub controller: ControllerKind,
     pub seed: u64,
 }
 
 impl TableJob {
-    /// The stem of its files' names: `2a_lwpr4_seed3`, or `2a_lwpr4` without the seed.
+    /// The stem of its files' names: `2a_lwpr4_seed3`, `2b-scripted_pid_seed3`, or without
+    /// the seed.
     pub fn stem(&self, with_seed: bool) -> String {
-        let (s, c, seed) = (self.scenario.name(), self.controller, self.seed);
+        let (s, t) = (self.scenario.name(), self.taught.stem());
+        let (c, seed) = (self.controller.name(), self.seed);
         if with_seed {
-            format!("{s}_{c:?}_seed{seed}").to_lowercase()
+            format!("{s}{t}_{c}_seed{seed}")
         } else {
-            format!("{s}_{c:?}").to_lowercase()
+            format!("{s}{t}_{c}")
         }
+    }
+
+    /// Its row.
+    pub fn row(&self) -> (Scenario, Taught) {
+        (self.scenario, self.taught)
     }
 }
 
@@ -77,14 +107,15 @@ pub fn bare_board(level: &Level) -> Level {
     }
 }
 
-/// Every job of a table over `seeds`, in the table's order: scenario × controller × seed.
+/// Every job of a table over `seeds`, in the table's order: row × controller × seed.
 pub fn jobs(seeds: &[u64]) -> Vec<TableJob> {
     let mut jobs = Vec::new();
-    for scenario in Scenario::ALL {
+    for (scenario, taught) in ROWS {
         for controller in CONTROLLERS {
             for &seed in seeds {
                 jobs.push(TableJob {
                     scenario,
+                    taught,
                     controller,
                     seed,
                 });
@@ -149,7 +180,7 @@ impl Identified {
             for &seed in &self.seeds {
                 lines.push(format!(
                     "{}, seed {seed}: {}",
-                    s.level_name(),
+                    s.board_name(),
                     self.model(s, seed).1
                 ));
             }
@@ -165,7 +196,7 @@ impl Identified {
     /// Plays every job on all cores with the options `options` gives it on its board's model;
     /// `progress` hears the runs done over all jobs.
     pub fn run(
-        self,
+        &self,
         options: impl Fn(&TableJob, &EstimatorModel) -> SetupResult<EvalOptions>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Table, TableError> {
@@ -182,66 +213,106 @@ impl Identified {
                 progress(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
             })
         })?;
+        let learned_from = jobs
+            .iter()
+            .zip(&options)
+            .find(|(j, _)| j.controller.mapping().is_some())
+            .map(|(_, o)| learned_from(&o.traditional));
         Ok(Table {
+            signs: options.first().map_or(Default::default(), |o| o.signs),
             several_seeds: self.seeds.len() > 1,
             jobs,
             results,
+            learned_from,
         })
     }
 }
 
-/// Plays one job as the table does (the paper's sign-blind controller, a fresh learner);
-/// `progress` hears the runs done.
+/// Plays one job as the table does (a fresh learner; every controller following the sign map
+/// as `options.signs` says); `progress` hears the runs done.
 pub fn play(
     job: &TableJob,
     options: &EvalOptions,
     progress: &dyn Fn(usize),
 ) -> Result<Evaluation, TableError> {
-    let learner = job.controller.fresh_learner(options.protocol.learner);
-    let policy = job.controller.policy(Signs::Paper, learner)?;
+    let learner = job
+        .controller
+        .fresh_learner(options.protocol.learner, options.signs);
+    let policy = job.controller.policy(options.signs, learner)?;
     Ok(evaluate(job.scenario, policy, options, None, progress)?)
 }
 
 /// Every job's evaluation.
 pub struct Table {
+    /// Whether every controller followed the estimator's sign map.
+    pub signs: crate::control::Signs,
     several_seeds: bool,
     pub jobs: Vec<TableJob>,
     pub results: Vec<Evaluation>,
+    /// The traditional controller the learners fell back on and learned from (`paper PID`).
+    pub learned_from: Option<String>,
+}
+
+/// The name a table's header gives the traditional controller a learner fell back on.
+pub fn learned_from(traditional: &Traditional) -> String {
+    match traditional {
+        Traditional::Pid => ControllerKind::Pid,
+        Traditional::PaperPid(_) => ControllerKind::PidPaper,
+        Traditional::Lqr(_) => ControllerKind::Lqr,
+    }
+    .to_string()
 }
 
 impl Table {
     /// A table of evaluations played elsewhere (`eval --cell`), one per job of [`jobs`]`(seeds)`
     /// in its order.
-    pub(super) fn of_jobs(seeds: &[u64], jobs: Vec<TableJob>, results: Vec<Evaluation>) -> Table {
+    pub(super) fn of_jobs(
+        seeds: &[u64],
+        jobs: Vec<TableJob>,
+        results: Vec<Evaluation>,
+        learned_from: Option<String>,
+    ) -> Table {
         debug_assert_eq!(jobs.len(), results.len());
         Table {
+            signs: Default::default(),
             several_seeds: seeds.len() > 1,
             jobs,
             results,
+            learned_from,
         }
     }
 
     fn cell(
         &self,
-        s: Scenario,
+        row: (Scenario, Taught),
         c: ControllerKind,
     ) -> impl Iterator<Item = (&TableJob, &Evaluation)> {
         self.jobs
             .iter()
             .zip(&self.results)
-            .filter(move |(j, _)| j.scenario == s && j.controller == c)
+            .filter(move |(j, _)| j.row() == row && j.controller == c)
     }
 
     /// The paper's table in Markdown: a row per scenario, a column per controller, each cell
     /// the late runs pooled over the seeds.
     pub fn markdown(&self) -> String {
-        let mut text =
-            String::from("| scenario | PID | LQR | LWPR-2 | LWPR-4 |\n|---|---|---|---|---|\n");
-        for s in Scenario::ALL {
+        let header: Vec<String> = CONTROLLERS
+            .iter()
+            .map(|c| match (c.mapping(), &self.learned_from) {
+                (Some(_), Some(from)) => format!("{c} (from {from})"),
+                _ => c.to_string(),
+            })
+            .collect();
+        let mut text = format!(
+            "| scenario | {} |\n|---|{}\n",
+            header.join(" | "),
+            "---|".repeat(header.len())
+        );
+        for row in ROWS {
             let cells: Vec<String> = CONTROLLERS
                 .iter()
                 .map(|&c| {
-                    let mine: Vec<&Evaluation> = self.cell(s, c).map(|(_, r)| r).collect();
+                    let mine: Vec<&Evaluation> = self.cell(row, c).map(|(_, r)| r).collect();
                     // A table merged from the cells played so far may lack some.
                     if mine.is_empty() {
                         "—".to_string()
@@ -250,9 +321,70 @@ impl Table {
                     }
                 })
                 .collect();
-            let _ = writeln!(text, "| {} | {} |", s.name(), cells.join(" | "));
+            let _ = writeln!(text, "| {} | {} |", row_name(row), cells.join(" | "));
+        }
+        let _ = writeln!(text, "\n{CELL_LEGEND}");
+        if let Some(line) = self.won_back() {
+            let _ = writeln!(text, "\n{line}");
         }
         text
+    }
+
+    /// Each seed's summary of one cell.
+    pub fn per_seed(&self, row: (Scenario, Taught), c: ControllerKind) -> Vec<(u64, Summary)> {
+        self.cell(row, c)
+            .map(|(j, r)| (j.seed, r.summary()))
+            .collect()
+    }
+
+    /// What the drawn perturbation costs the PID the learners fell back on (its mean over all
+    /// late runs in the drawn row less scenario 1's, per seed), and the share of that each
+    /// learner wins back (the PID's mean less its own in the drawn row), pooled over the seeds
+    /// both rows have.
+    pub fn won_back(&self) -> Option<String> {
+        let from = self.learned_from.as_deref()?;
+        let pid = CONTROLLERS.into_iter().find(|c| c.to_string() == from)?;
+        let drawn = (Scenario::Drawn, Taught::None);
+        let flat = (Scenario::S1, Taught::None);
+        let mean_of = |row, c, seed| {
+            self.cell(row, c)
+                .find(|(j, _)| j.seed == seed)
+                .map(|(_, r)| r.summary().all_mean_mm)
+                .filter(|v| v.is_finite())
+        };
+        let seeds: Vec<u64> = self.cell(drawn, pid).map(|(j, _)| j.seed).collect();
+        let mut cost = 0.0;
+        let mut counted = Vec::new();
+        for &seed in &seeds {
+            if let (Some(d), Some(f)) = (mean_of(drawn, pid, seed), mean_of(flat, pid, seed)) {
+                cost += d - f;
+                counted.push((seed, d));
+            }
+        }
+        if counted.is_empty() {
+            return None;
+        }
+        let n = counted.len() as f64;
+        let mut parts = Vec::new();
+        for c in CONTROLLERS.into_iter().filter(|c| c.mapping().is_some()) {
+            let gains: Vec<f64> = counted
+                .iter()
+                .filter_map(|&(seed, d)| mean_of(drawn, c, seed).map(|l| d - l))
+                .collect();
+            if gains.len() == counted.len() && cost > 0.0 {
+                let share = gains.iter().sum::<f64>() / cost;
+                parts.push(format!("{c} wins back {:.0} % of it", 100.0 * share));
+            }
+        }
+        Some(format!(
+            "The drawn perturbation costs the {from} {:.2} mm on average over {} seed{} (mean over \
+             all late runs, drawn row less row 1){}{}.",
+            cost / n,
+            counted.len(),
+            if counted.len() == 1 { "" } else { "s" },
+            if parts.is_empty() { "" } else { "; " },
+            parts.join(", ")
+        ))
     }
 
     /// The file name's stem of a job's runs and model (`2a_lwpr4_seed3`).
@@ -266,11 +398,12 @@ impl Table {
         if let Some(dir) = save_model {
             std::fs::create_dir_all(dir).map_err(|e| FileError::io(dir, e))?;
         }
-        let mut csv =
-            String::from("scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of\n");
-        for s in Scenario::ALL {
+        let mut csv = String::from(
+            "scenario,controller,seed,rmsoe_mean_mm,rmsoe_sd_mm,finished,of,rmsoe_all_mean_mm,teacher\n",
+        );
+        for row in ROWS {
             for c in CONTROLLERS {
-                for (j, r) in self.cell(s, c) {
+                for (j, r) in self.cell(row, c) {
                     let stem = self.stem(j);
                     let path = out.join(format!("runs_{stem}.csv"));
                     write_atomic(&path, r.runs_csv().as_bytes())
@@ -281,13 +414,15 @@ impl Table {
                     let m = r.summary();
                     let _ = writeln!(
                         csv,
-                        "{},{c:?},{},{:.3},{:.3},{},{}",
-                        s.name(),
+                        "{},{c:?},{},{:.3},{:.3},{},{},{:.3},{:?}",
+                        row.0.name(),
                         j.seed,
                         m.mean_mm,
                         m.sd_mm,
                         m.finished,
-                        m.of
+                        m.of,
+                        m.all_mean_mm,
+                        row.1
                     );
                 }
             }
@@ -318,9 +453,10 @@ impl Table {
             };
             let _ = writeln!(
                 csv,
-                "{},{:?},{},{frames},{detected},{outliers},{bx:.4},{by:.4},{sx:.4},{sy:.4},\
+                "{}{},{:?},{},{frames},{detected},{outliers},{bx:.4},{by:.4},{sx:.4},{sy:.4},\
                  {rx:.4},{ry:.4}",
                 j.scenario.name(),
+                j.taught.stem(),
                 j.controller,
                 j.seed
             );
@@ -340,15 +476,29 @@ impl Table {
     }
 }
 
-/// A table cell: `MEAN (SD) K/N` over the finished of N late runs (all seeds pooled), or `DNF
-/// K/N` when at most half of them finished.
+/// A table cell: `MEAN (SD) · ALL · K/N`, the mean over the finished of N late runs (all seeds
+/// pooled), the mean over all N (a failed run scored on what it played), or `DNF · ALL · K/N`
+/// when at most half of them finished.
 pub fn cell(s: &Summary) -> String {
-    if s.dnf() {
-        format!("DNF {}/{}", s.finished, s.of)
+    let all = if s.all_mean_mm.is_finite() && s.of > 0 {
+        format!("{:.1}", s.all_mean_mm)
     } else {
-        format!("{:.1} ({:.1}) {}/{}", s.mean_mm, s.sd_mm, s.finished, s.of)
+        "—".to_string()
+    };
+    if s.dnf() {
+        format!("DNF · {all} · {}/{}", s.finished, s.of)
+    } else {
+        format!(
+            "{:.1} ({:.1}) · {all} · {}/{}",
+            s.mean_mm, s.sd_mm, s.finished, s.of
+        )
     }
 }
+
+/// What a [`cell`] says, for the line under a table.
+pub const CELL_LEGEND: &str = "Each cell: RMSOE of the finished runs among runs 171–200, mm, \
+     mean (SD) · the mean over all of those runs, a failed run scored on the part it played · \
+     finished/runs; DNF where at most half finished.";
 
 /// Runs `job(0..n)` on all cores; the results in order, or the first error.
 pub fn in_parallel<T: Send, E: Send>(

@@ -2,8 +2,8 @@
 //! command of `HORIZON_TICKS` ago and the velocity now (a command shows in the velocity only
 //! after the servo's lag and the sensing latency). Each learner is given the command as sent
 //! with the estimator's finding of where it acts negated (`BallState::negated`), and learns it
-//! with its mapping's sign (`Mapping::sign`: LWPR-4 as it acts, so that a board reversed in one
-//! region, 2b, is one mapping to learn, not two that wide fields average away).
+//! as its `Learner::signs` say: following the sign map, as it acted (a board reversed in one
+//! region, 2b, is then one mapping to learn, not two that wide fields average away), or as sent.
 
 use std::collections::VecDeque;
 
@@ -53,7 +53,7 @@ impl Learning {
     /// belong to the old one).
     pub fn restart_learners(&mut self) {
         for l in self.learner.iter_mut().chain(self.others.iter_mut()) {
-            *l = Learner::with_config(l.mapping, l.config);
+            *l = Learner::with_config(l.mapping, l.config).with_signs(l.signs);
         }
     }
 

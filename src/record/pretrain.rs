@@ -7,7 +7,7 @@ use crate::control::Learner;
 
 /// One learning example: at `velocity` and `position`, command `u` as sent led to
 /// `next_velocity`; `negated` is where the estimator found the command acting negated then (the
-/// learner applies its mapping's sign, as the loop does: `Mapping::sign`).
+/// learner applies its own signs, as the loop does: `Learner::signs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transition {
     pub velocity: [f64; 2],

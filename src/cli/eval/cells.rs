@@ -8,7 +8,7 @@ use anyhow::{Context, anyhow, bail};
 use clap::{Parser, ValueEnum};
 use labyrinth::eval::cells::{self, CellResult};
 use labyrinth::eval::table::{self, TableJob};
-use labyrinth::eval::{Scenario, parse_seeds, seeds_text};
+use labyrinth::eval::{Scenario, Taught, parse_seeds, seeds_text};
 use labyrinth::level::find_level;
 use labyrinth::ron_file::write_atomic;
 
@@ -24,6 +24,9 @@ struct CellLine {
     scenario: Scenario,
     #[arg(long, value_enum)]
     controller: Controller,
+    /// Who teaches the row's first runs.
+    #[arg(long, value_enum, default_value_t = Taught::None)]
+    row_teacher: Taught,
     #[arg(long)]
     seed: u64,
     /// The table's seeds, in its order.
@@ -52,14 +55,14 @@ impl Settings {
             "--sensing".into(),
             name(self.sensing),
         ];
+        if self.sign_map.follow_sign_map {
+            words.push("--follow-sign-map".into());
+        }
         if let Some(n) = self.teacher_runs {
             words.extend(["--teacher-runs".into(), n.to_string()]);
         }
         if let Some(path) = &self.protocol {
             words.extend(["--protocol".into(), absolute(path, "--protocol")?]);
-        }
-        if let Some(t) = self.teacher {
-            words.extend(["--teacher".into(), name(t)]);
         }
         if let Some(e) = self.explore {
             words.extend(["--explore".into(), e.to_string()]);
@@ -88,21 +91,24 @@ pub(super) fn plan(args: &EvalArgs, path: &Path) -> anyhow::Result<ExitCode> {
     }
     let seeds = args.seed_list()?;
     let (list, settings) = (seeds_text(&seeds), args.settings.line()?);
+    let jobs = table::jobs(&seeds);
     // Refused now rather than by every cell.
     args.settings.options(
-        Scenario::S1,
-        Controller::Pid,
+        jobs[0].scenario,
+        jobs[0].controller,
         seeds[0],
         &Default::default(),
         false,
+        None,
     )?;
-    let jobs = table::jobs(&seeds);
     let mut text = String::new();
     for j in &jobs {
         text += &format!(
-            "--scenario {} --controller {} --seed {} --table-seeds {list} {settings}\n",
+            "--scenario {} --controller {} --row-teacher {} --seed {} --table-seeds {list} \
+             {settings}\n",
             j.scenario.name(),
             name(j.controller),
+            name(j.taught),
             j.seed
         );
     }
@@ -137,6 +143,7 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     }
     let job = TableJob {
         scenario: cell.scenario,
+        taught: cell.row_teacher,
         controller: cell.controller,
         seed: cell.seed,
     };
@@ -146,10 +153,17 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     let (model, identification) = s.estimator(&board, job.seed)?;
     println!(
         "{}, seed {}: {identification}",
-        job.scenario.level_name(),
+        job.scenario.board_name(),
         job.seed
     );
-    let options = s.options(job.scenario, job.controller, job.seed, &model, false)?;
+    let options = s.options(
+        job.scenario,
+        job.controller,
+        job.seed,
+        &model,
+        false,
+        Some(job.taught),
+    )?;
     let progress = bar(options.runs);
     progress.set_message(format!(
         "scenario {} {} seed {}",
@@ -162,6 +176,10 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     let played = played?;
     let result = CellResult {
         protocol: s.protocol()?.line(),
+        learned_from: job
+            .controller
+            .mapping()
+            .map(|_| table::learned_from(&options.traditional)),
         ..CellResult::new(job, &seeds, &s.line()?, &identification, &played)
     };
     let path = result.save(args.out())?;
@@ -173,13 +191,15 @@ pub(super) fn cell(args: &EvalArgs, line: &str) -> anyhow::Result<ExitCode> {
     }
     let m = played.summary();
     println!(
-        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}; wrote {}",
+        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}; all {} runs {:.2} mm; wrote {}",
         m.first,
         m.last,
         m.mean_mm,
         m.sd_mm,
         m.finished,
         m.of,
+        m.of,
+        m.all_mean_mm,
         path.display()
     );
     Ok(ExitCode::SUCCESS)

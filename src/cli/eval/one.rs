@@ -6,7 +6,6 @@ use std::path::Path;
 use labyrinth::control::{Policy, Signs};
 use labyrinth::eval::plots::evaluation_figures;
 use labyrinth::eval::{Evaluation, Scenario, evaluate};
-use labyrinth::level::find_level;
 
 use super::super::recording;
 use super::super::train::Controller;
@@ -20,13 +19,15 @@ pub(super) fn one_seed(
     seed: u64,
     out: &Path,
 ) -> anyhow::Result<Evaluation> {
-    let level = find_level(scenario.level_name())?;
+    let level = scenario.level(seed)?;
     let (model, line) = args.settings.estimator(&level, seed)?;
     println!("{line}");
     let options = args.options(scenario, controller, seed, &model)?;
     let learner = recording::learner_from_flags(
         recording::LearnerFlags {
             mapping: controller.mapping(),
+            config: options.protocol.learner,
+            signs: options.signs,
             load_model: args.load_model.as_deref(),
             save_model: args.save_model.is_some(),
             pretrain: &args.pretrain,
@@ -34,8 +35,7 @@ pub(super) fn one_seed(
         },
         &level,
     )?;
-    let learner = learner.or_else(|| controller.fresh_learner(options.protocol.learner));
-    let policy = args.sign_map.policy(controller, learner)?;
+    let policy = args.settings.sign_map.policy(controller, learner)?;
     let record = match &args.record {
         Some(path) => Some(recording::start(
             path,
@@ -52,9 +52,10 @@ pub(super) fn one_seed(
     // A learner's curve is drawn against the PID's level, played on the other core meanwhile.
     let (result, pid, follows) = std::thread::scope(|scope| {
         let pid = policy.learner().is_some().then(|| {
-            scope.spawn(|| evaluate(scenario, Policy::default(), &options, None, &|_| {}))
+            let alone = Policy::Traditional(options.signs);
+            scope.spawn(|| evaluate(scenario, alone, &options, None, &|_| {}))
         });
-        let follows = policy.signs_alone() == Signs::SignMap;
+        let follows = policy.signs() == Signs::SignMap;
         let result = evaluate(scenario, policy, &options, record, &|done| {
             progress.set_position(done as u64)
         });
@@ -96,8 +97,8 @@ pub(super) fn one_seed(
     }
     let s = result.summary();
     println!(
-        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}",
-        s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of
+        "RMSOE runs {}-{}: {:.2} ({:.2}) mm, finished {}/{}; all {} runs {:.2} mm",
+        s.first, s.last, s.mean_mm, s.sd_mm, s.finished, s.of, s.of, s.all_mean_mm
     );
     Ok(result)
 }

@@ -130,23 +130,55 @@ fn version_2_files_load_for_lwpr4_only() {
     }
 }
 
-/// LWPR-4 learns and gives each command with the sign the estimator found where the ball is;
-/// LWPR-2, told no position, learns and gives commands as sent whatever the estimator found.
+/// A learner following the sign map learns and gives each command with the sign the estimator
+/// found where the ball is; one that does not learns and gives commands as sent whatever the
+/// estimator found. Either mapping may do either.
 #[test]
-fn only_lwpr4_follows_the_estimators_sign() {
+fn a_learner_follows_the_estimators_sign_when_its_signs_say_so() {
     for mapping in [Mapping::Lwpr2, Mapping::Lwpr4] {
-        let mut learner = Learner::new(mapping);
-        // Sent as half the change on a board found reversed on the outer axis.
-        teach_half_the_change(&mut learner, 3000, 0.01, [true, false]);
-        let (v, p, wanted) = ([0.01, 0.0], [0.1, 0.1], [0.03, 0.01]);
-        let there = learner.command(v, p, wanted, [true, false]);
-        let elsewhere = learner.command(v, p, wanted, [false; 2]);
-        let (there, elsewhere) = (there[0].unwrap(), elsewhere[0].unwrap());
-        // Where found reversed, both give what was sent there: about 0.5 × 0.02.
-        assert!((there - 0.01).abs() < 0.003, "{mapping:?}: {there}");
-        match mapping {
-            Mapping::Lwpr2 => assert_eq!(elsewhere, there),
-            Mapping::Lwpr4 => assert_eq!(elsewhere, -there),
+        for signs in [Signs::Paper, Signs::SignMap] {
+            let mut learner = Learner::new(mapping).with_signs(signs);
+            // Sent as half the change on a board found reversed on the outer axis.
+            teach_half_the_change(&mut learner, 3000, 0.01, [true, false]);
+            let (v, p, wanted) = ([0.01, 0.0], [0.1, 0.1], [0.03, 0.01]);
+            let there = learner.command(v, p, wanted, [true, false]);
+            let elsewhere = learner.command(v, p, wanted, [false; 2]);
+            let (there, elsewhere) = (there[0].unwrap(), elsewhere[0].unwrap());
+            // Where found reversed, both give what was sent there: about 0.5 × 0.02.
+            assert!((there - 0.01).abs() < 0.003, "{mapping:?}: {there}");
+            match signs {
+                Signs::Paper => assert_eq!(elsewhere, there),
+                Signs::SignMap => assert_eq!(elsewhere, -there),
+            }
         }
+    }
+}
+
+/// A learner keeps in its file whether it learned following the sign map; a file from before
+/// every controller could choose says what the mapping did then (LWPR-4 followed the map).
+#[test]
+fn a_learners_file_keeps_its_signs_and_an_older_one_says_what_its_mapping_did() {
+    let dir = tempfile::tempdir().unwrap();
+    for mapping in [Mapping::Lwpr2, Mapping::Lwpr4] {
+        let path = dir.path().join(format!("{mapping:?}.ron"));
+        for signs in [Signs::Paper, Signs::SignMap] {
+            let mut learner = Learner::new(mapping).with_signs(signs);
+            teach_half_the_change(&mut learner, 200, 0.02, [false; 2]);
+            learner.save(&path).unwrap();
+            assert_eq!(Learner::load(&path, mapping).unwrap().signs, signs);
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let older: String = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("signs:"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(older, text, "the file names its signs");
+        std::fs::write(&path, older).unwrap();
+        let then = match mapping {
+            Mapping::Lwpr2 => Signs::Paper,
+            Mapping::Lwpr4 => Signs::SignMap,
+        };
+        assert_eq!(Learner::load(&path, mapping).unwrap().signs, then);
     }
 }
