@@ -12,7 +12,8 @@ use bevy::time::TimeUpdateStrategy;
 
 use crate::control::exploration::LEARNER_EXPLORATION;
 use crate::control::{
-    ControlPlugin, ControlSetup, LqrError, PidGains, Policy, Teacher, Traditional,
+    ControlPlugin, ControlSetup, HoleHandover, LearnerConfig, LqrError, PidGains, Policy, Teacher,
+    Traditional,
 };
 use crate::estimation::identify::ExcitePlugin;
 use crate::estimation::{EstimatePlugin, EstimatorModel};
@@ -68,6 +69,8 @@ pub struct PlayConfig {
     /// Exploration added to the learner's commands, radians (see `control::exploration`).
     pub exploration: f64,
     pub rules: RunRules,
+    /// Where near a hole the traditional controller takes over from the learner.
+    pub hole: HoleHandover,
 }
 
 impl Default for PlayConfig {
@@ -80,6 +83,7 @@ impl Default for PlayConfig {
             teacher: None,
             exploration: LEARNER_EXPLORATION,
             rules: RunRules::default(),
+            hole: HoleHandover::default(),
         }
     }
 }
@@ -123,6 +127,12 @@ pub fn build_loop(
             signs: play.policy.signs(),
             teacher: play.teacher,
             exploration: play.exploration,
+            exploration_hold_ticks: play
+                .policy
+                .learner()
+                .map_or(LearnerConfig::default(), |l| l.config)
+                .horizon_ticks as u32,
+            hole: play.hole,
         }))
         .add_plugins(LearningPlugin {
             learner: play.policy.into_learner(),

@@ -160,6 +160,7 @@ pub fn run(args: HardwareArgs) -> anyhow::Result<ExitCode> {
             traditional: protocol.traditional(args.controller),
             policy,
             exploration: protocol.exploration,
+            hole: protocol.hole_handover,
             ..PlayConfig::default()
         },
         capture,

@@ -140,10 +140,24 @@ pub fn run(args: PlayArgs) -> anyhow::Result<ExitCode> {
         labyrinth::runs::SensingMode::Sim,
     )?;
     eprintln!("{line}");
+    // The game plays by the built-in protocol, as `train` and `eval` do; its learners are set
+    // up as the protocol's and fall back on its PID.
+    let protocol = labyrinth::eval::protocol::LoadedProtocol::built_in().protocol;
+    let learner = labyrinth::control::Learner::with_config(Mapping::Lwpr4, protocol.learner);
     let setup = labyrinth::runs::RunSetup {
         sim: args.board.sim(args.seed, &level),
         sensing: args.board.sensing(args.seed),
         model,
+        play: labyrinth::app::PlayConfig {
+            planner: protocol.planner,
+            gains: protocol.pid,
+            traditional: protocol.traditional(labyrinth::control::ControllerKind::Lwpr4),
+            policy: labyrinth::control::Policy::Learner(learner),
+            teacher: None,
+            exploration: protocol.exploration,
+            rules: protocol.rules,
+            hole: protocol.hole_handover,
+        },
         ..Default::default()
     };
     let mode = match args.controller {

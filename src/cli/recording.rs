@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 
 use labyrinth::LoopConfig;
-use labyrinth::control::learner::HORIZON_TICKS;
 use labyrinth::control::{Learner, LearnerConfig, Mapping, Signs};
 use labyrinth::level::Level;
 use labyrinth::record::{
@@ -51,7 +50,8 @@ pub fn teach(
         }
         recordings.push(rec);
     }
-    let n = pretrain(learner, &recordings, HORIZON_TICKS);
+    let horizon = learner.config.horizon_ticks;
+    let n = pretrain(learner, &recordings, horizon);
     eprintln!(
         "pretrained on {n} transitions from {} recording(s)",
         recordings.len()

@@ -111,6 +111,7 @@ pub fn session_setup(
             exploration: protocol.exploration,
             rules: protocol.rules,
             teacher: None,
+            hole: protocol.hole_handover,
         },
         ..RunSetup::default()
     })

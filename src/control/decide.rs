@@ -7,7 +7,6 @@ use std::collections::VecDeque;
 
 use bevy::prelude::Resource;
 
-use super::learner::{HORIZON_TICKS, wanted_velocity};
 use super::policy::Signs;
 use super::{
     Exploration, Learner, LqrAxis, Mapping, PaperPid, PaperPidGains, Pid, PidGains, Teacher,
@@ -32,6 +31,48 @@ pub struct ControlSetup {
     pub teacher: Option<Teacher>,
     /// Amplitude of the exploration added to the learner's commands, radians (0: none).
     pub exploration: f64,
+    /// Ticks each exploration offset is held (the learner's horizon).
+    pub exploration_hold_ticks: u32,
+    /// Where near a hole the traditional controller takes the command from the learner.
+    pub hole: HoleHandover,
+}
+
+/// Near a hole's edge the traditional controller plays: the learner's share of the command
+/// grows from 0 at `fallback_m − blend_m` from the edge to 1 at `fallback_m + blend_m`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HoleHandover {
+    pub fallback_m: f64,
+    pub blend_m: f64,
+}
+
+impl Default for HoleHandover {
+    fn default() -> Self {
+        HoleHandover {
+            fallback_m: HOLE_FALLBACK_M,
+            blend_m: HOLE_BLEND_M,
+        }
+    }
+}
+
+impl HoleHandover {
+    /// The learner's share of the command at `gap` metres from the nearest hole's edge.
+    pub fn learner_weight(&self, gap: f64) -> f64 {
+        if self.blend_m <= 0.0 {
+            return if gap >= self.fallback_m { 1.0 } else { 0.0 };
+        }
+        ((gap - (self.fallback_m - self.blend_m)) / (2.0 * self.blend_m)).clamp(0.0, 1.0)
+    }
+
+    /// What no hand-over can be, named by its entry.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [("fallback_m", self.fallback_m), ("blend_m", self.blend_m)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name} is {v}; it must be a number at least 0"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What the decision of one tick reads besides the controllers.
@@ -78,6 +119,7 @@ pub struct Controllers {
     depth: f64,
     /// The level's holes (centre, radius): near one the traditional controller plays.
     holes: Vec<([f64; 2], f64)>,
+    hole: HoleHandover,
     exploration: Exploration,
     /// Axis-ticks of this run, and how many of them the learner commanded.
     axis_ticks: u32,
@@ -98,7 +140,8 @@ impl Controllers {
             teacher_seen: VecDeque::new(),
             depth: 0.0,
             holes: Vec::new(),
-            exploration: Exploration::new(setup.exploration, HORIZON_TICKS as u32, 0x5eed),
+            hole: setup.hole,
+            exploration: Exploration::new(setup.exploration, setup.exploration_hold_ticks, 0x5eed),
             axis_ticks: 0,
             learner_ticks: 0,
         };
@@ -140,7 +183,7 @@ impl Controllers {
             .iter()
             .map(|&(c, r)| (position[0] - c[0]).hypot(position[1] - c[1]) - r)
             .fold(f64::INFINITY, f64::min);
-        learner_weight_at(gap)
+        self.hole.learner_weight(gap)
     }
 }
 
@@ -161,7 +204,9 @@ impl Controllers {
         let learned = match tick.learner {
             Some(l) if weight > 0.0 => {
                 let t = tick.target;
-                let wanted = wanted_velocity(t.velocity, t.nearest, state.position);
+                let wanted = l
+                    .config
+                    .wanted_velocity(t.velocity, t.nearest, state.position);
                 l.command(state.velocity, state.position, wanted, state.negated)
             }
             _ => [None, None],
@@ -309,9 +354,10 @@ impl Controllers {
     }
 }
 
-/// The learner's share of the command at `gap` metres from the nearest hole's edge.
+/// The default hand-over's learner share at `gap` metres from the nearest hole's edge.
+#[cfg(test)]
 fn learner_weight_at(gap: f64) -> f64 {
-    ((gap - (HOLE_FALLBACK_M - HOLE_BLEND_M)) / (2.0 * HOLE_BLEND_M)).clamp(0.0, 1.0)
+    HoleHandover::default().learner_weight(gap)
 }
 
 #[cfg(test)]
@@ -338,6 +384,8 @@ mod tests {
             signs,
             teacher: None,
             exploration: 0.0,
+            exploration_hold_ticks: 7,
+            hole: HoleHandover::default(),
         }
     }
 

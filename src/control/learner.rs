@@ -65,12 +65,6 @@ pub const HORIZON_TICKS: usize = 7;
 /// (docs/tuning.md#path_pull).
 pub const PATH_PULL: f64 = 3.0;
 
-/// The velocity a learner is asked for: the planner's `desired` one plus the [`PATH_PULL`] from
-/// `position` back to the path's `nearest` point.
-pub fn wanted_velocity(desired: [f64; 2], nearest: [f64; 2], position: [f64; 2]) -> [f64; 2] {
-    [0, 1].map(|i| desired[i] + PATH_PULL * (nearest[i] - position[i]))
-}
-
 /// Samples (forgetting-weighted) a field must have seen for the model to act on it.
 const MIN_DATA: f64 = 100.0;
 
@@ -91,13 +85,102 @@ pub enum Support {
     Activation,
 }
 
-/// How a learner is set up.
+/// How a learner is set up: every constant of the learning controller, the protocol's
+/// `learner` entry (each left out takes the default below).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LearnerConfig {
     /// Position scale of LWPR-4's metric per axis, metres: the initial fields are about half
     /// this wide.
     pub position_scale: [f64; 2],
     pub support: Support,
+    /// The velocity's scale for LWPR's metric, m/s ([`VELOCITY_SCALE`]).
+    pub velocity_scale: f64,
+    /// The command's scale, radians ([`CONTROL_SCALE`]).
+    pub control_scale: f64,
+    /// A field's linear model reaches this many SDs of its data ([`EXTRAPOLATION_SD`]).
+    pub extrapolation_sd: f64,
+    /// The same along the velocity's change ([`COMMAND_EXTRAPOLATION_SD`]).
+    pub command_extrapolation_sd: f64,
+    /// Activation a trustworthy field must reach to act ([`CONFIDENT`]).
+    pub confident: f64,
+    /// The weak activation asked where none is confident ([`UNCOVERED_CUTOFF`]).
+    pub uncovered_cutoff: f64,
+    /// Samples a field must have seen to act ([`MIN_DATA`]).
+    pub min_data: f64,
+    /// Ticks from a command to the velocity it is learned to produce ([`HORIZON_TICKS`]).
+    pub horizon_ticks: usize,
+    /// (m/s) per metre of pull back to the path in the velocity asked for ([`PATH_PULL`]).
+    pub path_pull: f64,
+    /// LWPR's initial distance metric, spherical ([`INIT_D`]).
+    pub init_d: f64,
+    /// LWPR's metric learning rate ([`INIT_ALPHA`]).
+    pub init_alpha: f64,
+    /// Activation below which LWPR adds a field ([`W_GEN`]).
+    pub w_gen: f64,
+}
+
+/// LWPR's initial metric, learning rate and field-adding threshold for the learners
+/// (docs/tuning.md#init_alpha).
+const INIT_D: f64 = 4.0;
+const INIT_ALPHA: f64 = 100.0;
+const W_GEN: f64 = 0.2;
+
+impl LearnerConfig {
+    /// The velocity a learner is asked for: the planner's `desired` one plus the path pull from
+    /// `position` back to the path's `nearest` point.
+    pub fn wanted_velocity(
+        &self,
+        desired: [f64; 2],
+        nearest: [f64; 2],
+        position: [f64; 2],
+    ) -> [f64; 2] {
+        [0, 1].map(|i| desired[i] + self.path_pull * (nearest[i] - position[i]))
+    }
+
+    /// What no learner can be set up with, named by its entry.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("position_scale[0]", self.position_scale[0]),
+            ("position_scale[1]", self.position_scale[1]),
+            ("velocity_scale", self.velocity_scale),
+            ("control_scale", self.control_scale),
+            ("extrapolation_sd", self.extrapolation_sd),
+            ("command_extrapolation_sd", self.command_extrapolation_sd),
+            ("confident", self.confident),
+            ("uncovered_cutoff", self.uncovered_cutoff),
+            ("init_d", self.init_d),
+            ("init_alpha", self.init_alpha),
+            ("w_gen", self.w_gen),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} is {v}; it must be a positive number"));
+            }
+        }
+        for (name, v) in [
+            ("confident", self.confident),
+            ("uncovered_cutoff", self.uncovered_cutoff),
+            ("w_gen", self.w_gen),
+        ] {
+            if v >= 1.0 {
+                return Err(format!("{name} is {v}; an activation is below 1"));
+            }
+        }
+        if !(self.min_data.is_finite() && self.min_data >= 0.0) {
+            return Err(format!("min_data is {}; at least 0", self.min_data));
+        }
+        if !(self.path_pull.is_finite() && self.path_pull >= 0.0) {
+            return Err(format!("path_pull is {}; at least 0", self.path_pull));
+        }
+        if !(1..=100).contains(&self.horizon_ticks) {
+            return Err(format!(
+                "horizon_ticks is {}; between 1 and 100",
+                self.horizon_ticks
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for LearnerConfig {
@@ -111,6 +194,18 @@ impl Default for LearnerConfig {
         LearnerConfig {
             position_scale: [1.0, 1.0],
             support: Support::Data,
+            velocity_scale: VELOCITY_SCALE,
+            control_scale: CONTROL_SCALE,
+            extrapolation_sd: EXTRAPOLATION_SD,
+            command_extrapolation_sd: COMMAND_EXTRAPOLATION_SD,
+            confident: CONFIDENT,
+            uncovered_cutoff: UNCOVERED_CUTOFF,
+            min_data: MIN_DATA,
+            horizon_ticks: HORIZON_TICKS,
+            path_pull: PATH_PULL,
+            init_d: INIT_D,
+            init_alpha: INIT_ALPHA,
+            w_gen: W_GEN,
         }
     }
 }
@@ -136,28 +231,26 @@ impl Learner {
         let make = || {
             let mut m = Lwpr::new(n_in, 1).expect("valid sizes");
             let p = m.params_mut();
+            let v = config.velocity_scale;
             let norm: Vec<f64> = match mapping {
-                Mapping::Lwpr2 => vec![VELOCITY_SCALE, VELOCITY_SCALE],
-                Mapping::Lwpr4 => vec![
-                    VELOCITY_SCALE,
-                    config.position_scale[0],
-                    config.position_scale[1],
-                    VELOCITY_SCALE,
-                ],
+                Mapping::Lwpr2 => vec![v, v],
+                Mapping::Lwpr4 => vec![v, config.position_scale[0], config.position_scale[1], v],
             };
             p.norm_in = norm;
-            p.norm_out = vec![CONTROL_SCALE];
-            p.extrapolation_sd = Some(EXTRAPOLATION_SD);
-            p.extrapolation_sd_in = vec![EXTRAPOLATION_SD; n_in];
-            p.extrapolation_sd_in[n_in - 1] = COMMAND_EXTRAPOLATION_SD;
+            p.norm_out = vec![config.control_scale];
+            p.extrapolation_sd = Some(config.extrapolation_sd);
+            p.extrapolation_sd_in = vec![config.extrapolation_sd; n_in];
+            p.extrapolation_sd_in[n_in - 1] = config.command_extrapolation_sd;
             // Fields weighed by their fit as well as their activation: a wide field grown over two
             // regimes must not outvote a local one that fits (docs/tuning.md#weight_by_fit).
             p.weight_by_fit = true;
-            p.set_init_d_spherical(4.0).expect("positive");
+            p.set_init_d_spherical(config.init_d)
+                .expect("checked positive");
             // The distance metric's learning rate: fields shrink faster to where their data agree
             // (docs/tuning.md#init_alpha).
-            p.set_init_alpha(100.0).expect("positive");
-            p.w_gen = 0.2;
+            p.set_init_alpha(config.init_alpha)
+                .expect("checked positive");
+            p.w_gen = config.w_gen;
             m
         };
         Learner {
@@ -212,7 +305,9 @@ impl Learner {
             if self.config.support == Support::Data && !self.supported(axis, &x) {
                 return None;
             }
-            let covered = self.models[axis].predict_covered(&x, CONFIDENT).ok()?[0];
+            let covered = self.models[axis]
+                .predict_covered(&x, self.config.confident)
+                .ok()?[0];
             // Uncovered, a learner that acts on LWPR's confidence asks the weakly activated
             // fields, else holds its axis level, rather than hand it to the PID (see
             // `Support::Activation`); the data rule never gets here uncovered (a supported query
@@ -220,7 +315,7 @@ impl Learner {
             let u = match (covered, self.config.support) {
                 (Some(u), _) => u,
                 (None, Support::Activation) => self.models[axis]
-                    .predict_covered(&x, UNCOVERED_CUTOFF)
+                    .predict_covered(&x, self.config.uncovered_cutoff)
                     .ok()?[0]
                     .unwrap_or(0.0),
                 (None, Support::Data) => return None,
@@ -238,7 +333,7 @@ impl Learner {
         let xn: Vec<f64> = x.iter().zip(norm).map(|(v, n)| v / n).collect();
         let n = xn.len();
         model.receptive_fields(0).iter().any(|rf| {
-            if !rf.trustworthy || rf.n_data[0] < MIN_DATA {
+            if !rf.trustworthy || rf.n_data[0] < self.config.min_data {
                 return false;
             }
             let dx: Vec<f64> = (0..n).map(|i| xn[i] - rf.c[i]).collect();
@@ -247,7 +342,7 @@ impl Learner {
                 .sum();
             let inside =
                 (0..n).all(|i| (xn[i] - rf.mean_x[i]).abs() <= 2.5 * rf.var_x[i].sqrt() + 0.02);
-            (-0.5 * q).exp() > CONFIDENT && inside
+            (-0.5 * q).exp() > self.config.confident && inside
         })
     }
 
@@ -346,16 +441,8 @@ impl Learner {
                 ),
             ));
         }
-        if let Some(v) = file
-            .config
-            .position_scale
-            .iter()
-            .find(|v| !(v.is_finite() && **v > 0.0))
-        {
-            return Err(FileError::invalid(
-                path,
-                format!("config.position_scale holds {v}, must be positive numbers"),
-            ));
+        if let Err(what) = file.config.check() {
+            return Err(FileError::invalid(path, format!("config.{what}")));
         }
         let mut models = Vec::new();
         for (name, doc) in [("outer", file.outer), ("inner", file.inner)] {

@@ -13,7 +13,7 @@ pub mod plugin;
 pub mod policy;
 pub mod teacher;
 
-pub use decide::{ControlSetup, Controllers, Tick};
+pub use decide::{ControlSetup, Controllers, HoleHandover, Tick};
 pub use exploration::Exploration;
 pub use learner::{Learner, LearnerConfig, Mapping, Support};
 pub use lqr::{LqrAxis, LqrError, LqrWeights};

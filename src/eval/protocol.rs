@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
-    ControllerKind, LearnerConfig, LqrWeights, PaperPidGains, PidGains, Traditional,
+    ControllerKind, HoleHandover, LearnerConfig, LqrWeights, PaperPidGains, PidGains, Traditional,
 };
 use crate::estimation::EstimatorSettings;
 use crate::planning::PlannerConfig;
@@ -36,6 +36,8 @@ pub struct Protocol {
     pub learner: LearnerConfig,
     /// Random exploration on the learner's commands, radians.
     pub exploration: f64,
+    /// Where near a hole the traditional controller takes the command from the learner.
+    pub hole_handover: HoleHandover,
     /// When a run ends and how it is scored.
     pub rules: RunRules,
     /// Runs a scenario's teacher plays before the controller.
@@ -57,6 +59,7 @@ impl Default for Protocol {
             lqr: LqrWeights::default(),
             learner: LearnerConfig::default(),
             exploration: crate::control::exploration::LEARNER_EXPLORATION,
+            hole_handover: HoleHandover::default(),
             rules: RunRules::default(),
             teacher_runs: 40,
             identification_s: 60.0,
@@ -169,6 +172,12 @@ impl Protocol {
         finite("pid.ki_lag", p.ki_lag)?;
         finite("pid.limit", p.limit)?;
         self.pid_paper.check("pid_paper")?;
+        self.learner
+            .check()
+            .map_err(|what| format!("learner.{what}"))?;
+        self.hole_handover
+            .check()
+            .map_err(|what| format!("hole_handover.{what}"))?;
         finite("exploration", self.exploration)?;
         if self.exploration > 0.1 {
             return Err(format!(

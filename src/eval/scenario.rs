@@ -483,6 +483,7 @@ pub fn evaluate(
             teacher: options.teacher,
             exploration: options.exploration,
             rules: options.protocol.rules,
+            hole: options.protocol.hole_handover,
         },
     };
     let mut app = runs_app(&level, setup)?;

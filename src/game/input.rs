@@ -157,12 +157,15 @@ pub fn start_session(world: &mut World, mode: PlayMode) {
     let mut protocol = world
         .remove_resource::<RunProtocol>()
         .expect("the run plugins are added first");
-    if let Some(acting) = learning.learner.as_ref().map(|l| l.mapping) {
-        let other = match acting {
+    if let Some(acting) = learning.learner.as_ref() {
+        let other = match acting.mapping {
             Mapping::Lwpr2 => Mapping::Lwpr4,
             Mapping::Lwpr4 => Mapping::Lwpr2,
         };
-        learning.others.push(crate::control::Learner::new(other));
+        // Set up and signed as the acting one.
+        let other =
+            crate::control::Learner::with_config(other, acting.config).with_signs(acting.signs);
+        learning.others.push(other);
     }
     let mut who = WhoPlays {
         mode,

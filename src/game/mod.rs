@@ -30,7 +30,7 @@ use bevy::window::WindowResolution;
 use bevy_egui::EguiPlugin;
 
 use crate::app::{Shell, build_loop};
-use crate::control::{Learner, Mapping, Policy};
+use crate::control::{Mapping, Policy};
 use crate::level::Level;
 use crate::record::{RecordPlugin, RecordingWriter};
 use crate::runs::RunSetup;
@@ -90,7 +90,7 @@ pub enum GameError {
 pub fn run(options: GameOptions) -> Result<(), GameError> {
     // Both learners learn from every tick, whoever plays; the acting one is handed the board.
     let mut setup = options.setup.clone();
-    setup.play.policy = Policy::Learner(Learner::new(Mapping::Lwpr4));
+    setup.play.policy = setup.play.policy.with_learner_or(Mapping::Lwpr4);
     let title = format!("labyrinth — {}", options.level.name);
     let shell = Shell::Window {
         title,
@@ -103,7 +103,10 @@ pub fn run(options: GameOptions) -> Result<(), GameError> {
         setup.model,
         setup.play,
     )?;
-    app.insert_resource(session::PidReference(options.setup));
+    // The PID's level on this board: the traditional controller alone, as the setup has it.
+    let mut reference = options.setup;
+    reference.play.policy = Policy::Traditional(reference.play.policy.signs());
+    app.insert_resource(session::PidReference(reference));
     add_player_input(&mut app, options.mode);
     app.insert_resource(Speed::from_factor(options.speed))
         .add_plugins((

@@ -10,7 +10,6 @@ use std::collections::VecDeque;
 use bevy::prelude::*;
 
 use crate::control::Learner;
-use crate::control::learner::HORIZON_TICKS;
 use crate::schedule::LoopSystems;
 use crate::signals::{BallState, ControlSignal, LearnerPart, RunBegun};
 
@@ -66,19 +65,24 @@ impl Learning {
             self.previous.clear();
             return;
         }
-        if self.previous.len() >= HORIZON_TICKS
-            && let Some(&then) = self.previous.front()
-        {
-            for learner in self.learner.iter_mut().chain(&mut self.others) {
-                // LWPR checks its inputs: a non-finite estimate is refused, never learned.
-                let _ = learner.learn(
-                    then.velocity,
-                    then.position,
-                    then.u,
-                    then.negated,
-                    state.velocity,
-                );
+        let n = self.previous.len();
+        let mut keep = 0;
+        for learner in self.learner.iter_mut().chain(&mut self.others) {
+            // Each learns from the tick its own horizon ago.
+            let horizon = learner.config.horizon_ticks;
+            keep = keep.max(horizon);
+            if horizon == 0 || n < horizon {
+                continue;
             }
+            let then = self.previous[n - horizon];
+            // LWPR checks its inputs: a non-finite estimate is refused, never learned.
+            let _ = learner.learn(
+                then.velocity,
+                then.position,
+                then.u,
+                then.negated,
+                state.velocity,
+            );
         }
         self.previous.push_back(Tick {
             velocity: state.velocity,
@@ -86,7 +90,7 @@ impl Learning {
             u: signal.u,
             negated: state.negated,
         });
-        while self.previous.len() > HORIZON_TICKS {
+        while self.previous.len() > keep {
             self.previous.pop_front();
         }
     }

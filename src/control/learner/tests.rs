@@ -7,6 +7,7 @@ fn fine_by_activation() -> LearnerConfig {
     LearnerConfig {
         position_scale: [0.1, 0.03],
         support: Support::Activation,
+        ..LearnerConfig::default()
     }
 }
 
@@ -74,10 +75,35 @@ fn a_learner_on_lwprs_confidence_asks_weak_fields_beyond_the_confident_ones() {
 #[test]
 fn the_wanted_velocity_pulls_back_to_the_path() {
     let desired = [0.06, 0.0];
-    assert_eq!(wanted_velocity(desired, [0.1, 0.1], [0.1, 0.1]), desired);
-    let off = wanted_velocity(desired, [0.1, 0.1], [0.1, 0.102]);
+    let config = LearnerConfig::default();
+    let wanted = |position| config.wanted_velocity(desired, [0.1, 0.1], position);
+    assert_eq!(wanted([0.1, 0.1]), desired);
+    let off = wanted([0.1, 0.102]);
     assert!((off[0] - 0.06).abs() < 1e-12);
     assert!((off[1] + PATH_PULL * 0.002).abs() < 1e-12 && off[1] < 0.0);
+    // The protocol's pull is the one used.
+    let stronger = LearnerConfig {
+        path_pull: 2.0 * PATH_PULL,
+        ..config
+    };
+    let pulled = stronger.wanted_velocity(desired, [0.1, 0.1], [0.1, 0.102]);
+    assert!((pulled[1] - 2.0 * off[1]).abs() < 1e-12);
+}
+
+/// A learner's set-up with a value no learner can use is named by its entry.
+#[test]
+fn a_bad_learner_setting_is_named() {
+    assert!(LearnerConfig::default().check().is_ok());
+    let bad = LearnerConfig {
+        confident: 1.5,
+        ..LearnerConfig::default()
+    };
+    assert!(bad.check().unwrap_err().starts_with("confident is 1.5"));
+    let bad = LearnerConfig {
+        horizon_ticks: 0,
+        ..LearnerConfig::default()
+    };
+    assert!(bad.check().unwrap_err().starts_with("horizon_ticks is 0"));
 }
 
 #[test]
