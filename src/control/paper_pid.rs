@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 /// The paper PID's gains, one set for both axes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PaperPidGains {
     /// rad per metre of position error.
     pub kp: f64,

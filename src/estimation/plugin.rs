@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::kalman::{AxisFilter, FilterTuning};
 use super::model::{AxisModel, Discretisation};
 use super::sign_bank::{SignTolerantFilter, SignTuning};
-use super::sign_map::SignMap;
+use super::sign_map::{SignMap, SignMapTuning};
 use crate::level::{ActiveLevel, BALL_RADIUS_M, Level, WallMap};
 use crate::ron_file::FileError;
 use crate::schedule::{LoopConfig, LoopSystems, LoopTick};
@@ -35,6 +35,9 @@ pub struct EstimatorModel {
     /// How the pair weighs its evidence (files without the field get the default).
     #[serde(default)]
     pub sign: SignTuning,
+    /// How the sign map is kept (files without the field get the default).
+    #[serde(default)]
+    pub sign_map: SignMapTuning,
 }
 
 /// The estimator's settings that are chosen, not identified: how the filters weigh the model
@@ -54,6 +57,8 @@ pub struct EstimatorSettings {
     /// Ticks without an accepted measurement after which the estimate is stale.
     pub stale_after: u32,
     pub sign: SignTuning,
+    /// The sign map's cells, counts and verdict lag.
+    pub sign_map: SignMapTuning,
 }
 
 impl Default for EstimatorSettings {
@@ -66,6 +71,7 @@ impl Default for EstimatorSettings {
             gate_sigmas: t.gate_sigmas,
             stale_after: t.stale_after,
             sign: SignTuning::default(),
+            sign_map: SignMapTuning::default(),
         }
     }
 }
@@ -84,6 +90,7 @@ impl EstimatorSettings {
                 ..model.tuning
             },
             sign: self.sign,
+            sign_map: self.sign_map,
             ..model.clone()
         }
     }
@@ -103,7 +110,8 @@ impl EstimatorSettings {
         if self.stale_after == 0 {
             return Err("stale_after is 0; it must be at least one tick".into());
         }
-        self.sign.check()
+        self.sign.check()?;
+        self.sign_map.check()
     }
 }
 
@@ -124,6 +132,7 @@ impl Default for EstimatorModel {
             latency_ticks: 1,
             sign_tolerant: true,
             sign: SignTuning::default(),
+            sign_map: SignMapTuning::default(),
         }
     }
 }
@@ -181,6 +190,7 @@ impl EstimatorModel {
         model
             .sign
             .check()
+            .and_then(|()| model.sign_map.check())
             .map_err(|what| FileError::invalid(path, what))?;
         if model.latency_ticks > MAX_LAG_TICKS {
             return Err(FileError::invalid(
@@ -215,9 +225,9 @@ impl Estimator {
     pub fn new(model: EstimatorModel) -> Estimator {
         Estimator {
             axes: None,
+            sign_map: SignMap::new(model.sign_map),
             model,
             walls: None,
-            sign_map: SignMap::default(),
         }
     }
 

@@ -30,6 +30,61 @@ pub const MIN_TICKS: u32 = 10;
 /// reversal's edge with the sign before it (docs/tuning.md#verdict_lag_ticks).
 pub const VERDICT_LAG_TICKS: usize = 10;
 
+/// The map's chosen constants (the protocol's `estimator.sign_map`; each left out takes the
+/// default above).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SignMapTuning {
+    /// [`CELL_M`].
+    pub cell_m: f64,
+    /// [`FINE_CELL_M`].
+    pub fine_cell_m: f64,
+    /// [`MIXED_SHARE`].
+    pub mixed_share: f64,
+    /// [`MIN_TICKS`].
+    pub min_ticks: u32,
+    /// [`VERDICT_LAG_TICKS`].
+    pub verdict_lag_ticks: usize,
+}
+
+impl Default for SignMapTuning {
+    fn default() -> Self {
+        SignMapTuning {
+            cell_m: CELL_M,
+            fine_cell_m: FINE_CELL_M,
+            mixed_share: MIXED_SHARE,
+            min_ticks: MIN_TICKS,
+            verdict_lag_ticks: VERDICT_LAG_TICKS,
+        }
+    }
+}
+
+impl SignMapTuning {
+    /// What no map can be kept by, named by its entry under `sign_map.`.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [("cell_m", self.cell_m), ("fine_cell_m", self.fine_cell_m)] {
+            if !(v.is_finite() && v > 1e-5) {
+                return Err(format!(
+                    "sign_map.{name} is {v}; it must be above 0.00001 m"
+                ));
+            }
+        }
+        if !(0.0..0.5).contains(&self.mixed_share) {
+            return Err(format!(
+                "sign_map.mixed_share is {}; it must be at least 0 and below 0.5",
+                self.mixed_share
+            ));
+        }
+        if self.verdict_lag_ticks > 500 {
+            return Err(format!(
+                "sign_map.verdict_lag_ticks is {}; at most 500",
+                self.verdict_lag_ticks
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Ticks of one cell: per axis those found negated, and all.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Tally {
@@ -45,9 +100,9 @@ impl Tally {
         }
     }
 
-    /// Per axis, the share of its ticks found negated (when it has seen enough).
-    fn shares(&self) -> Option<[f64; 2]> {
-        (self.ticks >= MIN_TICKS)
+    /// Per axis, the share of its ticks found negated (when it has seen `min_ticks`).
+    fn shares(&self, min_ticks: u32) -> Option<[f64; 2]> {
+        (self.ticks >= min_ticks)
             .then(|| self.negated.map(|c| f64::from(c) / f64::from(self.ticks)))
     }
 }
@@ -61,6 +116,7 @@ fn majority(shares: [f64; 2]) -> [f64; 2] {
 /// Per cell and per fine cell, the ticks seen and those found negated.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct SignMap {
+    tuning: SignMapTuning,
     cells: HashMap<(i64, i64), Tally>,
     fine: HashMap<(i64, i64), Tally>,
     /// Where the ball was over the last [`VERDICT_LAG_TICKS`] ticks, the oldest first.
@@ -68,6 +124,14 @@ pub struct SignMap {
 }
 
 impl SignMap {
+    /// An empty map kept by `tuning`.
+    pub fn new(tuning: SignMapTuning) -> SignMap {
+        SignMap {
+            tuning,
+            ..SignMap::default()
+        }
+    }
+
     fn cell(position: [f64; 2], side: f64) -> Option<(i64, i64)> {
         position.iter().all(|p| p.is_finite()).then(|| {
             (
@@ -82,7 +146,7 @@ impl SignMap {
     /// [`VERDICT_LAG_TICKS`] ticks before (none until the trail is that long).
     pub fn observe(&mut self, position: [f64; 2], negated: [bool; 2]) {
         self.trail.push_back(position);
-        if self.trail.len() > VERDICT_LAG_TICKS
+        if self.trail.len() > self.tuning.verdict_lag_ticks
             && let Some(then) = self.trail.pop_front()
         {
             self.tally(then, negated);
@@ -98,8 +162,8 @@ impl SignMap {
     /// Counts one verdict at `position`.
     fn tally(&mut self, position: [f64; 2], negated: [bool; 2]) {
         let (Some(cell), Some(fine)) = (
-            Self::cell(position, CELL_M),
-            Self::cell(position, FINE_CELL_M),
+            Self::cell(position, self.tuning.cell_m),
+            Self::cell(position, self.tuning.fine_cell_m),
         ) else {
             return;
         };
@@ -111,18 +175,19 @@ impl SignMap {
     /// found it negated, else +1 (and +1 in a cell seen fewer than [`MIN_TICKS`] times); in a
     /// cell holding both signs, its fine cell's majority once that has seen [`MIN_TICKS`].
     pub fn sign_at(&self, position: [f64; 2]) -> [f64; 2] {
+        let t = &self.tuning;
         let shares = |map: &HashMap<(i64, i64), Tally>, side| {
             Self::cell(position, side)
                 .and_then(|c| map.get(&c))
-                .and_then(Tally::shares)
+                .and_then(|tally| tally.shares(t.min_ticks))
         };
-        let Some(coarse) = shares(&self.cells, CELL_M) else {
+        let Some(coarse) = shares(&self.cells, t.cell_m) else {
             return [1.0, 1.0];
         };
         let mixed = coarse
             .iter()
-            .any(|s| (MIXED_SHARE..=1.0 - MIXED_SHARE).contains(s));
-        match shares(&self.fine, FINE_CELL_M) {
+            .any(|s| (t.mixed_share..=1.0 - t.mixed_share).contains(s));
+        match shares(&self.fine, t.fine_cell_m) {
             Some(fine) if mixed => majority(fine),
             _ => majority(coarse),
         }
@@ -161,6 +226,35 @@ mod tests {
                 "above the edge at {y}"
             );
         }
+    }
+
+    /// The map keeps to its tuning: a cell counts after its `min_ticks`, a verdict is tallied
+    /// `verdict_lag_ticks` late, and a bad entry is named.
+    #[test]
+    fn the_map_is_kept_by_its_tuning() {
+        let quick = SignMapTuning {
+            min_ticks: 3,
+            verdict_lag_ticks: 0,
+            ..SignMapTuning::default()
+        };
+        let mut map = SignMap::new(quick);
+        let mut usual = SignMap::default();
+        for _ in 0..3 {
+            map.observe([0.05, 0.05], [true, false]);
+            usual.observe([0.05, 0.05], [true, false]);
+        }
+        assert_eq!(map.sign_at([0.05, 0.05]), [-1.0, 1.0]);
+        assert_eq!(usual.sign_at([0.05, 0.05]), [1.0, 1.0]);
+        assert!(SignMapTuning::default().check().is_ok());
+        let bad = SignMapTuning {
+            mixed_share: 0.7,
+            ..SignMapTuning::default()
+        };
+        assert!(
+            bad.check()
+                .unwrap_err()
+                .starts_with("sign_map.mixed_share is 0.7")
+        );
     }
 
     #[test]

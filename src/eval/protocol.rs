@@ -242,5 +242,21 @@ mod tests {
             message.starts_with("p.ron: estimator.sign.forget"),
             "{message}"
         );
+        for (text, named) in [
+            (
+                "(estimator: (sign_map: (cell_m: 0.0)))",
+                "p.ron: estimator.sign_map.cell_m",
+            ),
+            ("(learner: (confident: 2.0))", "p.ron: learner.confident"),
+            (
+                "(hole_handover: (blend_m: -1.0))",
+                "p.ron: hole_handover.blend_m",
+            ),
+            ("(pid_paper: (kp: -1.0))", "p.ron: pid_paper.kp"),
+        ] {
+            let e = LoadedProtocol::parse(text, Path::new("p.ron"), "p.ron");
+            let message = e.unwrap_err().to_string();
+            assert!(message.starts_with(named), "{text}: {message}");
+        }
     }
 }
