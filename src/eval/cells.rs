@@ -382,16 +382,16 @@ mod tests {
     #[test]
     fn a_finding_holds_fails_or_is_undecided_by_its_interval() {
         use crate::eval::findings::{Finding, Measure, Verdict};
-        let judge = |lwpr: [f64; 4]| {
+        let judge = |lwpr: [f64; 5]| {
             let dir = tempfile::tempdir().unwrap();
             let mut files = Vec::new();
-            for (k, seed) in [1u64, 2, 3, 4].into_iter().enumerate() {
+            for (k, seed) in [1u64, 2, 3, 4, 5].into_iter().enumerate() {
                 for (controller, rmsoe) in [
                     (ControllerKind::PidPaper, 6.0 + k as f64 * 0.1),
                     (ControllerKind::Lwpr4, lwpr[k]),
                 ] {
                     let mut c = cell(controller, seed, rmsoe);
-                    c.seeds = vec![1, 2, 3, 4];
+                    c.seeds = vec![1, 2, 3, 4, 5];
                     files.push(c.save(dir.path()).unwrap());
                 }
             }
@@ -403,14 +403,40 @@ mod tests {
                 b: ControllerKind::PidPaper,
                 measure: Measure::Rmsoe,
             };
-            assert_eq!(finding.differences(&table).len(), 4);
-            finding.judge(&table)
+            assert_eq!(finding.differences(&table).len(), 5);
+            (finding.judge(&table), files, dir)
         };
-        let holds = judge([3.0, 3.5, 3.2, 4.0]);
+        let (holds, files, _dir) = judge([3.0, 3.5, 3.2, 4.0, 3.1]);
         assert_eq!(holds.verdict, Verdict::Holds);
         assert!(holds.line().contains("**holds**"), "{}", holds.line());
-        assert_eq!(judge([9.0, 8.5, 9.2, 10.0]).verdict, Verdict::DoesNotHold);
-        assert_eq!(judge([3.0, 9.0, 4.0, 8.0]).verdict, Verdict::Undecided);
+        assert_eq!(
+            judge([9.0, 8.5, 9.2, 10.0, 9.9]).0.verdict,
+            Verdict::DoesNotHold
+        );
+        assert_eq!(
+            judge([3.0, 9.0, 4.0, 8.0, 6.0]).0.verdict,
+            Verdict::Undecided
+        );
+        // Four seeds decide nothing, however far apart.
+        let four = merge(&files[..8], true).unwrap().table;
+        assert_eq!(
+            Finding {
+                claim: "",
+                ..holds.finding
+            }
+            .judge(&four)
+            .verdict,
+            Verdict::Undecided
+        );
+        // Finishing where the other does not: more than half the runs apart.
+        let finished = Finding {
+            measure: Measure::Finished,
+            ..holds.finding
+        };
+        assert_eq!(finished.judge(&four).verdict, Verdict::Undecided);
+        let all = merge(&files, true).unwrap().table;
+        // Both cells here are one lost run each: no difference, so it does not hold.
+        assert_eq!(finished.judge(&all).verdict, Verdict::DoesNotHold);
     }
 
     #[test]

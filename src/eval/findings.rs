@@ -15,9 +15,24 @@ pub enum Measure {
     /// Mean RMSOE over all late runs (a failed run scored on what it played), mm; the paper's
     /// direction is `a` below `b`.
     Rmsoe,
-    /// Share of the late runs finished; the paper's direction is `a` above `b`.
+    /// Share of the late runs finished; "`a` finishes where `b` does not" is `a`'s share above
+    /// `b`'s by more than half of the runs.
     Finished,
 }
+
+impl Measure {
+    /// The paper's direction (−1: `a − b` below the margin, 1: above it) and the margin.
+    fn paper_side(self) -> (f64, f64) {
+        match self {
+            Measure::Rmsoe => (-1.0, 0.0),
+            Measure::Finished => (1.0, 0.5),
+        }
+    }
+}
+
+/// Fewer seeds than this decide nothing: a bootstrap over two or three seeds spans little more
+/// than their own values.
+pub const MIN_SEEDS: usize = 5;
 
 /// One of the paper's findings, as a paired difference `a − b` in one row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,17 +183,17 @@ impl Finding {
             .collect()
     }
 
-    /// The finding judged on `table`.
+    /// The finding judged on `table`: it holds when the interval lies beyond the margin on the
+    /// paper's side, does not when it lies on the other, and is undecided when it straddles
+    /// the margin or fewer than [`MIN_SEEDS`] seeds have both cells.
     pub fn judge(&self, table: &Table) -> Judged {
         let interval = bootstrap(&self.differences(table));
-        // The paper's direction: lower RMSOE, a higher share finished.
-        let towards = match self.measure {
-            Measure::Rmsoe => -1.0,
-            Measure::Finished => 1.0,
-        };
+        let (towards, margin) = self.measure.paper_side();
+        let beyond = |v: f64| towards * (v - margin);
         let verdict = match interval {
-            Some(i) if towards * i.low > 0.0 && towards * i.high > 0.0 => Verdict::Holds,
-            Some(i) if towards * i.low < 0.0 && towards * i.high < 0.0 => Verdict::DoesNotHold,
+            Some(i) if i.seeds < MIN_SEEDS => Verdict::Undecided,
+            Some(i) if beyond(i.low) > 0.0 && beyond(i.high) > 0.0 => Verdict::Holds,
+            Some(i) if beyond(i.low) <= 0.0 && beyond(i.high) <= 0.0 => Verdict::DoesNotHold,
             _ => Verdict::Undecided,
         };
         Judged {

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use super::findings::{PAPER, RESAMPLES};
+use super::findings::{MIN_SEEDS, PAPER, RESAMPLES};
 use super::table::Table;
 
 /// Where and how a page was made.
@@ -66,10 +66,12 @@ pub fn page(p: &Provenance, paper: &Table, mapped: &Table) -> String {
         "Each is a paired difference per seed between two columns of the first table (RMSOE as \
          the mean over all late runs, a failed run scored on what it played; or the share of late \
          runs finished), with a percentile bootstrap 95 % interval over the seeds ({RESAMPLES} \
-         resamples). It holds when the interval excludes zero in the paper's direction, does not \
-         hold when it excludes zero the other way, and is undecided otherwise. \"The PID\" is the \
-         paper's PID (`pid-paper`); 2b is judged with the person-like teacher, the nearest to the \
-         paper's person.\n"
+         resamples). An RMSOE finding holds when the interval excludes zero in the paper's \
+         direction and does not hold when it excludes zero the other way; \"finishes where … does \
+         not\" holds when the interval of the difference in the share finished lies above one \
+         half, and does not hold when it lies at or below one half. Otherwise, or with fewer than \
+         {MIN_SEEDS} seeds, it is undecided. \"The PID\" is the paper's PID (`pid-paper`); 2b is \
+         judged with the person-like teacher, the nearest to the paper's person.\n"
     );
     for f in PAPER {
         let _ = writeln!(text, "{}", f.judge(paper).line());
