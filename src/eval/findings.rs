@@ -155,6 +155,41 @@ pub fn bootstrap(values: &[f64]) -> Option<Interval> {
     })
 }
 
+/// The ratio Σ num / Σ den over `pairs` (num, den) per seed, and its percentile bootstrap 95 %
+/// interval with the seeds resampled as [`bootstrap`] does; `None` without pairs, or where a
+/// resample's denominator is not positive in more than a fortieth of the resamples.
+pub fn bootstrap_ratio(pairs: &[(f64, f64)]) -> Option<Interval> {
+    let finite = pairs.iter().all(|(a, b)| a.is_finite() && b.is_finite());
+    let ratio = |picked: &mut dyn Iterator<Item = (f64, f64)>| {
+        let (num, den) = picked.fold((0.0, 0.0), |(n, d), (a, b)| (n + a, d + b));
+        (den > 0.0).then_some(num / den)
+    };
+    if pairs.is_empty() || !finite {
+        return None;
+    }
+    let n = pairs.len();
+    let mean = ratio(&mut pairs.iter().copied())?;
+    let mut rng = SplitMix64::new(0xb007_57a9);
+    let mut ratios: Vec<f64> = (0..RESAMPLES)
+        .filter_map(|_| {
+            let mut picked = (0..n).map(|_| pairs[((rng.u01() * n as f64) as usize).min(n - 1)]);
+            ratio(&mut picked)
+        })
+        .collect();
+    if ratios.len() < RESAMPLES - RESAMPLES / 40 {
+        return None;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let m = ratios.len();
+    let at = |q: f64| ratios[((q * m as f64) as usize).min(m - 1)];
+    Some(Interval {
+        mean,
+        low: at(0.025),
+        high: at(0.975),
+        seeds: n,
+    })
+}
+
 /// A finding judged: its per-seed differences' mean and interval, and the verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Judged {
@@ -235,6 +270,16 @@ impl Judged {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_ratios_interval_holds_it_and_needs_a_positive_denominator() {
+        let pairs = [(1.0, 2.0), (0.5, 2.0), (1.5, 2.5), (0.8, 1.5), (1.2, 2.0)];
+        let r = bootstrap_ratio(&pairs).unwrap();
+        assert!((r.mean - 5.0 / 10.0).abs() < 1e-12);
+        assert!(r.low < r.mean && r.mean < r.high, "{r:?}");
+        assert!(bootstrap_ratio(&[(1.0, -1.0), (1.0, -2.0)]).is_none());
+        assert!(bootstrap_ratio(&[]).is_none());
+    }
 
     #[test]
     fn the_interval_holds_the_mean_and_narrows_with_agreeing_seeds() {

@@ -358,7 +358,7 @@ impl Table {
         for &seed in &seeds {
             if let (Some(d), Some(f)) = (mean_of(drawn, pid, seed), mean_of(flat, pid, seed)) {
                 cost += d - f;
-                counted.push((seed, d));
+                counted.push((seed, d, f));
             }
         }
         if counted.is_empty() {
@@ -367,13 +367,25 @@ impl Table {
         let n = counted.len() as f64;
         let mut parts = Vec::new();
         for c in CONTROLLERS.into_iter().filter(|c| c.mapping().is_some()) {
-            let gains: Vec<f64> = counted
+            // Per seed: what the learner wins back of the PID's cost, and that cost.
+            let pairs: Vec<(f64, f64)> = counted
                 .iter()
-                .filter_map(|&(seed, d)| mean_of(drawn, c, seed).map(|l| d - l))
+                .filter_map(|&(seed, d, f)| mean_of(drawn, c, seed).map(|l| (d - l, d - f)))
                 .collect();
-            if gains.len() == counted.len() && cost > 0.0 {
-                let share = gains.iter().sum::<f64>() / cost;
-                parts.push(format!("{c} wins back {:.0} % of it", 100.0 * share));
+            if pairs.len() == counted.len() && cost > 0.0 {
+                let share = pairs.iter().map(|p| p.0).sum::<f64>() / cost;
+                let interval = match super::findings::bootstrap_ratio(&pairs) {
+                    Some(i) => format!(
+                        " (95 % interval {:.0} to {:.0} %)",
+                        100.0 * i.low,
+                        100.0 * i.high
+                    ),
+                    None => String::new(),
+                };
+                parts.push(format!(
+                    "{c} wins back {:.0} % of it{interval}",
+                    100.0 * share
+                ));
             }
         }
         Some(format!(
