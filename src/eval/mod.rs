@@ -2,6 +2,7 @@
 //! (`plots`). It plays runs with `runs` and adds nothing to the loop.
 
 pub mod cells;
+pub mod drawn;
 pub mod findings;
 pub mod plots;
 pub mod protocol;

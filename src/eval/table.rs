@@ -219,7 +219,6 @@ impl Identified {
             .find(|(j, _)| j.controller.mapping().is_some())
             .map(|(_, o)| learned_from(&o.traditional));
         Ok(Table {
-            signs: options.first().map_or(Default::default(), |o| o.signs),
             several_seeds: self.seeds.len() > 1,
             jobs,
             results,
@@ -244,8 +243,6 @@ pub fn play(
 
 /// Every job's evaluation.
 pub struct Table {
-    /// Whether every controller followed the estimator's sign map.
-    pub signs: crate::control::Signs,
     several_seeds: bool,
     pub jobs: Vec<TableJob>,
     pub results: Vec<Evaluation>,
@@ -274,7 +271,6 @@ impl Table {
     ) -> Table {
         debug_assert_eq!(jobs.len(), results.len());
         Table {
-            signs: Default::default(),
             several_seeds: seeds.len() > 1,
             jobs,
             results,
